@@ -1,0 +1,27 @@
+# The policy ABI: headers only, the one thing plugins build against.
+add_library(mrtasim_policy INTERFACE)
+add_library(mrtasim::policy ALIAS mrtasim_policy)
+target_include_directories(mrtasim_policy INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(mrtasim_policy INTERFACE cxx_std_20)
+set_target_properties(mrtasim_policy PROPERTIES EXPORT_NAME policy)
+install(TARGETS mrtasim_policy EXPORT mrtasimTargets)
+install(DIRECTORY include/mrta DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+
+# The simulator itself: kernel, world, mechanics, scenario, trace, metrics,
+# plugin loader. Private headers; the tools and tests link it statically.
+add_library(mrtasim_core STATIC
+  src/kernel.cpp
+  src/scenario.cpp
+  src/trace.cpp
+  src/world.cpp
+  src/metrics.cpp
+  src/plugin.cpp
+  src/simulation.cpp
+  src/output.cpp)
+target_include_directories(mrtasim_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt tomlplusplus::tomlplusplus
+                      Boost::headers ${CMAKE_DL_LIBS})

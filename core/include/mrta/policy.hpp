@@ -1,0 +1,360 @@
+// mrta/policy.hpp — header-only C++ layer over the C ABI of mrta/policy.h.
+//
+// An allocator author writes an ordinary class and registers it with
+// MRTA_REGISTER_ALLOCATOR(Class). The class needs:
+//
+//   static constexpr mrta::PluginInfo info{"name", "one-line description", "1.0"};
+//   explicit Class(const mrta::Config& config);     // reads its parameters
+//   void robot_turn(mrta::Turn& turn);              // a robot's decide phase
+//
+// and may add, each one turning on an optional capability of the table:
+//
+//   static constexpr mrta_param_spec params[] = {{"key", MRTA_PARAM_DOUBLE, "0.5", "what"}};
+//   mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int from);
+//   void coordinator_turn(mrta::Turn& turn);        // makes it centralised
+//   void on_event(const mrta_event& event);
+//   void end_cycle(std::int64_t time);
+//   void save_state(const std::string& path);
+//   void load_state(const std::string& path);
+//
+// Exceptions thrown by these members never cross the boundary: the layer
+// catches them and returns MRTA_ERROR with the message.
+#ifndef MRTA_POLICY_HPP
+#define MRTA_POLICY_HPP
+
+#include <mrta/policy.h>
+
+#include <array>
+#include <concepts>
+#include <cstdint>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mrta {
+
+struct PluginInfo {
+  const char* name;
+  const char* description;
+  const char* version;
+};
+
+// The allocator's scenario table and the facts of the run.
+// REQUIRES: used only inside the constructor (the host owns the table).
+class Config {
+ public:
+  Config(const mrta_host* host, const mrta_params* params, const mrta_run_info* info)
+      : host_(host), params_(params), info_(*info) {}
+
+  [[nodiscard]] const mrta_run_info& run() const { return info_; }
+  [[nodiscard]] bool has(const char* key) const {
+    for (std::size_t i = 0; i < host_->param_count(params_); ++i) {
+      if (std::strcmp(host_->param_key(params_, i), key) == 0) {
+        return true;
+      }
+    }
+    return false;
+  }
+  [[nodiscard]] double get(const char* key, double fallback) const {
+    double value = fallback;
+    return host_->param_double(params_, key, &value) != 0 ? value : checked(key, fallback);
+  }
+  [[nodiscard]] std::int64_t get(const char* key, std::int64_t fallback) const {
+    std::int64_t value = fallback;
+    return host_->param_int(params_, key, &value) != 0 ? value : checked(key, fallback);
+  }
+  [[nodiscard]] int get(const char* key, int fallback) const {
+    return static_cast<int>(get(key, static_cast<std::int64_t>(fallback)));
+  }
+  [[nodiscard]] bool get(const char* key, bool fallback) const {
+    std::int32_t value = fallback ? 1 : 0;
+    return host_->param_bool(params_, key, &value) != 0 ? value != 0 : checked(key, fallback);
+  }
+  [[nodiscard]] std::string get(const char* key, const char* fallback) const {
+    const std::int64_t length = host_->param_string(params_, key, nullptr, 0);
+    if (length < 0) {
+      return checked(key, std::string(fallback));
+    }
+    std::string value(static_cast<std::size_t>(length) + 1, '\0');
+    host_->param_string(params_, key, value.data(), value.size());
+    value.resize(static_cast<std::size_t>(length));
+    return value;
+  }
+
+ private:
+  // A key that is present but did not read as the asked type is an error,
+  // never a silent default.
+  template <class T>
+  T checked(const char* key, T fallback) const {
+    if (has(key)) {
+      throw std::invalid_argument(std::string("parameter '") + key + "' has the wrong type");
+    }
+    return fallback;
+  }
+
+  const mrta_host* host_;
+  const mrta_params* params_;
+  mrta_run_info info_;
+};
+
+// One turn: a robot's decision round, its answer to an offer, or an area
+// coordinator's round. Thin, allocation-light wrappers over mrta_host.
+class Turn {
+ public:
+  Turn(const mrta_host* host, mrta_turn* turn) : host_(host), turn_(turn) {}
+
+  [[nodiscard]] std::int64_t now() const { return host_->now(turn_); }
+  [[nodiscard]] int robot() const { return host_->turn_robot(turn_); }
+  [[nodiscard]] int area() const { return host_->turn_area(turn_); }
+
+  // The turn's robot, or in a coordinator turn any robot of the area.
+  [[nodiscard]] mrta_robot_state state(int robot_id = -1) const {
+    mrta_robot_state out{};
+    host_->robot_state(turn_, robot_id < 0 ? robot() : robot_id, &out);
+    return out;
+  }
+  [[nodiscard]] std::vector<mrta_task> running(int robot_id = -1) const {
+    return collect([&](mrta_task* buf, std::size_t cap) {
+      return host_->running(turn_, robot_id < 0 ? robot() : robot_id, buf, cap);
+    });
+  }
+  // Undecided tasks in queue order: the robot's queue, or the area pool.
+  [[nodiscard]] std::vector<mrta_task> pending() const {
+    return collect([&](mrta_task* buf, std::size_t cap) { return host_->pending(turn_, buf, cap); });
+  }
+  [[nodiscard]] std::vector<int> area_robots() const {
+    std::vector<int> ids(16);
+    for (;;) {
+      const std::size_t count = host_->area_robots(turn_, ids.data(), ids.size());
+      if (count <= ids.size()) {
+        ids.resize(count);
+        return ids;
+      }
+      ids.resize(count);
+    }
+  }
+
+  // Free CPU and memory: capacity minus running minus reserved (model 10).
+  [[nodiscard]] static double free_cpu(const mrta_robot_state& s) {
+    return s.cpu_capacity - s.cpu_running - s.cpu_reserved;
+  }
+  [[nodiscard]] static double free_mem(const mrta_robot_state& s) {
+    return s.mem_capacity - s.mem_running - s.mem_reserved;
+  }
+  // The model's fit test (section 2): used + need <= capacity, on both.
+  [[nodiscard]] static bool fits(const mrta_robot_state& s, const mrta_task& task) {
+    return s.cpu_running + s.cpu_reserved + task.cpu <= s.cpu_capacity &&
+           s.mem_running + s.mem_reserved + task.mem <= s.mem_capacity;
+  }
+  [[nodiscard]] bool fits(const mrta_task& task, int robot_id = -1) const {
+    return fits(state(robot_id), task);
+  }
+
+  mrta_status run(const mrta_task& task, bool preempt = false) {
+    return host_->run(turn_, task.id, preempt ? MRTA_PREEMPT : 0u);
+  }
+  mrta_status postpone(const mrta_task& task) { return host_->postpone(turn_, task.id); }
+  // Broadcast to the robots in range; their answers (empty when none).
+  std::vector<mrta_answer> offer(const mrta_task& task) {
+    std::array<mrta_answer, 64> buf{};
+    const std::int64_t count = host_->offer(turn_, task.id, buf.data(), buf.size());
+    if (count < 0) {
+      last_status_ = static_cast<mrta_status>(count);
+      return {};
+    }
+    last_status_ = MRTA_OK;
+    const auto n = static_cast<std::size_t>(count);
+    return {buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n < buf.size() ? n : buf.size())};
+  }
+  [[nodiscard]] mrta_status last_offer_status() const { return last_status_; }
+  mrta_status award(const mrta_task& task, int receiver, bool preempt = false) {
+    return host_->award(turn_, task.id, receiver, preempt ? MRTA_PREEMPT : 0u);
+  }
+  mrta_status assign(const mrta_task& task, int robot_id, bool preempt = false) {
+    return host_->assign(turn_, task.id, robot_id, preempt ? MRTA_PREEMPT : 0u);
+  }
+  mrta_status enqueue(const mrta_task& task, int robot_id) {
+    return host_->enqueue(turn_, task.id, robot_id);
+  }
+  // CPU + memory that preempting for `task` on `robot_id` would free, or a
+  // negative value when eviction cannot make it fit.
+  [[nodiscard]] double eviction_cost(const mrta_task& task, int robot_id) const {
+    double freed = 0.0;
+    return host_->eviction_cost(turn_, task.id, robot_id, &freed) != 0 ? freed : -1.0;
+  }
+
+  [[nodiscard]] std::uint64_t random_u64() const { return host_->random_u64(turn_); }
+  [[nodiscard]] double random_unit() const { return host_->random_unit(turn_); }
+  // Uniform integer in [0, n), n > 0, from the allocator's stream.
+  [[nodiscard]] std::size_t random_below(std::size_t n) const {
+    // The modulo bias is below n / 2^64: negligible for the small n used here.
+    return static_cast<std::size_t>(random_u64() % n);
+  }
+
+ private:
+  template <class Fill>
+  static std::vector<mrta_task> collect(Fill fill) {
+    std::vector<mrta_task> tasks(32);
+    for (;;) {
+      const std::size_t count = fill(tasks.data(), tasks.size());
+      if (count <= tasks.size()) {
+        tasks.resize(count);
+        return tasks;
+      }
+      tasks.resize(count);
+    }
+  }
+
+  const mrta_host* host_;
+  mrta_turn* turn_;
+  mrta_status last_status_ = MRTA_OK;
+};
+
+namespace detail {
+
+template <class T>
+struct Instance {
+  const mrta_host* host;
+  std::unique_ptr<T> impl;
+  std::string error;
+};
+
+template <class T>
+constexpr std::size_t param_count() {
+  if constexpr (requires { T::params; }) {
+    return sizeof(T::params) / sizeof(T::params[0]);
+  } else {
+    return 0;
+  }
+}
+
+template <class T>
+constexpr const mrta_param_spec* param_table() {
+  if constexpr (requires { T::params; }) {
+    return T::params;
+  } else {
+    return nullptr;
+  }
+}
+
+// Runs body; turns any exception into MRTA_ERROR with its message.
+template <class T, class Body>
+mrta_status guarded(void* self, Body body) noexcept {
+  auto* instance = static_cast<Instance<T>*>(self);
+  try {
+    body(*instance->impl, instance->host);
+    return MRTA_OK;
+  } catch (const std::exception& error) {
+    instance->error = error.what();
+  } catch (...) {
+    instance->error = "unknown exception";
+  }
+  return MRTA_ERROR;
+}
+
+template <class T>
+void* create(const mrta_host* host, const mrta_params* params, const mrta_run_info* info, char* err,
+             std::size_t cap) noexcept {
+  try {
+    auto instance = std::make_unique<Instance<T>>();
+    instance->host = host;
+    instance->impl = std::make_unique<T>(Config(host, params, info));
+    return instance.release();
+  } catch (const std::exception& error) {
+    if (err != nullptr && cap > 0) {
+      std::strncpy(err, error.what(), cap - 1);
+      err[cap - 1] = '\0';
+    }
+  } catch (...) {
+    if (err != nullptr && cap > 0) {
+      std::strncpy(err, "unknown exception", cap - 1);
+      err[cap - 1] = '\0';
+    }
+  }
+  return nullptr;
+}
+
+template <class T>
+constexpr mrta_policy make_table() {
+  mrta_policy table{};
+  table.abi_version = MRTA_ABI_VERSION;
+  table.struct_size = sizeof(mrta_policy);
+  table.name = T::info.name;
+  table.description = T::info.description;
+  table.version = T::info.version;
+  table.params = param_table<T>();
+  table.n_params = param_count<T>();
+  table.create = &create<T>;
+  table.destroy = [](void* self) noexcept { delete static_cast<Instance<T>*>(self); };
+  table.last_error = [](void* self) noexcept {
+    return static_cast<Instance<T>*>(self)->error.c_str();
+  };
+  table.robot_turn = [](void* self, mrta_turn* turn) noexcept {
+    return guarded<T>(self, [turn](T& impl, const mrta_host* host) {
+      Turn wrapped(host, turn);
+      impl.robot_turn(wrapped);
+    });
+  };
+  if constexpr (requires(T& t, const Turn& turn, const mrta_task& task) {
+                  { t.answer(turn, task, 0) } -> std::same_as<mrta_answer>;
+                }) {
+    table.answer = [](void* self, const mrta_turn* turn, const mrta_task* task, std::int32_t from,
+                      mrta_answer* out) noexcept {
+      return guarded<T>(self, [=](T& impl, const mrta_host* host) {
+        const Turn wrapped(host, const_cast<mrta_turn*>(turn));
+        *out = impl.answer(wrapped, *task, from);
+      });
+    };
+  }
+  if constexpr (requires(T& t, Turn& turn) { t.coordinator_turn(turn); }) {
+    table.coordinator_turn = [](void* self, mrta_turn* turn) noexcept {
+      return guarded<T>(self, [turn](T& impl, const mrta_host* host) {
+        Turn wrapped(host, turn);
+        impl.coordinator_turn(wrapped);
+      });
+    };
+  }
+  if constexpr (requires(T& t, const mrta_event& event) { t.on_event(event); }) {
+    table.on_event = [](void* self, const mrta_event* event) noexcept {
+      guarded<T>(self, [event](T& impl, const mrta_host*) { impl.on_event(*event); });
+    };
+  }
+  if constexpr (requires(T& t) { t.end_cycle(std::int64_t{0}); }) {
+    table.end_cycle = [](void* self, std::int64_t time) noexcept {
+      guarded<T>(self, [time](T& impl, const mrta_host*) { impl.end_cycle(time); });
+    };
+  }
+  if constexpr (requires(T& t, const std::string& path) { t.save_state(path); }) {
+    table.save_state = [](void* self, const char* path) noexcept {
+      return guarded<T>(self, [path](T& impl, const mrta_host*) { impl.save_state(path); });
+    };
+  }
+  if constexpr (requires(T& t, const std::string& path) { t.load_state(path); }) {
+    table.load_state = [](void* self, const char* path) noexcept {
+      return guarded<T>(self, [path](T& impl, const mrta_host*) { impl.load_state(path); });
+    };
+  }
+  return table;
+}
+
+}  // namespace detail
+}  // namespace mrta
+
+#if defined(_WIN32)
+#define MRTA_EXPORT __declspec(dllexport)
+#else
+#define MRTA_EXPORT __attribute__((visibility("default")))
+#endif
+
+// Exports the single entry point of the plugin for Class.
+#define MRTA_REGISTER_ALLOCATOR(Class)                                        \
+  extern "C" MRTA_EXPORT const mrta_policy* mrta_policy_entry(void) {         \
+    static const mrta_policy table = ::mrta::detail::make_table<Class>();     \
+    return &table;                                                            \
+  }
+
+#endif  // MRTA_POLICY_HPP

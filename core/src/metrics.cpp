@@ -1,0 +1,87 @@
+#include "metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mrta {
+
+void Metrics::sample(const World& world) {
+  double cpu_payload = 0, cpu_overhead = 0, mem_payload = 0, mem_overhead = 0;
+  for (int r = 0; r < world.robot_count(); ++r) {
+    const Robot& robot = world.robot(r);
+    cpu_payload += 100.0 * robot.cpu_running / robot.cpu_capacity;
+    cpu_overhead += 100.0 * robot.cpu_reserved / robot.cpu_capacity;
+    mem_payload += 100.0 * robot.mem_running / robot.mem_capacity;
+    mem_overhead += 100.0 * robot.mem_reserved / robot.mem_capacity;
+  }
+  const double n = world.robot_count();
+  current_.cpu_payload = cpu_payload / n;
+  current_.cpu_overhead = cpu_overhead / n;
+  current_.mem_payload = mem_payload / n;
+  current_.mem_overhead = mem_overhead / n;
+  const World::Counts counts = world.counts();
+  current_.queued = counts.queued;
+  current_.reserved = counts.reserved;
+  current_.running = counts.running;
+  records_.push_back(current_);
+  const Time next = current_.cycle + 1;
+  current_ = CycleRecord{};
+  current_.cycle = next;
+}
+
+Summary Metrics::summarise(const World& world, Time warmup, std::vector<double> decision_times_us,
+                           bool timed) const {
+  Summary s;
+  const World::Counts counts = world.counts();
+  s.arrived = counts.arrived;
+  s.completed = counts.completed;
+  s.failed = counts.failed;
+  s.pending_at_end = counts.queued + counts.reserved + counts.running;
+  std::size_t window = 0;
+  for (const CycleRecord& r : records_) {
+    if (r.cycle < warmup) {
+      continue;
+    }
+    ++window;
+    for (std::size_t p = 0; p < 3; ++p) {
+      s.window_completed[p] += r.completed[p];
+      s.window_failed[p] += r.failed[p];
+    }
+    s.cpu_payload += r.cpu_payload;
+    s.cpu_overhead += r.cpu_overhead;
+    s.mem_payload += r.mem_payload;
+    s.mem_overhead += r.mem_overhead;
+    s.transfers_succeeded += r.transfers_succeeded;
+    s.transfers_failed += r.transfers_failed;
+    s.own_wins += r.own_wins;
+    s.preemptions += r.preemptions;
+    s.messages += r.messages;
+    s.invalid_actions += r.invalid_actions;
+  }
+  if (window > 0) {
+    const auto n = static_cast<double>(window);
+    s.cpu_payload /= n;
+    s.cpu_overhead /= n;
+    s.mem_payload /= n;
+    s.mem_overhead /= n;
+  }
+  s.timed = timed;
+  s.decision_calls = decision_times_us.size();
+  if (timed && !decision_times_us.empty()) {
+    double total = 0;
+    for (const double us : decision_times_us) {
+      total += us;
+    }
+    s.decision_mean_us = total / static_cast<double>(decision_times_us.size());
+    // Nearest-rank 99th percentile.
+    const auto rank = static_cast<std::size_t>(
+        std::ceil(0.99 * static_cast<double>(decision_times_us.size())));
+    std::nth_element(decision_times_us.begin(),
+                     decision_times_us.begin() + static_cast<std::ptrdiff_t>(rank - 1),
+                     decision_times_us.end());
+    s.decision_p99_us = decision_times_us[rank - 1];
+  }
+  return s;
+}
+
+}  // namespace mrta

@@ -1,0 +1,154 @@
+#include "plugin.hpp"
+
+#define BOOST_DLL_USE_STD_FS 1
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
+#include <cstddef>
+#include <cstdlib>
+#include <cstring>
+#include <set>
+
+namespace mrta {
+namespace {
+
+// The table size a version-1 host needs: everything up to and including the
+// last required pointer (robot_turn). Optional ones after it may be missing.
+constexpr std::size_t kMinimumTableSize = offsetof(mrta_policy, robot_turn) + sizeof(void*);
+
+}  // namespace
+
+PluginLibrary::~PluginLibrary() = default;
+
+std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  if (!std::filesystem::exists(file)) {
+    throw PluginError(fmt::format("{}: plugin file not found", name));
+  }
+  std::shared_ptr<PluginLibrary> plugin(new PluginLibrary());
+  plugin->path_ = file;
+  std::error_code error;
+  plugin->library_ = std::make_unique<boost::dll::shared_library>();
+  plugin->library_->load(file, error, boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now);
+  if (error) {
+    throw PluginError(fmt::format("{}: cannot load the library: {}", name, error.message()));
+  }
+  if (!plugin->library_->has(MRTA_ENTRY_SYMBOL)) {
+    throw PluginError(fmt::format("{}: no entry point '{}' (not an mrtasim allocator plugin?)",
+                                  name, MRTA_ENTRY_SYMBOL));
+  }
+  const auto entry = plugin->library_->get<const mrta_policy*()>(MRTA_ENTRY_SYMBOL);
+  const mrta_policy* table = entry();
+  if (table == nullptr) {
+    throw PluginError(fmt::format("{}: the entry point returned no table", name));
+  }
+  if (table->abi_version != MRTA_ABI_VERSION) {
+    throw PluginError(fmt::format("{}: built for policy ABI version {}, this mrtasim speaks version {}",
+                                  name, table->abi_version, MRTA_ABI_VERSION));
+  }
+  if (table->struct_size < kMinimumTableSize) {
+    throw PluginError(fmt::format("{}: policy table of {} bytes is smaller than the {} bytes "
+                                  "ABI version {} requires",
+                                  name, table->struct_size, kMinimumTableSize, MRTA_ABI_VERSION));
+  }
+  std::memcpy(&plugin->table_, table, std::min<std::size_t>(table->struct_size, sizeof(mrta_policy)));
+  plugin->table_.struct_size = static_cast<std::uint32_t>(sizeof(mrta_policy));
+  const mrta_policy& copy = plugin->table_;
+  const char* missing = copy.name == nullptr          ? "name"
+                        : copy.create == nullptr      ? "create"
+                        : copy.destroy == nullptr     ? "destroy"
+                        : copy.last_error == nullptr  ? "last_error"
+                        : copy.robot_turn == nullptr  ? "robot_turn"
+                        : (copy.n_params > 0 && copy.params == nullptr) ? "params"
+                                                                        : nullptr;
+  if (missing != nullptr) {
+    throw PluginError(fmt::format("{}: the policy table has no '{}'", name, missing));
+  }
+  for (std::size_t i = 0; i < copy.n_params; ++i) {
+    const mrta_param_spec& spec = copy.params[i];
+    if (spec.name == nullptr || spec.type < MRTA_PARAM_BOOL || spec.type > MRTA_PARAM_STRING) {
+      throw PluginError(fmt::format("{}: parameter {} of the table is malformed", name, i));
+    }
+  }
+  return plugin;
+}
+
+std::vector<std::filesystem::path> plugin_search_path() {
+  std::vector<std::filesystem::path> dirs;
+  std::error_code error;
+  const std::filesystem::path self = boost::dll::program_location(error);
+  if (!error) {
+    dirs.push_back(self.parent_path());
+    dirs.push_back(self.parent_path().parent_path() / "lib" / "mrtasim" / "plugins");
+  }
+  if (const char* extra = std::getenv("MRTASIM_PLUGIN_PATH")) {
+    std::string text(extra);
+    std::size_t start = 0;
+    while (start <= text.size()) {
+      const auto colon = text.find(':', start);
+      const std::string dir = text.substr(start, colon == std::string::npos ? colon : colon - start);
+      if (!dir.empty()) {
+        dirs.emplace_back(dir);
+      }
+      if (colon == std::string::npos) {
+        break;
+      }
+      start = colon + 1;
+    }
+  }
+  return dirs;
+}
+
+std::string plugin_file_name(const std::string& name) {
+  return "mrta_" + name + boost::dll::shared_library::suffix().string();
+}
+
+std::filesystem::path find_plugin(const std::string& name_or_path) {
+  const std::string suffix = boost::dll::shared_library::suffix().string();
+  const bool is_path = name_or_path.find('/') != std::string::npos ||
+                       (name_or_path.size() > suffix.size() &&
+                        name_or_path.compare(name_or_path.size() - suffix.size(), suffix.size(),
+                                             suffix) == 0);
+  if (is_path) {
+    return name_or_path;
+  }
+  std::string looked;
+  for (const auto& dir : plugin_search_path()) {
+    const auto candidate = dir / plugin_file_name(name_or_path);
+    if (std::filesystem::exists(candidate)) {
+      return candidate;
+    }
+    looked += "\n  " + candidate.string();
+  }
+  throw PluginError(fmt::format("no plugin '{}' found; looked for:{}\n(set MRTASIM_PLUGIN_PATH "
+                                "or give the path in the allocator's `plugin` key)",
+                                name_or_path, looked));
+}
+
+std::vector<std::filesystem::path> discover_plugins() {
+  const std::string suffix = boost::dll::shared_library::suffix().string();
+  std::vector<std::filesystem::path> found;
+  std::set<std::string> names;
+  for (const auto& dir : plugin_search_path()) {
+    std::error_code error;
+    std::vector<std::filesystem::path> here;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
+      const std::string file = entry.path().filename().string();
+      if (file.rfind("mrta_", 0) == 0 && file.size() > suffix.size() &&
+          file.compare(file.size() - suffix.size(), suffix.size(), suffix) == 0) {
+        here.push_back(entry.path());
+      }
+    }
+    std::sort(here.begin(), here.end());
+    for (const auto& path : here) {
+      if (names.insert(path.filename().string()).second) {
+        found.push_back(path);
+      }
+    }
+  }
+  return found;
+}
+
+}  // namespace mrta

@@ -1,0 +1,62 @@
+// Loading allocator plugins (Boost.DLL) and checking their ABI table.
+#ifndef MRTA_PLUGIN_HPP
+#define MRTA_PLUGIN_HPP
+
+#include <mrta/policy.h>
+
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace boost::dll {
+class shared_library;
+}
+
+namespace mrta {
+
+class PluginError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A loaded plugin library and its checked table. Shared by every instance
+// made from it, so the code stays mapped while any instance lives.
+class PluginLibrary {
+ public:
+  // Loads the file and validates its table. Throws PluginError naming the
+  // file and the reason (missing entry point, ABI version, table size, ...).
+  static std::shared_ptr<const PluginLibrary> load(const std::filesystem::path& file);
+
+  [[nodiscard]] const mrta_policy& table() const { return table_; }
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+
+  PluginLibrary(const PluginLibrary&) = delete;
+  PluginLibrary& operator=(const PluginLibrary&) = delete;
+  ~PluginLibrary();
+
+ private:
+  PluginLibrary() = default;
+
+  std::unique_ptr<boost::dll::shared_library> library_;
+  // A host-side copy of the table, zero-filled past the plugin's struct_size
+  // so that capabilities the plugin predates read as absent.
+  mrta_policy table_{};
+  std::filesystem::path path_;
+};
+
+// Directories searched for plugins, in order: next to the running binary,
+// <binary>/../lib/mrtasim/plugins, then each entry of MRTASIM_PLUGIN_PATH.
+std::vector<std::filesystem::path> plugin_search_path();
+// File name of a plugin called `name`: mrta_<name> + the platform suffix.
+std::string plugin_file_name(const std::string& name);
+// A path (contains '/' or ends in the suffix) as is; else the first match on
+// the search path. Throws PluginError listing the places it looked.
+std::filesystem::path find_plugin(const std::string& name_or_path);
+// Every mrta_*.<suffix> file on the search path (first of each name wins).
+std::vector<std::filesystem::path> discover_plugins();
+
+}  // namespace mrta
+
+#endif  // MRTA_PLUGIN_HPP

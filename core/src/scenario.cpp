@@ -1,0 +1,604 @@
+#include "scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
+
+namespace mrta {
+namespace {
+
+// Sections of a scenario file besides the allocators' own tables.
+const std::set<std::string, std::less<>> kTopLevelKeys = {
+    "name",  "description", "seed",  "cycles", "warmup",     "robots",
+    "areas", "transfer",    "tasks", "trace",  "allocators",
+};
+// Keys of an allocator's table that the host reads itself.
+const std::set<std::string, std::less<>> kHostAllocatorKeys = {"plugin", "load", "save"};
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[nodiscard]] std::string where(const toml::node* node) const {
+    if (node == nullptr || node->source().begin.line == 0) {
+      return node == nullptr ? source_ : std::string("--set");
+    }
+    return fmt::format("{}:{}:{}", source_, node->source().begin.line,
+                       node->source().begin.column);
+  }
+  [[noreturn]] void fail(const toml::node* node, std::string_view key, std::string_view what) const {
+    throw ScenarioError(fmt::format("{}: {}: {}", where(node), key, what));
+  }
+
+  void check_keys(const toml::table& table, std::string_view prefix,
+                  const std::set<std::string, std::less<>>& allowed) const {
+    for (const auto& [key, node] : table) {
+      if (!allowed.contains(key.str())) {
+        fail(&node, join(prefix, key.str()), "unknown key");
+      }
+    }
+  }
+
+  static std::string join(std::string_view prefix, std::string_view key) {
+    return prefix.empty() ? std::string(key) : fmt::format("{}.{}", prefix, key);
+  }
+
+  std::int64_t integer(const toml::table& table, std::string_view prefix, std::string_view key,
+                       std::int64_t fallback, std::int64_t min,
+                       std::int64_t max = std::numeric_limits<std::int64_t>::max()) const {
+    const toml::node* node = table.get(key);
+    if (node == nullptr) {
+      return fallback;
+    }
+    const auto value = node->value_exact<std::int64_t>();
+    if (!value) {
+      fail(node, join(prefix, key), fmt::format("expected an integer, got {}", type_name(*node)));
+    }
+    if (*value < min || *value > max) {
+      fail(node, join(prefix, key), range_text(*value, min, max));
+    }
+    return *value;
+  }
+
+  double number(const toml::node* node, std::string_view key) const {
+    if (const auto i = node->value_exact<std::int64_t>()) {
+      return static_cast<double>(*i);
+    }
+    if (const auto d = node->value_exact<double>()) {
+      if (!std::isfinite(*d)) {
+        fail(node, key, "expected a finite number");
+      }
+      return *d;
+    }
+    fail(node, key, fmt::format("expected a number, got {}", type_name(*node)));
+  }
+
+  bool boolean(const toml::table& table, std::string_view prefix, std::string_view key,
+               bool fallback) const {
+    const toml::node* node = table.get(key);
+    if (node == nullptr) {
+      return fallback;
+    }
+    const auto value = node->value_exact<bool>();
+    if (!value) {
+      fail(node, join(prefix, key), fmt::format("expected true or false, got {}", type_name(*node)));
+    }
+    return *value;
+  }
+
+  std::string string(const toml::node* node, std::string_view key) const {
+    const auto value = node->value_exact<std::string>();
+    if (!value) {
+      fail(node, key, fmt::format("expected a string, got {}", type_name(*node)));
+    }
+    return *value;
+  }
+
+  const toml::table* table_or_null(const toml::table& parent, std::string_view key) const {
+    const toml::node* node = parent.get(key);
+    if (node == nullptr) {
+      return nullptr;
+    }
+    if (!node->is_table()) {
+      fail(node, key, fmt::format("expected a table, got {}", type_name(*node)));
+    }
+    return node->as_table();
+  }
+
+  static std::string type_name(const toml::node& node) {
+    switch (node.type()) {
+      case toml::node_type::table: return "a table";
+      case toml::node_type::array: return "an array";
+      case toml::node_type::string: return "a string";
+      case toml::node_type::integer: return "an integer";
+      case toml::node_type::floating_point: return "a float";
+      case toml::node_type::boolean: return "a boolean";
+      default: return "a date or time";
+    }
+  }
+
+ private:
+  static std::string range_text(std::int64_t value, std::int64_t min, std::int64_t max) {
+    if (max == std::numeric_limits<std::int64_t>::max()) {
+      return fmt::format("{} is out of range (must be >= {})", value, min);
+    }
+    return fmt::format("{} is out of range (must be {}..{})", value, min, max);
+  }
+
+  std::string source_;
+};
+
+// Parses the value of `--set key=value`: TOML if it parses as a TOML value,
+// else the bare text as a string (so `--set transfer.range=all` works).
+toml::table parse_override_value(std::string_view text) {
+  try {
+    const std::string document = fmt::format("v = {}", text);
+    return toml::parse(std::string_view(document), std::string_view("--set"));
+  } catch (const toml::parse_error&) {
+    toml::table table;
+    table.insert("v", std::string(text));
+    return table;
+  }
+}
+
+void apply_override(toml::table& root, const std::string& assignment) {
+  const auto equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0) {
+    throw ScenarioError(fmt::format("--set {}: expected KEY=VALUE", assignment));
+  }
+  const std::string path = assignment.substr(0, equals);
+  toml::table value = parse_override_value(assignment.substr(equals + 1));
+  toml::table* table = &root;
+  std::size_t start = 0;
+  for (;;) {
+    const auto dot = path.find('.', start);
+    const std::string part = path.substr(start, dot == std::string::npos ? dot : dot - start);
+    if (part.empty()) {
+      throw ScenarioError(fmt::format("--set {}: empty key in '{}'", assignment, path));
+    }
+    if (dot == std::string::npos) {
+      table->insert_or_assign(part, std::move(*value.get("v")));
+      return;
+    }
+    toml::node* next = table->get(part);
+    if (next == nullptr) {
+      table->insert(part, toml::table{});
+      next = table->get(part);
+    }
+    if (!next->is_table()) {
+      throw ScenarioError(fmt::format("--set {}: '{}' is not a table", assignment,
+                                      path.substr(0, dot)));
+    }
+    table = next->as_table();
+    start = dot + 1;
+  }
+}
+
+std::vector<double> numbers(const Reader& reader, const toml::node* node, std::string_view key) {
+  const toml::array* array = node->as_array();
+  if (array == nullptr) {
+    reader.fail(node, key, fmt::format("expected an array of numbers, got {}", Reader::type_name(*node)));
+  }
+  std::vector<double> out;
+  for (const toml::node& item : *array) {
+    out.push_back(reader.number(&item, key));
+  }
+  return out;
+}
+
+void read_robots(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::node* node = root.get("robots");
+  std::int64_t count = 7;
+  std::vector<double> cpu;
+  std::vector<double> mem;
+  if (node == nullptr) {
+    // defaults below
+  } else if (node->is_integer()) {
+    count = reader.integer(root, "", "robots", 7, 1, 100000);
+  } else if (const toml::table* table = node->as_table()) {
+    reader.check_keys(*table, "robots", {"count", "cpu", "mem", "start_area"});
+    count = reader.integer(*table, "robots", "count", 7, 1, 100000);
+    scenario.start_area =
+        static_cast<int>(reader.integer(*table, "robots", "start_area", 0, 0, 1 << 20));
+    for (const auto& [key, out] : {std::pair{"cpu", &cpu}, std::pair{"mem", &mem}}) {
+      const toml::node* capacity = table->get(key);
+      const std::string name = Reader::join("robots", key);
+      if (capacity == nullptr) {
+        continue;
+      }
+      if (capacity->is_array()) {
+        *out = numbers(reader, capacity, name);
+        if (static_cast<std::int64_t>(out->size()) != count) {
+          reader.fail(capacity, name,
+                      fmt::format("has {} entries but robots.count is {}", out->size(), count));
+        }
+      } else {
+        out->assign(static_cast<std::size_t>(count), reader.number(capacity, name));
+      }
+      for (const double value : *out) {
+        if (value <= 0) {
+          reader.fail(capacity, name, "capacities must be > 0");
+        }
+      }
+    }
+  } else {
+    reader.fail(node, "robots",
+                fmt::format("expected a count or a table, got {}", Reader::type_name(*node)));
+  }
+  scenario.robots.assign(static_cast<std::size_t>(count), RobotSpec{});
+  for (std::size_t i = 0; i < scenario.robots.size(); ++i) {
+    if (!cpu.empty()) {
+      scenario.robots[i].cpu_capacity = cpu[i];
+    }
+    if (!mem.empty()) {
+      scenario.robots[i].mem_capacity = mem[i];
+    }
+  }
+}
+
+void read_areas(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::table empty;
+  const toml::table* table = reader.table_or_null(root, "areas");
+  const toml::table& areas = table != nullptr ? *table : empty;
+  reader.check_keys(areas, "areas", {"count", "probabilities", "move_period", "edges"});
+  scenario.n_areas = static_cast<int>(reader.integer(areas, "areas", "count", 3, 1, 1 << 20));
+  scenario.move_period =
+      static_cast<int>(reader.integer(areas, "areas", "move_period", 10, 0, 1 << 30));
+  if (const toml::node* node = areas.get("probabilities")) {
+    scenario.area_probabilities = numbers(reader, node, "areas.probabilities");
+    if (static_cast<int>(scenario.area_probabilities.size()) != scenario.n_areas) {
+      reader.fail(node, "areas.probabilities",
+                  fmt::format("has {} entries but areas.count is {}",
+                              scenario.area_probabilities.size(), scenario.n_areas));
+    }
+    double sum = 0;
+    for (const double p : scenario.area_probabilities) {
+      if (p < 0) {
+        reader.fail(node, "areas.probabilities", "probabilities must be >= 0");
+      }
+      sum += p;
+    }
+    if (std::abs(sum - 1.0) > 1e-6) {
+      reader.fail(node, "areas.probabilities", fmt::format("must sum to 1, they sum to {}", sum));
+    }
+  } else if (scenario.n_areas == 3) {
+    // The published, deliberately imbalanced mobility (model section 3).
+    scenario.area_probabilities = {1.0 / 2.0, 1.0 / 3.0, 1.0 / 6.0};
+  } else {
+    scenario.area_probabilities.assign(static_cast<std::size_t>(scenario.n_areas),
+                                       1.0 / scenario.n_areas);
+  }
+  if (const toml::node* node = areas.get("edges")) {
+    const toml::array* edges = node->as_array();
+    if (edges == nullptr) {
+      reader.fail(node, "areas.edges", "expected an array of [a, b] pairs");
+    }
+    for (const toml::node& edge : *edges) {
+      const toml::array* pair = edge.as_array();
+      if (pair == nullptr || pair->size() != 2 || !(*pair)[0].is_integer() ||
+          !(*pair)[1].is_integer()) {
+        reader.fail(&edge, "areas.edges", "each edge is a pair of area indices [a, b]");
+      }
+      const auto a = *(*pair)[0].value<std::int64_t>();
+      const auto b = *(*pair)[1].value<std::int64_t>();
+      if (a < 0 || b < 0 || a >= scenario.n_areas || b >= scenario.n_areas) {
+        reader.fail(&edge, "areas.edges",
+                    fmt::format("area index out of range (0..{})", scenario.n_areas - 1));
+      }
+      scenario.area_edges.emplace_back(static_cast<int>(a), static_cast<int>(b));
+    }
+  }
+  if (scenario.start_area >= scenario.n_areas) {
+    const toml::node* robots = root.get("robots");
+    const toml::node* node = robots != nullptr && robots->is_table()
+                                 ? robots->as_table()->get("start_area")
+                                 : nullptr;
+    reader.fail(node, "robots.start_area",
+                fmt::format("{} is out of range (0..{})", scenario.start_area, scenario.n_areas - 1));
+  }
+}
+
+void read_transfer(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::table empty;
+  const toml::table* table = reader.table_or_null(root, "transfer");
+  const toml::table& transfer = table != nullptr ? *table : empty;
+  reader.check_keys(transfer, "transfer", {"range", "at_deadline"});
+  if (const toml::node* node = transfer.get("range")) {
+    if (const auto text = node->value_exact<std::string>()) {
+      if (*text == "area") {
+        scenario.range_hops = 0;
+      } else if (*text == "all") {
+        scenario.range_hops = kUnboundedRange;
+      } else {
+        reader.fail(node, "transfer.range",
+                    fmt::format("'{}' is not \"area\", \"all\" or a hop count", *text));
+      }
+    } else {
+      scenario.range_hops =
+          static_cast<int>(reader.integer(transfer, "transfer", "range", 0, 0, 1 << 20));
+    }
+  }
+  scenario.transfer_at_deadline = reader.boolean(transfer, "transfer", "at_deadline", true);
+}
+
+void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::table empty;
+  const toml::table* table = reader.table_or_null(root, "tasks");
+  const toml::table& tasks = table != nullptr ? *table : empty;
+  reader.check_keys(tasks, "tasks",
+                    {"set", "min_per_cycle", "max_per_cycle", "execution_time", "laxity"});
+  scenario.min_per_cycle =
+      static_cast<int>(reader.integer(tasks, "tasks", "min_per_cycle", 2, 0, 1 << 20));
+  scenario.max_per_cycle =
+      static_cast<int>(reader.integer(tasks, "tasks", "max_per_cycle", 12, 0, 1 << 20));
+  if (scenario.max_per_cycle < scenario.min_per_cycle) {
+    reader.fail(tasks.get("max_per_cycle"), "tasks.max_per_cycle",
+                fmt::format("{} is below tasks.min_per_cycle ({})", scenario.max_per_cycle,
+                            scenario.min_per_cycle));
+  }
+  scenario.execution_time =
+      static_cast<int>(reader.integer(tasks, "tasks", "execution_time", 4, 1, 1 << 20));
+  scenario.laxity = static_cast<int>(reader.integer(tasks, "tasks", "laxity", 5, 0, 1 << 20));
+
+  const toml::node* set = tasks.get("set");
+  if (set == nullptr) {
+    scenario.task_set = "balanced";
+    scenario.task_types = balanced_task_set();
+  } else if (const auto name = set->value_exact<std::string>()) {
+    scenario.task_set = *name;
+    if (*name == "balanced") {
+      scenario.task_types = balanced_task_set();
+    } else if (*name == "cpu_heavy") {
+      scenario.task_types = cpu_heavy_task_set();
+    } else {
+      reader.fail(set, "tasks.set",
+                  fmt::format("unknown task set '{}' (\"balanced\", \"cpu_heavy\" or an array "
+                              "of {{id, cpu, mem}} tables)",
+                              *name));
+    }
+  } else if (const toml::array* types = set->as_array()) {
+    scenario.task_set = "custom";
+    for (const toml::node& item : *types) {
+      const toml::table* type = item.as_table();
+      if (type == nullptr) {
+        reader.fail(&item, "tasks.set", "each task type is a table {id, cpu, mem}");
+      }
+      reader.check_keys(*type, "tasks.set", {"id", "cpu", "mem"});
+      TaskType parsed;
+      for (const char* key : {"id", "cpu", "mem"}) {
+        if (type->get(key) == nullptr) {
+          reader.fail(&item, Reader::join("tasks.set", key), "missing");
+        }
+      }
+      parsed.id = reader.string(type->get("id"), "tasks.set.id");
+      parsed.cpu = reader.number(type->get("cpu"), "tasks.set.cpu");
+      parsed.mem = reader.number(type->get("mem"), "tasks.set.mem");
+      if (parsed.cpu <= 0 || parsed.mem <= 0) {
+        reader.fail(&item, "tasks.set", fmt::format("task type {}: cpu and mem must be > 0", parsed.id));
+      }
+      scenario.task_types.push_back(parsed);
+    }
+    if (scenario.task_types.empty()) {
+      reader.fail(set, "tasks.set", "needs at least one task type");
+    }
+  } else {
+    reader.fail(set, "tasks.set",
+                fmt::format("expected a name or an array of tables, got {}", Reader::type_name(*set)));
+  }
+  // A task that no robot could ever hold would fail by construction.
+  for (const TaskType& type : scenario.task_types) {
+    const bool fits_somewhere =
+        std::any_of(scenario.robots.begin(), scenario.robots.end(), [&](const RobotSpec& robot) {
+          return type.cpu <= robot.cpu_capacity && type.mem <= robot.mem_capacity;
+        });
+    if (!fits_somewhere) {
+      reader.fail(set, "tasks.set",
+                  fmt::format("task type {} ({} cpu, {} mem) is larger than every robot", type.id,
+                              type.cpu, type.mem));
+    }
+  }
+}
+
+Param read_param(const Reader& reader, const toml::node& node, const std::string& key,
+                 const std::string& table_name) {
+  Param param;
+  param.key = key;
+  param.where = reader.where(&node);
+  if (const auto b = node.value_exact<bool>()) {
+    param.type = Param::Type::Bool;
+    param.as_bool = *b;
+  } else if (const auto i = node.value_exact<std::int64_t>()) {
+    param.type = Param::Type::Int;
+    param.as_int = *i;
+    param.as_double = static_cast<double>(*i);
+  } else if (const auto d = node.value_exact<double>()) {
+    param.type = Param::Type::Double;
+    param.as_double = *d;
+  } else if (const auto s = node.value_exact<std::string>()) {
+    param.type = Param::Type::String;
+    param.as_string = *s;
+  } else {
+    reader.fail(&node, Reader::join(table_name, key),
+                fmt::format("allocator parameters are booleans, numbers or strings, got {}",
+                            Reader::type_name(node)));
+  }
+  return param;
+}
+
+void read_allocators(const Reader& reader, const toml::table& root, Scenario& scenario,
+                     const ScenarioOptions& options, const std::filesystem::path& base) {
+  const toml::node* list = root.get("allocators");
+  std::vector<std::string> names;
+  if (list == nullptr) {
+    names = {"local"};
+  } else {
+    const toml::array* array = list->as_array();
+    if (array == nullptr) {
+      reader.fail(list, "allocators",
+                  fmt::format("expected an array of names, got {}", Reader::type_name(*list)));
+    }
+    for (const toml::node& item : *array) {
+      std::string name = reader.string(&item, "allocators");
+      if (name.empty()) {
+        reader.fail(&item, "allocators", "an allocator name is empty");
+      }
+      if (std::find(names.begin(), names.end(), name) != names.end()) {
+        reader.fail(&item, "allocators", fmt::format("'{}' is listed twice", name));
+      }
+      names.push_back(std::move(name));
+    }
+    if (names.empty()) {
+      reader.fail(list, "allocators", "needs at least one allocator");
+    }
+  }
+  // Tables that are not sections belong to allocators; one that belongs to
+  // no listed allocator and names no plugin is most likely a typo.
+  for (const auto& [key, node] : root) {
+    if (kTopLevelKeys.contains(key.str())) {
+      continue;
+    }
+    const std::string name(key.str());
+    const bool listed = std::find(names.begin(), names.end(), name) != names.end();
+    if (!node.is_table()) {
+      reader.fail(&node, name, "unknown key");
+    }
+    if (!listed && !(options.is_allocator && options.is_allocator(name))) {
+      reader.fail(&node, name,
+                  "unknown table (neither a section nor an allocator listed in 'allocators')");
+    }
+  }
+  for (const std::string& name : names) {
+    AllocatorSpec spec;
+    spec.name = name;
+    spec.plugin = name;
+    spec.where = reader.where(list);
+    if (const toml::node* node = root.get(name)) {
+      spec.where = reader.where(node);
+      for (const auto& [key, value] : *node->as_table()) {
+        const std::string key_text(key.str());
+        const std::string full = Reader::join(name, key_text);
+        if (key_text == "plugin") {
+          spec.plugin = reader.string(&value, full);
+        } else if (key_text == "load") {
+          spec.load_state = base / reader.string(&value, full);
+        } else if (key_text == "save") {
+          spec.save_state = base / reader.string(&value, full);
+        } else {
+          spec.params.push_back(read_param(reader, value, key_text, name));
+        }
+      }
+    }
+    scenario.allocators.push_back(std::move(spec));
+  }
+}
+
+Scenario build(toml::table& root, const std::string& source, const std::filesystem::path& file,
+               const ScenarioOptions& options) {
+  for (const std::string& assignment : options.overrides) {
+    apply_override(root, assignment);
+  }
+  const Reader reader(source);
+  Scenario scenario;
+  scenario.file = file;
+  const std::filesystem::path base = file.empty() ? std::filesystem::path{} : file.parent_path();
+
+  if (const toml::node* node = root.get("name")) {
+    scenario.name = reader.string(node, "name");
+  } else {
+    scenario.name = file.empty() ? std::string("scenario") : file.stem().string();
+  }
+  if (const toml::node* node = root.get("description")) {
+    scenario.description = reader.string(node, "description");
+  }
+  scenario.seed = static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, 0));
+  scenario.cycles = reader.integer(root, "", "cycles", 800, 1, std::int64_t{1} << 40);
+  scenario.warmup = reader.integer(root, "", "warmup", 300, 0);
+  if (scenario.warmup >= scenario.cycles) {
+    reader.fail(root.get("warmup"), "warmup",
+                fmt::format("{} must be below cycles ({})", scenario.warmup, scenario.cycles));
+  }
+  read_robots(reader, root, scenario);
+  read_areas(reader, root, scenario);
+  read_transfer(reader, root, scenario);
+  read_tasks(reader, root, scenario);
+  if (const toml::node* node = root.get("trace")) {
+    scenario.trace_file = base / reader.string(node, "trace");
+  }
+  read_allocators(reader, root, scenario, options, base);
+  return scenario;
+}
+
+}  // namespace
+
+Scenario parse_scenario(std::string_view text, std::string_view source_name,
+                        const ScenarioOptions& options) {
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& error) {
+    throw ScenarioError(fmt::format("{}:{}:{}: {}", source_name, error.source().begin.line,
+                                    error.source().begin.column, error.description()));
+  }
+  return build(root, std::string(source_name), {}, options);
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw ScenarioError(fmt::format("{}: cannot open the scenario file", file.string()));
+  }
+  std::stringstream text;
+  text << in.rdbuf();
+  toml::table root;
+  try {
+    const std::string document = text.str();
+    const std::string source = file.string();
+    root = toml::parse(std::string_view(document), std::string_view(source));
+  } catch (const toml::parse_error& error) {
+    throw ScenarioError(fmt::format("{}:{}:{}: {}", file.string(), error.source().begin.line,
+                                    error.source().begin.column, error.description()));
+  }
+  return build(root, file.string(), file, options);
+}
+
+const std::vector<TaskType>& balanced_task_set() {
+  // Model section 4, balanced set (22 types).
+  static const std::vector<TaskType> set = {
+      {"T1", 5, 30},   {"T2", 5, 5},    {"T3", 10, 15},  {"T4", 10, 40},  {"T5", 10, 10},
+      {"T6", 15, 10},  {"T7", 15, 25},  {"T8", 15, 15},  {"T9", 20, 35},  {"T10", 20, 30},
+      {"T11", 20, 20}, {"T12", 25, 15}, {"T13", 25, 35}, {"T14", 25, 25}, {"T15", 30, 5},
+      {"T16", 30, 20}, {"T17", 30, 30}, {"T18", 35, 20}, {"T19", 35, 25}, {"T20", 35, 35},
+      {"T21", 40, 10}, {"T22", 40, 40},
+  };
+  return set;
+}
+
+const std::vector<TaskType>& cpu_heavy_task_set() {
+  // Model section 4, CPU-heavy set (15 types; T11 is (30, 25) as published).
+  static const std::vector<TaskType> set = {
+      {"T1", 5, 5},    {"T2", 10, 10},  {"T3", 15, 10},  {"T4", 15, 15},  {"T5", 20, 20},
+      {"T6", 25, 15},  {"T7", 25, 25},  {"T8", 30, 5},   {"T9", 30, 20},  {"T10", 30, 30},
+      {"T11", 30, 25}, {"T12", 35, 25}, {"T13", 35, 35}, {"T14", 40, 10}, {"T15", 40, 40},
+  };
+  return set;
+}
+
+int arrivals_at(const Scenario& scenario, std::int64_t t) {
+  // Sawtooth starting at its minimum at t = 0, period 2 (max - min) (model 10).
+  const std::int64_t span = scenario.max_per_cycle - scenario.min_per_cycle;
+  if (span == 0) {
+    return scenario.min_per_cycle;
+  }
+  const std::int64_t k = t % (2 * span);
+  return static_cast<int>(scenario.min_per_cycle + (k <= span ? k : 2 * span - k));
+}
+
+}  // namespace mrta

@@ -1,0 +1,110 @@
+// Scenario files: TOML in, a validated Scenario out. Every key, its type
+// and default is documented in docs/scenarios.md.
+#ifndef MRTA_SCENARIO_HPP
+#define MRTA_SCENARIO_HPP
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace mrta {
+
+// A bad scenario: the message names the file, line, column and key.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct TaskType {
+  std::string id;
+  double cpu = 0;
+  double mem = 0;
+};
+
+struct RobotSpec {
+  double cpu_capacity = 100;
+  double mem_capacity = 100;
+};
+
+// One plugin parameter from the allocator's table, typed as TOML typed it.
+struct Param {
+  enum class Type { Bool, Int, Double, String };
+  std::string key;
+  Type type = Type::Int;
+  bool as_bool = false;
+  std::int64_t as_int = 0;
+  double as_double = 0;
+  std::string as_string;
+  std::string where;  // "file:line:col" or "--set", for error messages
+};
+
+struct AllocatorSpec {
+  std::string name;    // as listed in `allocators`
+  std::string plugin;  // plugin name or path (key `plugin`, default: name)
+  std::vector<Param> params;
+  std::optional<std::filesystem::path> load_state;  // key `load`
+  std::optional<std::filesystem::path> save_state;  // key `save`
+  std::string where;
+};
+
+inline constexpr int kUnboundedRange = -1;
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::filesystem::path file;  // empty when parsed from text
+  std::uint64_t seed = 1;
+  std::int64_t cycles = 800;
+  std::int64_t warmup = 300;
+
+  std::vector<RobotSpec> robots;
+  int start_area = 0;
+
+  int n_areas = 3;
+  std::vector<double> area_probabilities;
+  std::vector<std::pair<int, int>> area_edges;
+  int move_period = 10;
+
+  int range_hops = 0;  // kUnboundedRange for "all"
+  bool transfer_at_deadline = true;
+
+  std::string task_set = "balanced";
+  std::vector<TaskType> task_types;
+  int min_per_cycle = 2;
+  int max_per_cycle = 12;
+  int execution_time = 4;
+  int laxity = 5;
+
+  std::optional<std::filesystem::path> trace_file;
+  std::vector<AllocatorSpec> allocators;
+};
+
+struct ScenarioOptions {
+  // `--set key.path=value` overrides, applied before validation.
+  std::vector<std::string> overrides;
+  // Tells whether a top-level table that is no section names an allocator
+  // plugin (so a misspelt section is an error, not a silent table).
+  std::function<bool(std::string_view)> is_allocator;
+};
+
+// REQUIRES: nothing. Throws ScenarioError on any bad input.
+Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options = {});
+Scenario parse_scenario(std::string_view text, std::string_view source_name,
+                        const ScenarioOptions& options = {});
+
+// The published task sets (model section 4).
+const std::vector<TaskType>& balanced_task_set();
+const std::vector<TaskType>& cpu_heavy_task_set();
+
+// Sawtooth arrival count at cycle t (model sections 4 and 10).
+int arrivals_at(const Scenario& scenario, std::int64_t t);
+
+}  // namespace mrta
+
+#endif  // MRTA_SCENARIO_HPP

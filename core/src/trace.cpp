@@ -1,0 +1,256 @@
+#include "trace.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <fstream>
+#include <ostream>
+#include <sstream>
+
+#include "random.hpp"
+
+namespace mrta {
+
+Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
+  Random random(derive_seed(seed, "environment"));
+  Trace trace;
+  trace.cycles = scenario.cycles;
+  trace.n_robots = static_cast<int>(scenario.robots.size());
+  const auto cycles = static_cast<std::size_t>(scenario.cycles);
+  trace.arrivals.resize(cycles);
+  trace.moves.resize(cycles);
+  trace.order.resize(cycles);
+  std::vector<int> order(scenario.robots.size());
+  for (std::int64_t t = 0; t < scenario.cycles; ++t) {
+    const auto index = static_cast<std::size_t>(t);
+    // Moves every move_period cycles, the first at t = move_period (model 3).
+    if (scenario.move_period > 0 && t > 0 && t % scenario.move_period == 0) {
+      auto& areas = trace.moves[index];
+      areas.resize(scenario.robots.size());
+      for (int& area : areas) {
+        area = static_cast<int>(random.weighted(scenario.area_probabilities));
+      }
+    }
+    const int count = arrivals_at(scenario, t);
+    auto& arrivals = trace.arrivals[index];
+    arrivals.reserve(static_cast<std::size_t>(count));
+    for (int i = 0; i < count; ++i) {
+      const TaskType& type = scenario.task_types[random.below(scenario.task_types.size())];
+      Arrival arrival;
+      arrival.type = type.id;
+      arrival.cpu = type.cpu;
+      arrival.mem = type.mem;
+      arrival.priority = static_cast<int>(random.below(3)) + 1;
+      arrival.robot = static_cast<int>(random.below(scenario.robots.size()));
+      arrival.execution_time = scenario.execution_time;
+      arrivals.push_back(std::move(arrival));
+    }
+    for (std::size_t r = 0; r < order.size(); ++r) {
+      order[r] = static_cast<int>(r);
+    }
+    random.shuffle(order);
+    trace.order[index] = order;
+  }
+  return trace;
+}
+
+void write_trace(const Trace& trace, std::ostream& out) {
+  out << "# mrtasim trace 1\n";
+  out << "kind,cycle,robot,type,cpu,mem,priority,execution_time,area,order\n";
+  for (std::int64_t t = 0; t < trace.cycles; ++t) {
+    const auto index = static_cast<std::size_t>(t);
+    const auto& moves = trace.moves[index];
+    for (std::size_t r = 0; r < moves.size(); ++r) {
+      out << fmt::format("move,{},{},,,,,,{},\n", t, r, moves[r]);
+    }
+    for (const Arrival& a : trace.arrivals[index]) {
+      out << fmt::format("arrival,{},{},{},{},{},{},{},,\n", t, a.robot, a.type, a.cpu, a.mem,
+                         a.priority, a.execution_time);
+    }
+    std::string order;
+    for (const int r : trace.order[index]) {
+      order += order.empty() ? fmt::format("{}", r) : fmt::format(" {}", r);
+    }
+    out << fmt::format("order,{},,,,,,,,{}\n", t, order);
+  }
+}
+
+namespace {
+
+std::vector<std::string> split(const std::string& line, char separator) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream stream(line);
+  while (std::getline(stream, field, separator)) {
+    fields.push_back(field);
+  }
+  if (!line.empty() && line.back() == separator) {
+    fields.emplace_back();
+  }
+  return fields;
+}
+
+class TraceReader {
+ public:
+  TraceReader(std::string file, std::size_t line) : file_(std::move(file)), line_(line) {}
+
+  [[noreturn]] void fail(std::string_view what) const {
+    throw ScenarioError(fmt::format("{}:{}: {}", file_, line_, what));
+  }
+  std::int64_t integer(const std::string& text, std::string_view column, std::int64_t min,
+                       std::int64_t max) const {
+    std::int64_t value = 0;
+    const auto* end = text.data() + text.size();
+    const auto result = std::from_chars(text.data(), end, value);
+    if (text.empty() || result.ec != std::errc{} || result.ptr != end) {
+      fail(fmt::format("column {}: '{}' is not an integer", column, text));
+    }
+    if (value < min || value > max) {
+      fail(fmt::format("column {}: {} is out of range ({}..{})", column, value, min, max));
+    }
+    return value;
+  }
+  double number(const std::string& text, std::string_view column) const {
+    double value = 0;
+    const auto* end = text.data() + text.size();
+    const auto result = std::from_chars(text.data(), end, value);
+    if (text.empty() || result.ec != std::errc{} || result.ptr != end || !(value > 0)) {
+      fail(fmt::format("column {}: '{}' is not a positive number", column, text));
+    }
+    return value;
+  }
+
+ private:
+  std::string file_;
+  std::size_t line_;
+};
+
+}  // namespace
+
+Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw ScenarioError(fmt::format("{}: cannot open the trace file", file.string()));
+  }
+  Trace trace;
+  trace.cycles = scenario.cycles;
+  trace.n_robots = static_cast<int>(scenario.robots.size());
+  const auto cycles = static_cast<std::size_t>(scenario.cycles);
+  trace.arrivals.resize(cycles);
+  trace.moves.resize(cycles);
+  trace.order.resize(cycles);
+  const int robots = trace.n_robots;
+  std::string line;
+  std::size_t number = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') {
+      line.pop_back();
+    }
+    const TraceReader reader(file.string(), number);
+    if (number == 1) {
+      if (line != "# mrtasim trace 1") {
+        reader.fail("not an mrtasim trace (first line must be '# mrtasim trace 1')");
+      }
+      continue;
+    }
+    if (line.empty() || line.front() == '#') {
+      continue;
+    }
+    if (!header) {
+      if (line != "kind,cycle,robot,type,cpu,mem,priority,execution_time,area,order") {
+        reader.fail("unexpected column header");
+      }
+      header = true;
+      continue;
+    }
+    const auto fields = split(line, ',');
+    if (fields.size() != 10) {
+      reader.fail(fmt::format("expected 10 columns, found {}", fields.size()));
+    }
+    const auto t = reader.integer(fields[1], "cycle", 0, scenario.cycles - 1);
+    const auto index = static_cast<std::size_t>(t);
+    if (fields[0] == "arrival") {
+      Arrival arrival;
+      arrival.robot = static_cast<int>(reader.integer(fields[2], "robot", 0, robots - 1));
+      arrival.type = fields[3];
+      arrival.cpu = reader.number(fields[4], "cpu");
+      arrival.mem = reader.number(fields[5], "mem");
+      arrival.priority = static_cast<int>(reader.integer(fields[6], "priority", 1, 3));
+      arrival.execution_time =
+          static_cast<int>(reader.integer(fields[7], "execution_time", 1, 1 << 20));
+      const RobotSpec& largest = *std::max_element(
+          scenario.robots.begin(), scenario.robots.end(),
+          [](const RobotSpec& a, const RobotSpec& b) { return a.cpu_capacity < b.cpu_capacity; });
+      const bool fits = std::any_of(scenario.robots.begin(), scenario.robots.end(),
+                                    [&](const RobotSpec& r) {
+                                      return arrival.cpu <= r.cpu_capacity &&
+                                             arrival.mem <= r.mem_capacity;
+                                    });
+      if (!fits) {
+        reader.fail(fmt::format("task ({} cpu, {} mem) is larger than every robot (largest CPU {})",
+                                arrival.cpu, arrival.mem, largest.cpu_capacity));
+      }
+      trace.arrivals[index].push_back(std::move(arrival));
+    } else if (fields[0] == "move") {
+      const auto robot = static_cast<std::size_t>(reader.integer(fields[2], "robot", 0, robots - 1));
+      const auto area = static_cast<int>(reader.integer(fields[8], "area", 0, scenario.n_areas - 1));
+      auto& moves = trace.moves[index];
+      if (moves.empty()) {
+        moves.assign(static_cast<std::size_t>(robots), -1);
+      }
+      if (moves[robot] != -1) {
+        reader.fail(fmt::format("robot {} moves twice in cycle {}", robot, t));
+      }
+      moves[robot] = area;
+    } else if (fields[0] == "order") {
+      if (!trace.order[index].empty()) {
+        reader.fail(fmt::format("second order row for cycle {}", t));
+      }
+      std::vector<int> order;
+      std::vector<bool> seen(static_cast<std::size_t>(robots), false);
+      for (const std::string& item : split(fields[9], ' ')) {
+        if (item.empty()) {
+          continue;
+        }
+        const auto robot = static_cast<int>(reader.integer(item, "order", 0, robots - 1));
+        if (seen[static_cast<std::size_t>(robot)]) {
+          reader.fail(fmt::format("robot {} appears twice in the order", robot));
+        }
+        seen[static_cast<std::size_t>(robot)] = true;
+        order.push_back(robot);
+      }
+      if (static_cast<int>(order.size()) != robots) {
+        reader.fail(fmt::format("the order lists {} robots, the scenario has {}", order.size(), robots));
+      }
+      trace.order[index] = std::move(order);
+    } else {
+      reader.fail(fmt::format("unknown row kind '{}' (arrival, move or order)", fields[0]));
+    }
+  }
+  if (!header) {
+    throw ScenarioError(fmt::format("{}: no column header", file.string()));
+  }
+  for (std::size_t t = 0; t < cycles; ++t) {
+    if (trace.order[t].empty()) {
+      throw ScenarioError(fmt::format("{}: no order row for cycle {}", file.string(), t));
+    }
+    const auto& moves = trace.moves[t];
+    if (!moves.empty() && std::find(moves.begin(), moves.end(), -1) != moves.end()) {
+      throw ScenarioError(
+          fmt::format("{}: cycle {} moves some robots but not all of them", file.string(), t));
+    }
+  }
+  return trace;
+}
+
+Trace scenario_trace(const Scenario& scenario, std::uint64_t seed) {
+  if (scenario.trace_file) {
+    return read_trace(*scenario.trace_file, scenario);
+  }
+  return generate_trace(scenario, seed);
+}
+
+}  // namespace mrta

@@ -1,0 +1,51 @@
+// The environment trace (model section 7): everything random about the
+// world, drawn up front from the environment's own stream so that every
+// allocator of a run faces exactly the same arrivals, moves and robot orders.
+#ifndef MRTA_TRACE_HPP
+#define MRTA_TRACE_HPP
+
+#include <cstdint>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "scenario.hpp"
+
+namespace mrta {
+
+struct Arrival {
+  int robot = 0;
+  std::string type;  // task type id, informative
+  double cpu = 0;
+  double mem = 0;
+  int priority = 1;
+  int execution_time = 1;
+};
+
+struct Trace {
+  std::int64_t cycles = 0;
+  int n_robots = 0;
+  std::vector<std::vector<Arrival>> arrivals;  // per cycle, in arrival order
+  std::vector<std::vector<int>> moves;         // per cycle: empty, or new area per robot
+  std::vector<std::vector<int>> order;         // per cycle: robots' decision order
+};
+
+// Draws the trace from the stream derive_seed(seed, "environment").
+// The draws per cycle, in this order: the area of each robot (move cycles
+// only), then per arrival its task type, priority and robot, then the robot
+// order permutation.
+Trace generate_trace(const Scenario& scenario, std::uint64_t seed);
+
+// CSV with a version line; see docs/scenarios.md ("Trace files").
+void write_trace(const Trace& trace, std::ostream& out);
+// Reads and validates a trace against the scenario. Throws ScenarioError
+// naming the file and line.
+Trace read_trace(const std::filesystem::path& file, const Scenario& scenario);
+
+// The scenario's trace: read from `trace` if set, else generated.
+Trace scenario_trace(const Scenario& scenario, std::uint64_t seed);
+
+}  // namespace mrta
+
+#endif  // MRTA_TRACE_HPP

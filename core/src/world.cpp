@@ -1,0 +1,414 @@
+#include "world.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/breadth_first_search.hpp>
+#include <stdexcept>
+
+namespace mrta {
+namespace {
+
+// Areas are vertices of an undirected graph; the transfer range is a hop
+// distance over it (model section 3). BFS from every area gives the matrix.
+std::vector<int> hop_distances(int n_areas, const std::vector<std::pair<int, int>>& edges) {
+  using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
+  Graph graph(static_cast<std::size_t>(n_areas));
+  for (const auto& [a, b] : edges) {
+    boost::add_edge(static_cast<std::size_t>(a), static_cast<std::size_t>(b), graph);
+  }
+  const auto n = static_cast<std::size_t>(n_areas);
+  std::vector<int> matrix(n * n, -1);
+  for (std::size_t source = 0; source < n; ++source) {
+    std::vector<int> distance(n, -1);
+    distance[source] = 0;
+    boost::breadth_first_search(
+        graph, boost::vertex(source, graph),
+        boost::visitor(boost::make_bfs_visitor(boost::record_distances(
+            boost::make_iterator_property_map(distance.begin(), boost::get(boost::vertex_index, graph)),
+            boost::on_tree_edge()))));
+    std::copy(distance.begin(), distance.end(), matrix.begin() + static_cast<std::ptrdiff_t>(source * n));
+  }
+  return matrix;
+}
+
+bool queue_before(const Task& a, const Task& b) {
+  // Queue order (model section 4): priority, then earliest deadline, then
+  // arrival order.
+  if (a.priority != b.priority) {
+    return a.priority < b.priority;
+  }
+  if (a.deadline != b.deadline) {
+    return a.deadline < b.deadline;
+  }
+  return a.id < b.id;
+}
+
+}  // namespace
+
+World::World(const Scenario& scenario, EventQueue& kernel)
+    : kernel_(kernel),
+      n_areas_(scenario.n_areas),
+      range_hops_(scenario.range_hops),
+      transfer_at_deadline_(scenario.transfer_at_deadline),
+      laxity_(scenario.laxity),
+      hop_matrix_(hop_distances(scenario.n_areas, scenario.area_edges)) {
+  robots_.reserve(scenario.robots.size());
+  for (const RobotSpec& spec : scenario.robots) {
+    Robot robot;
+    robot.cpu_capacity = spec.cpu_capacity;
+    robot.mem_capacity = spec.mem_capacity;
+    robot.area = scenario.start_area;
+    robots_.push_back(std::move(robot));
+  }
+}
+
+int World::hops(int area_a, int area_b) const {
+  return hop_matrix_[static_cast<std::size_t>(area_a) * static_cast<std::size_t>(n_areas_) +
+                     static_cast<std::size_t>(area_b)];
+}
+
+bool World::in_range(int a, int b) const {
+  if (range_hops_ == kUnboundedRange) {
+    return true;
+  }
+  const int distance = hops(robot(a).area, robot(b).area);
+  return distance >= 0 && distance <= range_hops_;
+}
+
+std::vector<int> World::robots_in_range(int id) const {
+  std::vector<int> out;
+  for (int other = 0; other < robot_count(); ++other) {
+    if (other != id && in_range(id, other)) {
+      out.push_back(other);
+    }
+  }
+  return out;
+}
+
+bool World::fits(const Task& task, int id) const {
+  // Model section 2: used counts running tasks and transfer reservations.
+  const Robot& r = robot(id);
+  return r.cpu_running + r.cpu_reserved + task.cpu <= r.cpu_capacity &&
+         r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity;
+}
+
+bool World::is_pending(TaskId id, int robot_id) const {
+  if (!has_task(id)) {
+    return false;
+  }
+  const Task& t = task(id);
+  return t.state == TaskState::Queued && t.robot == robot_id && t.decided_at != now();
+}
+
+void World::insert_queued(Robot& robot, TaskId id) {
+  const auto position = std::lower_bound(
+      robot.queue.begin(), robot.queue.end(), id,
+      [this](TaskId a, TaskId b) { return queue_before(tasks_[a], tasks_[b]); });
+  robot.queue.insert(position, id);
+}
+
+void World::remove_queued(Robot& robot, TaskId id) {
+  const auto position = std::find(robot.queue.begin(), robot.queue.end(), id);
+  if (position == robot.queue.end()) {
+    throw std::logic_error(fmt::format("task {} is not in robot {}'s queue", id, tasks_[id].robot));
+  }
+  robot.queue.erase(position);
+}
+
+TaskId World::arrive(const Arrival& arrival) {
+  Task task;
+  task.id = tasks_.size();
+  task.cpu = arrival.cpu;
+  task.mem = arrival.mem;
+  task.priority = arrival.priority;
+  task.execution_time = arrival.execution_time;
+  task.arrival = now();
+  task.deadline = now() + laxity_;
+  task.robot = arrival.robot;
+  tasks_.push_back(task);
+  insert_queued(mutable_robot(arrival.robot), task.id);
+  notify([&](WorldObserver& o) { o.on_arrival(tasks_.back()); });
+  return task.id;
+}
+
+void World::move(int robot_id, int area) { mutable_robot(robot_id).area = area; }
+
+void World::start(Task& task, int robot_id) {
+  Robot& robot = mutable_robot(robot_id);
+  robot.cpu_running += task.cpu;
+  robot.mem_running += task.mem;
+  robot.running.push_back(task.id);
+  task.state = TaskState::Running;
+  task.robot = robot_id;
+  task.started = now();
+  task.decided_at = now();
+  task.start_order = next_start_order_++;
+  const TaskId id = task.id;
+  // The completion is an event at its finish time; preemption cancels it.
+  task.completion = kernel_.schedule(now() + task.execution_time, kFinish, [this, id] { complete(id); });
+  notify([&](WorldObserver& o) { o.on_start(task); });
+}
+
+World::EvictionPlan World::eviction_plan(const Task& task, int robot_id) const {
+  EvictionPlan plan;
+  if (fits(task, robot_id)) {
+    plan.possible = true;
+    return plan;
+  }
+  // Model 5.4: only strictly lower priority may go; lowest priority first,
+  // and among equals the most recently started (our documented choice).
+  const Robot& robot = this->robot(robot_id);
+  std::vector<TaskId> candidates;
+  for (const TaskId id : robot.running) {
+    if (tasks_[id].priority > task.priority) {
+      candidates.push_back(id);
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [this](TaskId a, TaskId b) {
+    const Task& x = tasks_[a];
+    const Task& y = tasks_[b];
+    if (x.priority != y.priority) {
+      return x.priority > y.priority;
+    }
+    return x.start_order > y.start_order;
+  });
+  double cpu_used = robot.cpu_running + robot.cpu_reserved;
+  double mem_used = robot.mem_running + robot.mem_reserved;
+  for (const TaskId id : candidates) {
+    cpu_used -= tasks_[id].cpu;
+    mem_used -= tasks_[id].mem;
+    plan.victims.push_back(id);
+    plan.freed += tasks_[id].cpu + tasks_[id].mem;
+    if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity) {
+      plan.possible = true;
+      return plan;
+    }
+  }
+  plan.victims.clear();
+  plan.freed = 0;
+  return plan;
+}
+
+void World::evict(TaskId id) {
+  Task& task = mutable_task(id);
+  Robot& robot = mutable_robot(task.robot);
+  kernel_.cancel(task.completion);
+  task.completion = 0;
+  robot.cpu_running -= task.cpu;
+  robot.mem_running -= task.mem;
+  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  // Back to its robot's queue, from scratch, with its original deadline.
+  task.state = TaskState::Queued;
+  task.started = -1;
+  task.decided_at = -1;
+  insert_queued(robot, id);
+  notify([&](WorldObserver& o) { o.on_preempt(task); });
+  if (now() > task.deadline) {
+    remove_queued(robot, id);
+    fail(task);
+  }
+}
+
+mrta_status World::run(TaskId id, int robot_id, bool preempt) {
+  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+    return MRTA_E_NOT_PENDING;
+  }
+  Task& task = mutable_task(id);
+  if (!fits(task, robot_id)) {
+    if (!preempt) {
+      return MRTA_E_NO_FIT;
+    }
+    const EvictionPlan plan = eviction_plan(task, robot_id);
+    if (!plan.possible) {
+      return MRTA_E_NO_FIT;
+    }
+    for (const TaskId victim : plan.victims) {
+      evict(victim);
+    }
+  }
+  remove_queued(mutable_robot(task.robot), id);
+  start(task, robot_id);
+  return MRTA_OK;
+}
+
+void World::fail(Task& task) {
+  task.state = TaskState::Failed;
+  task.decided_at = now();
+  notify([&](WorldObserver& o) { o.on_fail(task); });
+}
+
+mrta_status World::postpone(TaskId id) {
+  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+    return MRTA_E_NOT_PENDING;
+  }
+  Task& task = mutable_task(id);
+  if (now() >= task.deadline) {
+    // Postponing at j = L (the deadline) fails the task (model 4, 10).
+    remove_queued(mutable_robot(task.robot), id);
+    fail(task);
+    return MRTA_OK;
+  }
+  task.postponements += 1;
+  task.decided_at = now();
+  notify([&](WorldObserver& o) { o.on_postpone(task); });
+  return MRTA_OK;
+}
+
+mrta_status World::enqueue(TaskId id, int robot_id) {
+  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+    return MRTA_E_NOT_PENDING;
+  }
+  Task& task = mutable_task(id);
+  if (task.robot != robot_id) {
+    remove_queued(mutable_robot(task.robot), id);
+    task.robot = robot_id;
+    insert_queued(mutable_robot(robot_id), id);
+  }
+  return postpone(id);
+}
+
+mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
+  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+    return MRTA_E_NOT_PENDING;
+  }
+  Task& task = mutable_task(id);
+  if (task.transferred) {
+    return MRTA_E_ALREADY_MOVED;
+  }
+  if (now() >= task.deadline && !transfer_at_deadline_) {
+    return MRTA_E_AT_DEADLINE;
+  }
+  if (receiver == task.robot || !in_range(task.robot, receiver)) {
+    return MRTA_E_OUT_OF_RANGE;
+  }
+  if (!fits(task, receiver)) {
+    if (!preempt) {
+      return MRTA_E_NO_FIT;
+    }
+    const EvictionPlan plan = eviction_plan(task, receiver);
+    if (!plan.possible) {
+      return MRTA_E_NO_FIT;
+    }
+    for (const TaskId victim : plan.victims) {
+      evict(victim);
+    }
+  }
+  const int sender = task.robot;
+  remove_queued(mutable_robot(sender), id);
+  Robot& robot = mutable_robot(receiver);
+  robot.cpu_reserved += task.cpu;
+  robot.mem_reserved += task.mem;
+  task.state = TaskState::Reserved;
+  task.robot = receiver;
+  task.transferred = true;
+  task.decided_at = now();
+  // It lands, and starts, at the next cycle (model 5.3).
+  kernel_.schedule(now() + 1, kLand, [this, id] { land(id); });
+  notify([&](WorldObserver& o) { o.on_transfer(task, sender); });
+  return MRTA_OK;
+}
+
+void World::land(TaskId id) {
+  Task& task = mutable_task(id);
+  Robot& robot = mutable_robot(task.robot);
+  robot.cpu_reserved -= task.cpu;
+  robot.mem_reserved -= task.mem;
+  start(task, task.robot);
+}
+
+void World::complete(TaskId id) {
+  Task& task = mutable_task(id);
+  Robot& robot = mutable_robot(task.robot);
+  robot.cpu_running -= task.cpu;
+  robot.mem_running -= task.mem;
+  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  task.state = TaskState::Completed;
+  task.completion = 0;
+  notify([&](WorldObserver& o) { o.on_complete(task); });
+}
+
+void World::postpone_undecided() {
+  for (int r = 0; r < robot_count(); ++r) {
+    // Copy: postponing can fail tasks, which removes them from the queue.
+    const std::vector<TaskId> queue = robot(r).queue;
+    for (const TaskId id : queue) {
+      if (tasks_[id].state == TaskState::Queued && tasks_[id].decided_at != now()) {
+        postpone(id);
+      }
+    }
+  }
+}
+
+World::Counts World::counts() const {
+  Counts counts;
+  counts.arrived = tasks_.size();
+  for (const Task& task : tasks_) {
+    switch (task.state) {
+      case TaskState::Queued: ++counts.queued; break;
+      case TaskState::Reserved: ++counts.reserved; break;
+      case TaskState::Running: ++counts.running; break;
+      case TaskState::Completed: ++counts.completed; break;
+      case TaskState::Failed: ++counts.failed; break;
+    }
+  }
+  return counts;
+}
+
+void World::check_invariants() const {
+  // Sums are of integers in the published sets; the tolerance covers
+  // scenarios with fractional sizes.
+  constexpr double kEpsilon = 1e-9;
+  std::vector<double> cpu_run(robots_.size(), 0), mem_run(robots_.size(), 0);
+  std::vector<double> cpu_res(robots_.size(), 0), mem_res(robots_.size(), 0);
+  std::vector<int> queued(robots_.size(), 0), running(robots_.size(), 0);
+  for (const Task& task : tasks_) {
+    const auto r = static_cast<std::size_t>(task.robot);
+    switch (task.state) {
+      case TaskState::Queued: ++queued[r]; break;
+      case TaskState::Reserved:
+        cpu_res[r] += task.cpu;
+        mem_res[r] += task.mem;
+        break;
+      case TaskState::Running:
+        cpu_run[r] += task.cpu;
+        mem_run[r] += task.mem;
+        ++running[r];
+        break;
+      default: break;
+    }
+  }
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    const Robot& robot = robots_[r];
+    const auto fail_with = [&](std::string_view what) {
+      throw std::logic_error(fmt::format("invariant broken at cycle {} on robot {}: {}", now(), r, what));
+    };
+    if (robot.cpu_running + robot.cpu_reserved > robot.cpu_capacity + kEpsilon ||
+        robot.mem_running + robot.mem_reserved > robot.mem_capacity + kEpsilon) {
+      fail_with("above capacity");
+    }
+    if (std::abs(robot.cpu_running - cpu_run[r]) > kEpsilon ||
+        std::abs(robot.mem_running - mem_run[r]) > kEpsilon ||
+        std::abs(robot.cpu_reserved - cpu_res[r]) > kEpsilon ||
+        std::abs(robot.mem_reserved - mem_res[r]) > kEpsilon) {
+      fail_with("resource bookkeeping differs from its tasks");
+    }
+    if (static_cast<int>(robot.queue.size()) != queued[r] ||
+        static_cast<int>(robot.running.size()) != running[r]) {
+      fail_with("queue or running list differs from its tasks");
+    }
+    if (!std::is_sorted(robot.queue.begin(), robot.queue.end(), [this](TaskId a, TaskId b) {
+          return queue_before(tasks_[a], tasks_[b]);
+        })) {
+      fail_with("queue out of order");
+    }
+  }
+  const Counts c = counts();
+  if (c.queued + c.reserved + c.running + c.completed + c.failed != c.arrived) {
+    throw std::logic_error(fmt::format("invariant broken at cycle {}: task states do not add up", now()));
+  }
+}
+
+}  // namespace mrta

@@ -1,0 +1,165 @@
+// The world: robots, areas, tasks, and the mechanics of model section 5.
+//
+// Allocators never touch it directly: they ask the host, and the host calls
+// these methods, which refuse (with an mrta_status) anything the model does
+// not allow. Resource changes happen only here and in the event handlers
+// this class schedules on the kernel (completions and transfer landings).
+#ifndef MRTA_WORLD_HPP
+#define MRTA_WORLD_HPP
+
+#include <mrta/policy.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "kernel.hpp"
+#include "scenario.hpp"
+#include "trace.hpp"
+
+namespace mrta {
+
+// Phases of a cycle, in the order they run (model section 1).
+enum Phase : int { kFinish = 0, kLand = 1, kMove = 2, kArrive = 3, kDecide = 4, kSample = 5 };
+
+using TaskId = std::uint64_t;
+
+enum class TaskState : std::uint8_t { Queued, Reserved, Running, Completed, Failed };
+
+struct Task {
+  TaskId id = 0;
+  double cpu = 0;
+  double mem = 0;
+  int priority = 1;
+  int execution_time = 1;
+  Time arrival = 0;
+  Time deadline = 0;  // last cycle it may start
+  int postponements = 0;
+  bool transferred = false;
+  int robot = 0;  // holder: queue, reservation or running
+  TaskState state = TaskState::Queued;
+  Time decided_at = -1;  // cycle of its last decision (one per cycle)
+  Time started = -1;
+  std::uint64_t start_order = 0;  // tie-break "most recently started"
+  EventId completion = 0;
+};
+
+struct Robot {
+  double cpu_capacity = 100;
+  double mem_capacity = 100;
+  double cpu_running = 0;
+  double mem_running = 0;
+  double cpu_reserved = 0;
+  double mem_reserved = 0;
+  int area = 0;
+  std::vector<TaskId> queue;    // sorted by (priority, deadline, arrival, id)
+  std::vector<TaskId> running;  // in start order
+};
+
+// Observers of what happens in the world (metrics, plugin notifications).
+class WorldObserver {
+ public:
+  virtual ~WorldObserver() = default;
+  virtual void on_arrival(const Task& /*task*/) {}
+  virtual void on_start(const Task& /*task*/) {}
+  virtual void on_complete(const Task& /*task*/) {}
+  virtual void on_fail(const Task& /*task*/) {}
+  virtual void on_postpone(const Task& /*task*/) {}
+  virtual void on_preempt(const Task& /*task*/) {}
+  virtual void on_transfer(const Task& /*task*/, int /*from*/) {}
+};
+
+class World {
+ public:
+  World(const Scenario& scenario, EventQueue& kernel);
+
+  void add_observer(WorldObserver* observer) { observers_.push_back(observer); }
+
+  [[nodiscard]] int robot_count() const { return static_cast<int>(robots_.size()); }
+  [[nodiscard]] int area_count() const { return n_areas_; }
+  [[nodiscard]] const Robot& robot(int id) const { return robots_[static_cast<std::size_t>(id)]; }
+  [[nodiscard]] const Task& task(TaskId id) const { return tasks_[id]; }
+  [[nodiscard]] bool has_task(TaskId id) const { return id < tasks_.size(); }
+  [[nodiscard]] const std::vector<Task>& tasks() const { return tasks_; }
+  [[nodiscard]] Time now() const { return kernel_.now(); }
+
+  // Hop distance between areas; -1 when unreachable.
+  [[nodiscard]] int hops(int area_a, int area_b) const;
+  // Whether robot b is within the transfer range of robot a.
+  [[nodiscard]] bool in_range(int a, int b) const;
+  // Robots in range of `robot`, itself excluded, in id order.
+  [[nodiscard]] std::vector<int> robots_in_range(int robot) const;
+
+  [[nodiscard]] bool fits(const Task& task, int robot) const;
+  // An undecided queued task of `robot` this cycle.
+  [[nodiscard]] bool is_pending(TaskId id, int robot) const;
+
+  // --- Environment -------------------------------------------------------
+  TaskId arrive(const Arrival& arrival);
+  void move(int robot, int area);
+
+  // --- Mechanics (model section 5) ----------------------------------------
+  // Starts a queued task on `robot` now (5.1). With preempt, first evicts
+  // strictly lower-priority running tasks there (5.4).
+  mrta_status run(TaskId id, int robot, bool preempt);
+  // Postpones (j += 1), or fails the task when its deadline is reached (5.2).
+  mrta_status postpone(TaskId id);
+  // Moves a queued task to another robot's queue, then postpones it there
+  // (the coordinator's surplus, model 6.4).
+  mrta_status enqueue(TaskId id, int robot);
+  // Transfer award (5.3): the receiver reserves the task's resources now;
+  // it starts there at the next cycle's land phase.
+  mrta_status reserve(TaskId id, int receiver, bool preempt);
+  // What MRTA_PREEMPT would evict on `robot` to fit `task` (5.4). Empty and
+  // possible=true when it fits already.
+  struct EvictionPlan {
+    bool possible = false;
+    std::vector<TaskId> victims;
+    double freed = 0;  // CPU + memory of the victims
+  };
+  [[nodiscard]] EvictionPlan eviction_plan(const Task& task, int robot) const;
+
+  // Postpones every undecided queued task (end of the decide phase).
+  void postpone_undecided();
+
+  // Throws std::logic_error when an invariant of the model is broken:
+  // capacity, resource bookkeeping, one state per task, consistent queues.
+  void check_invariants() const;
+
+  struct Counts {
+    std::uint64_t arrived = 0, queued = 0, reserved = 0, running = 0, completed = 0, failed = 0;
+  };
+  [[nodiscard]] Counts counts() const;
+
+ private:
+  Task& mutable_task(TaskId id) { return tasks_[id]; }
+  Robot& mutable_robot(int id) { return robots_[static_cast<std::size_t>(id)]; }
+  void insert_queued(Robot& robot, TaskId id);
+  void remove_queued(Robot& robot, TaskId id);
+  void start(Task& task, int robot);
+  void evict(TaskId id);
+  void complete(TaskId id);
+  void land(TaskId id);
+  void fail(Task& task);
+
+  template <class F>
+  void notify(F&& f) {
+    for (WorldObserver* observer : observers_) {
+      f(*observer);
+    }
+  }
+
+  EventQueue& kernel_;
+  std::vector<Robot> robots_;
+  std::vector<Task> tasks_;
+  int n_areas_ = 0;
+  int range_hops_ = 0;
+  bool transfer_at_deadline_ = true;
+  int laxity_ = 0;
+  std::vector<int> hop_matrix_;  // n_areas x n_areas, -1 unreachable
+  std::uint64_t next_start_order_ = 0;
+  std::vector<WorldObserver*> observers_;
+};
+
+}  // namespace mrta
+
+#endif  // MRTA_WORLD_HPP

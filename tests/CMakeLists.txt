@@ -1,0 +1,23 @@
+find_package(doctest REQUIRED)
+include(doctest)
+
+# Every tests/unit/test_*.cpp is one translation unit of the unit-test
+# binary; CTest sees each doctest case as its own test.
+file(GLOB MRTASIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
+add_executable(mrtasim_tests main.cpp ${MRTASIM_TEST_SOURCES})
+target_link_libraries(mrtasim_tests PRIVATE mrtasim_core doctest::doctest)
+target_include_directories(mrtasim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(mrtasim_tests PRIVATE
+  MRTASIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MRTASIM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures")
+# The tests load the in-tree plugins and the fixtures.
+add_dependencies(mrtasim_tests mrta_local)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/CMakeLists.txt)
+  add_subdirectory(fixtures)
+endif()
+doctest_discover_tests(mrtasim_tests)
+
+# Command-line and golden-run tests (CTest runs the tool itself).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
+  add_subdirectory(cli)
+endif()

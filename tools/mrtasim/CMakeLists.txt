@@ -1,0 +1,3 @@
+add_executable(mrtasim main.cpp)
+target_link_libraries(mrtasim PRIVATE mrtasim_core Boost::program_options)
+install(TARGETS mrtasim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
