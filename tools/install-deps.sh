@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs the Debian packages mrtasim needs to build, test and benchmark.
+# Run as root (or with sudo). Every library comes from Debian; nothing is
+# downloaded at build time.
+set -euo pipefail
+packages=(
+  cmake ninja-build g++ pkg-config
+  libboost-dev libboost-program-options-dev libboost-graph-dev
+  libeigen3-dev libfmt-dev libtomlplusplus-dev
+  doctest-dev libbenchmark-dev
+)
+if [ "$(id -u)" -ne 0 ]; then
+  exec sudo "$0" "$@"
+fi
+export DEBIAN_FRONTEND=noninteractive
+apt-get update
+apt-get install -y --no-install-recommends "${packages[@]}"
