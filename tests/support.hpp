@@ -53,9 +53,9 @@ struct Outcome {
     return std::find(log.begin(), log.end(), line) != log.end();
   }
   [[nodiscard]] std::size_t count(const std::string& fragment) const {
-    return static_cast<std::size_t>(std::count_if(log.begin(), log.end(), [&](const std::string& l) {
-      return l.find(fragment) != std::string::npos;
-    }));
+    return static_cast<std::size_t>(
+        std::count_if(log.begin(), log.end(),
+                      [&](const std::string& l) { return l.find(fragment) != std::string::npos; }));
   }
 };
 

@@ -74,8 +74,8 @@ Summary Metrics::summarise(const World& world, Time warmup, std::vector<double> 
     }
     s.decision_mean_us = total / static_cast<double>(decision_times_us.size());
     // Nearest-rank 99th percentile.
-    const auto rank = static_cast<std::size_t>(
-        std::ceil(0.99 * static_cast<double>(decision_times_us.size())));
+    const auto rank =
+        static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(decision_times_us.size())));
     std::nth_element(decision_times_us.begin(),
                      decision_times_us.begin() + static_cast<std::ptrdiff_t>(rank - 1),
                      decision_times_us.end());

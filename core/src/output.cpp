@@ -33,7 +33,9 @@ std::string json_string(std::string_view text) {
 }
 
 // Fixed precision keeps the files byte-identical across runs and machines.
-std::string number(double value) { return fmt::format("{:.6f}", value); }
+std::string number(double value) {
+  return fmt::format("{:.6f}", value);
+}
 
 std::string csv_field(std::string_view text) {
   if (text.find_first_of(",\"\n") == std::string_view::npos) {
@@ -66,7 +68,8 @@ void write_atomically(const std::filesystem::path& path, const std::string& cont
   if (error) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
-    throw std::runtime_error(fmt::format("{}: cannot rename into place: {}", path.string(), error.message()));
+    throw std::runtime_error(
+        fmt::format("{}: cannot rename into place: {}", path.string(), error.message()));
   }
 }
 
@@ -80,9 +83,9 @@ std::string summary_json(const RunReport& report) {
   out += fmt::format("  \"warmup\": {},\n", s.warmup);
   out += fmt::format("  \"robots\": {},\n", s.robots.size());
   out += fmt::format("  \"areas\": {},\n", s.n_areas);
-  out += fmt::format("  \"range\": {},\n",
-                     s.range_hops == kUnboundedRange ? std::string("\"all\"")
-                                                     : fmt::format("{}", s.range_hops));
+  out += fmt::format("  \"range\": {},\n", s.range_hops == kUnboundedRange
+                                               ? std::string("\"all\"")
+                                               : fmt::format("{}", s.range_hops));
   out += "  \"allocators\": {";
   bool first = true;
   for (const AllocatorResult& r : report.results) {
@@ -97,21 +100,24 @@ std::string summary_json(const RunReport& report) {
     out += "      \"window\": {\n";
     out += fmt::format("        \"completed\": {{\"1\": {}, \"2\": {}, \"3\": {}}},\n",
                        m.window_completed[0], m.window_completed[1], m.window_completed[2]);
-    out += fmt::format("        \"failed\": {{\"1\": {}, \"2\": {}, \"3\": {}}},\n", m.window_failed[0],
-                       m.window_failed[1], m.window_failed[2]);
+    out += fmt::format("        \"failed\": {{\"1\": {}, \"2\": {}, \"3\": {}}},\n",
+                       m.window_failed[0], m.window_failed[1], m.window_failed[2]);
     out += fmt::format(
         "        \"load\": {{\"cpu_payload\": {}, \"cpu_overhead\": {}, \"mem_payload\": {}, "
         "\"mem_overhead\": {}}},\n",
-        number(m.cpu_payload), number(m.cpu_overhead), number(m.mem_payload), number(m.mem_overhead));
-    out += fmt::format("        \"transfers\": {{\"succeeded\": {}, \"failed\": {}, \"own_wins\": {}}},\n",
-                       m.transfers_succeeded, m.transfers_failed, m.own_wins);
+        number(m.cpu_payload), number(m.cpu_overhead), number(m.mem_payload),
+        number(m.mem_overhead));
+    out += fmt::format(
+        "        \"transfers\": {{\"succeeded\": {}, \"failed\": {}, \"own_wins\": {}}},\n",
+        m.transfers_succeeded, m.transfers_failed, m.own_wins);
     out += fmt::format("        \"preemptions\": {},\n", m.preemptions);
     out += fmt::format("        \"messages\": {},\n", m.messages);
     out += fmt::format("        \"invalid_actions\": {}\n", m.invalid_actions);
     out += "      },\n";
     if (m.timed) {
-      out += fmt::format("      \"decision_time_us\": {{\"mean\": {}, \"p99\": {}, \"calls\": {}}}\n",
-                         number(m.decision_mean_us), number(m.decision_p99_us), m.decision_calls);
+      out +=
+          fmt::format("      \"decision_time_us\": {{\"mean\": {}, \"p99\": {}, \"calls\": {}}}\n",
+                      number(m.decision_mean_us), number(m.decision_p99_us), m.decision_calls);
     } else {
       out += "      \"decision_time_us\": null\n";
     }
@@ -122,7 +128,8 @@ std::string summary_json(const RunReport& report) {
     out += ",\n  \"errors\": {";
     bool first_error = true;
     for (const auto& [name, message] : report.errors) {
-      out += fmt::format("{}\n    {}: {}", first_error ? "" : ",", json_string(name), json_string(message));
+      out += fmt::format("{}\n    {}: {}", first_error ? "" : ",", json_string(name),
+                         json_string(message));
       first_error = false;
     }
     out += "\n  }";
@@ -141,13 +148,13 @@ std::string cycles_csv(const RunReport& report) {
   for (const AllocatorResult& r : report.results) {
     const std::string name = csv_field(r.name);
     for (const CycleRecord& c : r.cycles) {
-      out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                         scenario, report.seed, name, c.cycle, c.arrived, c.completed[0],
-                         c.completed[1], c.completed[2], c.failed[0], c.failed[1], c.failed[2],
-                         c.queued, c.reserved, c.running, number(c.cpu_payload),
-                         number(c.cpu_overhead), number(c.mem_payload), number(c.mem_overhead),
-                         c.transfers_succeeded, c.transfers_failed, c.own_wins, c.preemptions,
-                         c.messages, c.invalid_actions);
+      out += fmt::format(
+          "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", scenario,
+          report.seed, name, c.cycle, c.arrived, c.completed[0], c.completed[1], c.completed[2],
+          c.failed[0], c.failed[1], c.failed[2], c.queued, c.reserved, c.running,
+          number(c.cpu_payload), number(c.cpu_overhead), number(c.mem_payload),
+          number(c.mem_overhead), c.transfers_succeeded, c.transfers_failed, c.own_wins,
+          c.preemptions, c.messages, c.invalid_actions);
     }
   }
   return out;
@@ -162,14 +169,14 @@ std::string results_table(const RunReport& report) {
                      "transfers ok/x", "preempt", "messages");
   for (const AllocatorResult& r : report.results) {
     const Summary& m = r.summary;
-    out += fmt::format("{:<12} {:>17} {:>17} {:>13} {:>13} {:>13} {:>7} {:>9}\n", r.name,
-                       fmt::format("{}/{}/{}", m.window_completed[0], m.window_completed[1],
-                                   m.window_completed[2]),
-                       fmt::format("{}/{}/{}", m.window_failed[0], m.window_failed[1], m.window_failed[2]),
-                       fmt::format("{:.1f}+{:.1f}", m.cpu_payload, m.cpu_overhead),
-                       fmt::format("{:.1f}+{:.1f}", m.mem_payload, m.mem_overhead),
-                       fmt::format("{}/{}", m.transfers_succeeded, m.transfers_failed), m.preemptions,
-                       m.messages);
+    out += fmt::format(
+        "{:<12} {:>17} {:>17} {:>13} {:>13} {:>13} {:>7} {:>9}\n", r.name,
+        fmt::format("{}/{}/{}", m.window_completed[0], m.window_completed[1],
+                    m.window_completed[2]),
+        fmt::format("{}/{}/{}", m.window_failed[0], m.window_failed[1], m.window_failed[2]),
+        fmt::format("{:.1f}+{:.1f}", m.cpu_payload, m.cpu_overhead),
+        fmt::format("{:.1f}+{:.1f}", m.mem_payload, m.mem_overhead),
+        fmt::format("{}/{}", m.transfers_succeeded, m.transfers_failed), m.preemptions, m.messages);
   }
   for (const auto& [name, message] : report.errors) {
     out += fmt::format("{:<12} FAILED: {}\n", name, message);

@@ -20,8 +20,8 @@ void write_atomically(const std::filesystem::path& path, const std::string& cont
 struct RunReport {
   const Scenario* scenario = nullptr;
   std::uint64_t seed = 0;
-  std::vector<AllocatorResult> results;        // in the order they were listed
-  std::map<std::string, std::string> errors;   // allocator -> message, for runs that failed
+  std::vector<AllocatorResult> results;       // in the order they were listed
+  std::map<std::string, std::string> errors;  // allocator -> message, for runs that failed
 };
 
 std::string summary_json(const RunReport& report);

@@ -31,7 +31,8 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::
   plugin->path_ = file;
   std::error_code error;
   plugin->library_ = std::make_unique<boost::dll::shared_library>();
-  plugin->library_->load(file, error, boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now);
+  plugin->library_->load(file, error,
+                         boost::dll::load_mode::rtld_local | boost::dll::load_mode::rtld_now);
   if (error) {
     throw PluginError(fmt::format("{}: cannot load the library: {}", name, error.message()));
   }
@@ -45,22 +46,25 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::
     throw PluginError(fmt::format("{}: the entry point returned no table", name));
   }
   if (table->abi_version != MRTA_ABI_VERSION) {
-    throw PluginError(fmt::format("{}: built for policy ABI version {}, this mrtasim speaks version {}",
-                                  name, table->abi_version, MRTA_ABI_VERSION));
+    throw PluginError(
+        fmt::format("{}: built for policy ABI version {}, this mrtasim speaks version {}", name,
+                    table->abi_version, MRTA_ABI_VERSION));
   }
   if (table->struct_size < kMinimumTableSize) {
-    throw PluginError(fmt::format("{}: policy table of {} bytes is smaller than the {} bytes "
-                                  "ABI version {} requires",
-                                  name, table->struct_size, kMinimumTableSize, MRTA_ABI_VERSION));
+    throw PluginError(
+        fmt::format("{}: policy table of {} bytes is smaller than the {} bytes "
+                    "ABI version {} requires",
+                    name, table->struct_size, kMinimumTableSize, MRTA_ABI_VERSION));
   }
-  std::memcpy(&plugin->table_, table, std::min<std::size_t>(table->struct_size, sizeof(mrta_policy)));
+  std::memcpy(&plugin->table_, table,
+              std::min<std::size_t>(table->struct_size, sizeof(mrta_policy)));
   plugin->table_.struct_size = static_cast<std::uint32_t>(sizeof(mrta_policy));
   const mrta_policy& copy = plugin->table_;
-  const char* missing = copy.name == nullptr          ? "name"
-                        : copy.create == nullptr      ? "create"
-                        : copy.destroy == nullptr     ? "destroy"
-                        : copy.last_error == nullptr  ? "last_error"
-                        : copy.robot_turn == nullptr  ? "robot_turn"
+  const char* missing = copy.name == nullptr                            ? "name"
+                        : copy.create == nullptr                        ? "create"
+                        : copy.destroy == nullptr                       ? "destroy"
+                        : copy.last_error == nullptr                    ? "last_error"
+                        : copy.robot_turn == nullptr                    ? "robot_turn"
                         : (copy.n_params > 0 && copy.params == nullptr) ? "params"
                                                                         : nullptr;
   if (missing != nullptr) {
@@ -88,7 +92,8 @@ std::vector<std::filesystem::path> plugin_search_path() {
     std::size_t start = 0;
     while (start <= text.size()) {
       const auto colon = text.find(':', start);
-      const std::string dir = text.substr(start, colon == std::string::npos ? colon : colon - start);
+      const std::string dir =
+          text.substr(start, colon == std::string::npos ? colon : colon - start);
       if (!dir.empty()) {
         dirs.emplace_back(dir);
       }
@@ -107,10 +112,10 @@ std::string plugin_file_name(const std::string& name) {
 
 std::filesystem::path find_plugin(const std::string& name_or_path) {
   const std::string suffix = boost::dll::shared_library::suffix().string();
-  const bool is_path = name_or_path.find('/') != std::string::npos ||
-                       (name_or_path.size() > suffix.size() &&
-                        name_or_path.compare(name_or_path.size() - suffix.size(), suffix.size(),
-                                             suffix) == 0);
+  const bool is_path =
+      name_or_path.find('/') != std::string::npos ||
+      (name_or_path.size() > suffix.size() &&
+       name_or_path.compare(name_or_path.size() - suffix.size(), suffix.size(), suffix) == 0);
   if (is_path) {
     return name_or_path;
   }
@@ -122,9 +127,10 @@ std::filesystem::path find_plugin(const std::string& name_or_path) {
     }
     looked += "\n  " + candidate.string();
   }
-  throw PluginError(fmt::format("no plugin '{}' found; looked for:{}\n(set MRTASIM_PLUGIN_PATH "
-                                "or give the path in the allocator's `plugin` key)",
-                                name_or_path, looked));
+  throw PluginError(
+      fmt::format("no plugin '{}' found; looked for:{}\n(set MRTASIM_PLUGIN_PATH "
+                  "or give the path in the allocator's `plugin` key)",
+                  name_or_path, looked));
 }
 
 std::vector<std::filesystem::path> discover_plugins() {

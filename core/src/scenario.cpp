@@ -31,10 +31,10 @@ class Reader {
     if (node == nullptr || node->source().begin.line == 0) {
       return node == nullptr ? source_ : std::string("--set");
     }
-    return fmt::format("{}:{}:{}", source_, node->source().begin.line,
-                       node->source().begin.column);
+    return fmt::format("{}:{}:{}", source_, node->source().begin.line, node->source().begin.column);
   }
-  [[noreturn]] void fail(const toml::node* node, std::string_view key, std::string_view what) const {
+  [[noreturn]] void fail(const toml::node* node, std::string_view key,
+                         std::string_view what) const {
     throw ScenarioError(fmt::format("{}: {}: {}", where(node), key, what));
   }
 
@@ -89,7 +89,8 @@ class Reader {
     }
     const auto value = node->value_exact<bool>();
     if (!value) {
-      fail(node, join(prefix, key), fmt::format("expected true or false, got {}", type_name(*node)));
+      fail(node, join(prefix, key),
+           fmt::format("expected true or false, got {}", type_name(*node)));
     }
     return *value;
   }
@@ -174,8 +175,8 @@ void apply_override(toml::table& root, const std::string& assignment) {
       next = table->get(part);
     }
     if (!next->is_table()) {
-      throw ScenarioError(fmt::format("--set {}: '{}' is not a table", assignment,
-                                      path.substr(0, dot)));
+      throw ScenarioError(
+          fmt::format("--set {}: '{}' is not a table", assignment, path.substr(0, dot)));
     }
     table = next->as_table();
     start = dot + 1;
@@ -185,7 +186,8 @@ void apply_override(toml::table& root, const std::string& assignment) {
 std::vector<double> numbers(const Reader& reader, const toml::node* node, std::string_view key) {
   const toml::array* array = node->as_array();
   if (array == nullptr) {
-    reader.fail(node, key, fmt::format("expected an array of numbers, got {}", Reader::type_name(*node)));
+    reader.fail(node, key,
+                fmt::format("expected an array of numbers, got {}", Reader::type_name(*node)));
   }
   std::vector<double> out;
   for (const toml::node& item : *array) {
@@ -298,11 +300,11 @@ void read_areas(const Reader& reader, const toml::table& root, Scenario& scenari
   }
   if (scenario.start_area >= scenario.n_areas) {
     const toml::node* robots = root.get("robots");
-    const toml::node* node = robots != nullptr && robots->is_table()
-                                 ? robots->as_table()->get("start_area")
-                                 : nullptr;
-    reader.fail(node, "robots.start_area",
-                fmt::format("{} is out of range (0..{})", scenario.start_area, scenario.n_areas - 1));
+    const toml::node* node =
+        robots != nullptr && robots->is_table() ? robots->as_table()->get("start_area") : nullptr;
+    reader.fail(
+        node, "robots.start_area",
+        fmt::format("{} is out of range (0..{})", scenario.start_area, scenario.n_areas - 1));
   }
 }
 
@@ -382,7 +384,8 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
       parsed.cpu = reader.number(type->get("cpu"), "tasks.set.cpu");
       parsed.mem = reader.number(type->get("mem"), "tasks.set.mem");
       if (parsed.cpu <= 0 || parsed.mem <= 0) {
-        reader.fail(&item, "tasks.set", fmt::format("task type {}: cpu and mem must be > 0", parsed.id));
+        reader.fail(&item, "tasks.set",
+                    fmt::format("task type {}: cpu and mem must be > 0", parsed.id));
       }
       scenario.task_types.push_back(parsed);
     }
@@ -390,8 +393,9 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
       reader.fail(set, "tasks.set", "needs at least one task type");
     }
   } else {
-    reader.fail(set, "tasks.set",
-                fmt::format("expected a name or an array of tables, got {}", Reader::type_name(*set)));
+    reader.fail(
+        set, "tasks.set",
+        fmt::format("expected a name or an array of tables, got {}", Reader::type_name(*set)));
   }
   // A task that no robot could ever hold would fail by construction.
   for (const TaskType& type : scenario.task_types) {

@@ -3,10 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstring>
 #include <optional>
-#include <array>
 #include <tuple>
 
 #include "kernel.hpp"
@@ -69,7 +69,8 @@ bool type_matches(const Param& param, int type) {
   switch (type) {
     case MRTA_PARAM_BOOL: return param.type == Param::Type::Bool;
     case MRTA_PARAM_INT: return param.type == Param::Type::Int;
-    case MRTA_PARAM_DOUBLE: return param.type == Param::Type::Double || param.type == Param::Type::Int;
+    case MRTA_PARAM_DOUBLE:
+      return param.type == Param::Type::Double || param.type == Param::Type::Int;
     default: return param.type == Param::Type::String;
   }
 }
@@ -107,8 +108,8 @@ class Simulation final : public WorldObserver {
     create_instance();
     if (allocator_.spec.load_state) {
       if (table_.load_state == nullptr) {
-        throw SimulationError(fmt::format("allocator '{}': the plugin cannot load state ('load' key)",
-                                          name()));
+        throw SimulationError(
+            fmt::format("allocator '{}': the plugin cannot load state ('load' key)", name()));
       }
       call_plugin("load_state", table_.load_state(self_, allocator_.spec.load_state->c_str()));
     }
@@ -116,15 +117,16 @@ class Simulation final : public WorldObserver {
     kernel_.run_until(scenario_.cycles);
     if (allocator_.spec.save_state) {
       if (table_.save_state == nullptr) {
-        throw SimulationError(fmt::format("allocator '{}': the plugin cannot save state ('save' key)",
-                                          name()));
+        throw SimulationError(
+            fmt::format("allocator '{}': the plugin cannot save state ('save' key)", name()));
       }
       call_plugin("save_state", table_.save_state(self_, allocator_.spec.save_state->c_str()));
     }
     AllocatorResult result;
     result.name = name();
     result.cycles = metrics_.records();
-    result.summary = metrics_.summarise(world_, scenario_.warmup, std::move(decision_us_), options_.timing);
+    result.summary =
+        metrics_.summarise(world_, scenario_.warmup, std::move(decision_us_), options_.timing);
     return result;
   }
 
@@ -660,7 +662,8 @@ const mrta_host& Simulation::host_table() {
       return guard(t, std::size_t{0}, [&](Simulation& s) { return s.pending(t, buf, cap); });
     };
     h.run = [](mrta_turn* t, std::uint64_t task, std::uint32_t flags) {
-      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s) { return s.run_task(t, task, flags); });
+      return guard(t, mrta_status{MRTA_ERROR},
+                   [&](Simulation& s) { return s.run_task(t, task, flags); });
     };
     h.postpone = [](mrta_turn* t, std::uint64_t task) {
       return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s) { return s.postpone(t, task); });
@@ -678,12 +681,14 @@ const mrta_host& Simulation::host_table() {
                    [&](Simulation& s) { return s.assign(t, task, robot, flags); });
     };
     h.enqueue = [](mrta_turn* t, std::uint64_t task, std::int32_t robot) {
-      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s) { return s.enqueue(t, task, robot); });
+      return guard(t, mrta_status{MRTA_ERROR},
+                   [&](Simulation& s) { return s.enqueue(t, task, robot); });
     };
     h.area_robots = [](const mrta_turn* t, std::int32_t* buf, std::size_t cap) {
       return guard(t, std::size_t{0}, [&](Simulation& s) { return s.area_robots(t, buf, cap); });
     };
-    h.eviction_cost = [](const mrta_turn* t, std::uint64_t task, std::int32_t robot, double* freed) {
+    h.eviction_cost = [](const mrta_turn* t, std::uint64_t task, std::int32_t robot,
+                         double* freed) {
       return guard(t, std::int32_t{0},
                    [&](Simulation& s) { return s.eviction_cost(t, task, robot, freed); });
     };
@@ -717,9 +722,9 @@ PreparedAllocator prepare_allocator(const AllocatorSpec& spec) {
       for (std::size_t i = 0; i < table.n_params; ++i) {
         known += (known.empty() ? "" : ", ") + std::string(table.params[i].name);
       }
-      throw ScenarioError(fmt::format("{}: {}.{}: unknown parameter of allocator '{}' (it takes: {})",
-                                      param.where, spec.name, param.key, table.name,
-                                      known.empty() ? "none" : known));
+      throw ScenarioError(
+          fmt::format("{}: {}.{}: unknown parameter of allocator '{}' (it takes: {})", param.where,
+                      spec.name, param.key, table.name, known.empty() ? "none" : known));
     }
     if (!type_matches(param, declared->type)) {
       throw ScenarioError(fmt::format("{}: {}.{}: expected {}", param.where, spec.name, param.key,

@@ -184,19 +184,20 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
       const RobotSpec& largest = *std::max_element(
           scenario.robots.begin(), scenario.robots.end(),
           [](const RobotSpec& a, const RobotSpec& b) { return a.cpu_capacity < b.cpu_capacity; });
-      const bool fits = std::any_of(scenario.robots.begin(), scenario.robots.end(),
-                                    [&](const RobotSpec& r) {
-                                      return arrival.cpu <= r.cpu_capacity &&
-                                             arrival.mem <= r.mem_capacity;
-                                    });
+      const bool fits =
+          std::any_of(scenario.robots.begin(), scenario.robots.end(), [&](const RobotSpec& r) {
+            return arrival.cpu <= r.cpu_capacity && arrival.mem <= r.mem_capacity;
+          });
       if (!fits) {
         reader.fail(fmt::format("task ({} cpu, {} mem) is larger than every robot (largest CPU {})",
                                 arrival.cpu, arrival.mem, largest.cpu_capacity));
       }
       trace.arrivals[index].push_back(std::move(arrival));
     } else if (fields[0] == "move") {
-      const auto robot = static_cast<std::size_t>(reader.integer(fields[2], "robot", 0, robots - 1));
-      const auto area = static_cast<int>(reader.integer(fields[8], "area", 0, scenario.n_areas - 1));
+      const auto robot =
+          static_cast<std::size_t>(reader.integer(fields[2], "robot", 0, robots - 1));
+      const auto area =
+          static_cast<int>(reader.integer(fields[8], "area", 0, scenario.n_areas - 1));
       auto& moves = trace.moves[index];
       if (moves.empty()) {
         moves.assign(static_cast<std::size_t>(robots), -1);
@@ -223,7 +224,8 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
         order.push_back(robot);
       }
       if (static_cast<int>(order.size()) != robots) {
-        reader.fail(fmt::format("the order lists {} robots, the scenario has {}", order.size(), robots));
+        reader.fail(
+            fmt::format("the order lists {} robots, the scenario has {}", order.size(), robots));
       }
       trace.order[index] = std::move(order);
     } else {

@@ -3,9 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cmath>
 #include <boost/graph/adjacency_list.hpp>
 #include <boost/graph/breadth_first_search.hpp>
+#include <cmath>
 #include <stdexcept>
 
 namespace mrta {
@@ -24,12 +24,13 @@ std::vector<int> hop_distances(int n_areas, const std::vector<std::pair<int, int
   for (std::size_t source = 0; source < n; ++source) {
     std::vector<int> distance(n, -1);
     distance[source] = 0;
-    boost::breadth_first_search(
-        graph, boost::vertex(source, graph),
-        boost::visitor(boost::make_bfs_visitor(boost::record_distances(
-            boost::make_iterator_property_map(distance.begin(), boost::get(boost::vertex_index, graph)),
-            boost::on_tree_edge()))));
-    std::copy(distance.begin(), distance.end(), matrix.begin() + static_cast<std::ptrdiff_t>(source * n));
+    boost::breadth_first_search(graph, boost::vertex(source, graph),
+                                boost::visitor(boost::make_bfs_visitor(boost::record_distances(
+                                    boost::make_iterator_property_map(
+                                        distance.begin(), boost::get(boost::vertex_index, graph)),
+                                    boost::on_tree_edge()))));
+    std::copy(distance.begin(), distance.end(),
+              matrix.begin() + static_cast<std::ptrdiff_t>(source * n));
   }
   return matrix;
 }
@@ -104,9 +105,9 @@ bool World::is_pending(TaskId id, int robot_id) const {
 }
 
 void World::insert_queued(Robot& robot, TaskId id) {
-  const auto position = std::lower_bound(
-      robot.queue.begin(), robot.queue.end(), id,
-      [this](TaskId a, TaskId b) { return queue_before(tasks_[a], tasks_[b]); });
+  const auto position =
+      std::lower_bound(robot.queue.begin(), robot.queue.end(), id,
+                       [this](TaskId a, TaskId b) { return queue_before(tasks_[a], tasks_[b]); });
   robot.queue.insert(position, id);
 }
 
@@ -134,7 +135,9 @@ TaskId World::arrive(const Arrival& arrival) {
   return task.id;
 }
 
-void World::move(int robot_id, int area) { mutable_robot(robot_id).area = area; }
+void World::move(int robot_id, int area) {
+  mutable_robot(robot_id).area = area;
+}
 
 void World::start(Task& task, int robot_id) {
   Robot& robot = mutable_robot(robot_id);
@@ -148,7 +151,8 @@ void World::start(Task& task, int robot_id) {
   task.start_order = next_start_order_++;
   const TaskId id = task.id;
   // The completion is an event at its finish time; preemption cancels it.
-  task.completion = kernel_.schedule(now() + task.execution_time, kFinish, [this, id] { complete(id); });
+  task.completion =
+      kernel_.schedule(now() + task.execution_time, kFinish, [this, id] { complete(id); });
   notify([&](WorldObserver& o) { o.on_start(task); });
 }
 
@@ -383,7 +387,8 @@ void World::check_invariants() const {
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     const Robot& robot = robots_[r];
     const auto fail_with = [&](std::string_view what) {
-      throw std::logic_error(fmt::format("invariant broken at cycle {} on robot {}: {}", now(), r, what));
+      throw std::logic_error(
+          fmt::format("invariant broken at cycle {} on robot {}: {}", now(), r, what));
     };
     if (robot.cpu_running + robot.cpu_reserved > robot.cpu_capacity + kEpsilon ||
         robot.mem_running + robot.mem_reserved > robot.mem_capacity + kEpsilon) {
@@ -407,7 +412,8 @@ void World::check_invariants() const {
   }
   const Counts c = counts();
   if (c.queued + c.reserved + c.running + c.completed + c.failed != c.arrived) {
-    throw std::logic_error(fmt::format("invariant broken at cycle {}: task states do not add up", now()));
+    throw std::logic_error(
+        fmt::format("invariant broken at cycle {}: task states do not add up", now()));
   }
 }
 

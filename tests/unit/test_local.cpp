@@ -26,7 +26,8 @@ TEST_CASE("local runs what fits in queue order and postpones the rest") {
   // high-priority 50/50 and a medium 30/30. Queue order is priority first,
   // so the 50/50 (task 1) runs, then the 30/30 (task 2) fits (80/80), and the
   // 60/60 (task 0) does not: it is postponed.
-  trace.arrivals[0] = {test::task(0, 60, 60, 3), test::task(0, 50, 50, 1), test::task(0, 30, 30, 2)};
+  trace.arrivals[0] = {test::task(0, 60, 60, 3), test::task(0, 50, 50, 1),
+                       test::task(0, 30, 30, 2)};
   const auto outcome = test::run_allocator(scenario, trace, "local");
   CHECK(outcome.logged("t=0 start task=1 robot=0 prio=1"));
   CHECK(outcome.logged("t=0 start task=2 robot=0 prio=2"));

@@ -48,13 +48,13 @@ struct ScenarioArgs {
 };
 
 void add_scenario_options(po::options_description& options, ScenarioArgs& args) {
-  options.add_options()
-      ("set", po::value(&args.sets)->composing(),
-       "override a scenario key: --set key.path=value (repeatable; the value is TOML, or a bare "
-       "string)")
-      ("seed", po::value<std::uint64_t>(), "the run's seed (overrides the scenario's `seed`)")
-      ("allocators", po::value(&args.allocators),
-       "comma-separated allocators to run (overrides the scenario's `allocators`)");
+  options.add_options()(
+      "set", po::value(&args.sets)->composing(),
+      "override a scenario key: --set key.path=value (repeatable; the value is TOML, or a bare "
+      "string)")("seed", po::value<std::uint64_t>(),
+                 "the run's seed (overrides the scenario's `seed`)")(
+      "allocators", po::value(&args.allocators),
+      "comma-separated allocators to run (overrides the scenario's `allocators`)");
 }
 
 mrta::Scenario load(const ScenarioArgs& args) {
@@ -119,7 +119,8 @@ int command_run(const std::vector<std::string>& argv) {
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!parse(argv, "usage: mrtasim run SCENARIO [--set K=V]... [--seed N] [--allocators a,b] [--out DIR]",
+  if (!parse(argv,
+             "usage: mrtasim run SCENARIO [--set K=V]... [--seed N] [--allocators a,b] [--out DIR]",
              options, positional, vm)) {
     return kExitOk;
   }
@@ -142,7 +143,8 @@ int command_run(const std::vector<std::string>& argv) {
   report.seed = scenario.seed;
   for (const mrta::PreparedAllocator& allocator : allocators) {
     try {
-      report.results.push_back(mrta::simulate(scenario, trace, allocator, scenario.seed, run_options));
+      report.results.push_back(
+          mrta::simulate(scenario, trace, allocator, scenario.seed, run_options));
     } catch (const mrta::SimulationError& error) {
       report.errors[allocator.spec.name] = error.what();
       std::cerr << "mrtasim: " << error.what() << "\n";
@@ -239,8 +241,9 @@ int command_plugins(const std::vector<std::string>& argv) {
   po::options_description options("plugins options");
   po::positional_options_description positional;
   po::variables_map vm;
-  if (!parse(argv, "usage: mrtasim plugins\n\nSearch path: next to the mrtasim binary, "
-                   "<binary>/../lib/mrtasim/plugins, then MRTASIM_PLUGIN_PATH (colon-separated).",
+  if (!parse(argv,
+             "usage: mrtasim plugins\n\nSearch path: next to the mrtasim binary, "
+             "<binary>/../lib/mrtasim/plugins, then MRTASIM_PLUGIN_PATH (colon-separated).",
              options, positional, vm)) {
     return kExitOk;
   }
@@ -259,9 +262,10 @@ int command_plugins(const std::vector<std::string>& argv) {
       std::cout << fmt::format("{} {} (ABI {}) — {}\n  file: {}\n", t.name,
                                t.version != nullptr ? t.version : "", t.abi_version,
                                t.description != nullptr ? t.description : "", path.string());
-      std::cout << fmt::format("  capabilities: robot turn{}{}{}{}\n", t.answer ? ", answer offers" : "",
-                               t.coordinator_turn ? ", coordinator" : "", t.on_event ? ", events" : "",
-                               t.save_state ? ", save/load state" : "");
+      std::cout << fmt::format(
+          "  capabilities: robot turn{}{}{}{}\n", t.answer ? ", answer offers" : "",
+          t.coordinator_turn ? ", coordinator" : "", t.on_event ? ", events" : "",
+          t.save_state ? ", save/load state" : "");
       for (std::size_t i = 0; i < t.n_params; ++i) {
         const mrta_param_spec& p = t.params[i];
         std::cout << fmt::format("  {} ({}, default {}): {}\n", p.name, type_name(p.type),
@@ -305,7 +309,8 @@ int main(int argc, char** argv) {
     std::cerr << fmt::format("mrtasim: unknown command '{}'\n\n{}", command, kUsage);
     return kExitBadInput;
   } catch (const po::error& error) {
-    std::cerr << fmt::format("mrtasim {}: {} (see 'mrtasim {} --help')\n", command, error.what(), command);
+    std::cerr << fmt::format("mrtasim {}: {} (see 'mrtasim {} --help')\n", command, error.what(),
+                             command);
   } catch (const mrta::ScenarioError& error) {
     std::cerr << "mrtasim: " << error.what() << "\n";
   } catch (const mrta::PluginError& error) {

@@ -43,24 +43,24 @@ extern "C" {
 /* ---- Status codes ------------------------------------------------------ */
 typedef int32_t mrta_status;
 #define MRTA_OK 0
-#define MRTA_ERROR (-1)             /* plugin-side failure; see last_error */
-#define MRTA_E_NO_FIT (-2)          /* the task does not fit that robot */
-#define MRTA_E_NOT_PENDING (-3)     /* task not undecided in this robot's queue/pool */
-#define MRTA_E_OUT_OF_RANGE (-4)    /* receiver not reachable, or not in the area */
-#define MRTA_E_NOT_ALLOWED (-5)     /* call not allowed in this kind of turn */
-#define MRTA_E_ALREADY_MOVED (-6)   /* a transferred task is never offered again */
-#define MRTA_E_BAD_ARGUMENT (-7)    /* unknown robot, null pointer, bad flags */
-#define MRTA_E_NO_OFFER (-8)        /* award without an open offer for the task */
-#define MRTA_E_AT_DEADLINE (-9)     /* transfer at the deadline while disabled */
+#define MRTA_ERROR (-1)           /* plugin-side failure; see last_error */
+#define MRTA_E_NO_FIT (-2)        /* the task does not fit that robot */
+#define MRTA_E_NOT_PENDING (-3)   /* task not undecided in this robot's queue/pool */
+#define MRTA_E_OUT_OF_RANGE (-4)  /* receiver not reachable, or not in the area */
+#define MRTA_E_NOT_ALLOWED (-5)   /* call not allowed in this kind of turn */
+#define MRTA_E_ALREADY_MOVED (-6) /* a transferred task is never offered again */
+#define MRTA_E_BAD_ARGUMENT (-7)  /* unknown robot, null pointer, bad flags */
+#define MRTA_E_NO_OFFER (-8)      /* award without an open offer for the task */
+#define MRTA_E_AT_DEADLINE (-9)   /* transfer at the deadline while disabled */
 
 /* ---- Plain data -------------------------------------------------------- */
 
 /* A task as the plugin sees it. Times are cycles. */
 typedef struct mrta_task {
-  uint64_t id;           /* unique within a run */
-  double cpu;            /* % of a reference robot's CPU (robot capacity units) */
-  double mem;            /* % of memory */
-  int32_t priority;      /* 1 = high, 2 = medium, 3 = low */
+  uint64_t id;      /* unique within a run */
+  double cpu;       /* % of a reference robot's CPU (robot capacity units) */
+  double mem;       /* % of memory */
+  int32_t priority; /* 1 = high, 2 = medium, 3 = low */
   int32_t execution_time;
   int64_t arrival;       /* cycle it arrived */
   int64_t deadline;      /* last cycle it may start: arrival + laxity */
@@ -99,10 +99,11 @@ typedef struct mrta_answer {
 } mrta_answer;
 
 /* Flags for run / award / assign. */
-#define MRTA_PREEMPT 1u /* evict strictly lower-priority running tasks (model 5.4) until it fits */
+#define MRTA_PREEMPT 1u /* evict strictly lower-priority running tasks (model 5.4) until it fits \
+                         */
 
 /* Task outcome notifications (optional capability `on_event`). */
-#define MRTA_EVENT_STARTED 1     /* began running (robot = where) */
+#define MRTA_EVENT_STARTED 1 /* began running (robot = where) */
 #define MRTA_EVENT_COMPLETED 2
 #define MRTA_EVENT_FAILED 3      /* missed its deadline */
 #define MRTA_EVENT_PREEMPTED 4   /* evicted; back in the queue */

@@ -124,7 +124,8 @@ class Turn {
   }
   // Undecided tasks in queue order: the robot's queue, or the area pool.
   [[nodiscard]] std::vector<mrta_task> pending() const {
-    return collect([&](mrta_task* buf, std::size_t cap) { return host_->pending(turn_, buf, cap); });
+    return collect(
+        [&](mrta_task* buf, std::size_t cap) { return host_->pending(turn_, buf, cap); });
   }
   [[nodiscard]] std::vector<int> area_robots() const {
     std::vector<int> ids(16);
@@ -168,7 +169,8 @@ class Turn {
     }
     last_status_ = MRTA_OK;
     const auto n = static_cast<std::size_t>(count);
-    return {buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n < buf.size() ? n : buf.size())};
+    return {buf.begin(),
+            buf.begin() + static_cast<std::ptrdiff_t>(n < buf.size() ? n : buf.size())};
   }
   [[nodiscard]] mrta_status last_offer_status() const { return last_status_; }
   mrta_status award(const mrta_task& task, int receiver, bool preempt = false) {
@@ -299,7 +301,7 @@ constexpr mrta_policy make_table() {
       impl.robot_turn(wrapped);
     });
   };
-  if constexpr (requires(T& t, const Turn& turn, const mrta_task& task) {
+  if constexpr (requires(T & t, const Turn& turn, const mrta_task& task) {
                   { t.answer(turn, task, 0) } -> std::same_as<mrta_answer>;
                 }) {
     table.answer = [](void* self, const mrta_turn* turn, const mrta_task* task, std::int32_t from,
@@ -310,7 +312,7 @@ constexpr mrta_policy make_table() {
       });
     };
   }
-  if constexpr (requires(T& t, Turn& turn) { t.coordinator_turn(turn); }) {
+  if constexpr (requires(T & t, Turn & turn) { t.coordinator_turn(turn); }) {
     table.coordinator_turn = [](void* self, mrta_turn* turn) noexcept {
       return guarded<T>(self, [turn](T& impl, const mrta_host* host) {
         Turn wrapped(host, turn);
@@ -318,22 +320,22 @@ constexpr mrta_policy make_table() {
       });
     };
   }
-  if constexpr (requires(T& t, const mrta_event& event) { t.on_event(event); }) {
+  if constexpr (requires(T & t, const mrta_event& event) { t.on_event(event); }) {
     table.on_event = [](void* self, const mrta_event* event) noexcept {
       guarded<T>(self, [event](T& impl, const mrta_host*) { impl.on_event(*event); });
     };
   }
-  if constexpr (requires(T& t) { t.end_cycle(std::int64_t{0}); }) {
+  if constexpr (requires(T & t) { t.end_cycle(std::int64_t{0}); }) {
     table.end_cycle = [](void* self, std::int64_t time) noexcept {
       guarded<T>(self, [time](T& impl, const mrta_host*) { impl.end_cycle(time); });
     };
   }
-  if constexpr (requires(T& t, const std::string& path) { t.save_state(path); }) {
+  if constexpr (requires(T & t, const std::string& path) { t.save_state(path); }) {
     table.save_state = [](void* self, const char* path) noexcept {
       return guarded<T>(self, [path](T& impl, const mrta_host*) { impl.save_state(path); });
     };
   }
-  if constexpr (requires(T& t, const std::string& path) { t.load_state(path); }) {
+  if constexpr (requires(T & t, const std::string& path) { t.load_state(path); }) {
     table.load_state = [](void* self, const char* path) noexcept {
       return guarded<T>(self, [path](T& impl, const mrta_host*) { impl.load_state(path); });
     };
@@ -351,10 +353,10 @@ constexpr mrta_policy make_table() {
 #endif
 
 // Exports the single entry point of the plugin for Class.
-#define MRTA_REGISTER_ALLOCATOR(Class)                                        \
-  extern "C" MRTA_EXPORT const mrta_policy* mrta_policy_entry(void) {         \
-    static const mrta_policy table = ::mrta::detail::make_table<Class>();     \
-    return &table;                                                            \
+#define MRTA_REGISTER_ALLOCATOR(Class)                                    \
+  extern "C" MRTA_EXPORT const mrta_policy* mrta_policy_entry(void) {     \
+    static const mrta_policy table = ::mrta::detail::make_table<Class>(); \
+    return &table;                                                        \
   }
 
 #endif  // MRTA_POLICY_HPP
