@@ -121,7 +121,7 @@ std::filesystem::path find_plugin(const std::string& name_or_path) {
   }
   std::string looked;
   for (const auto& dir : plugin_search_path()) {
-    const auto candidate = dir / plugin_file_name(name_or_path);
+    auto candidate = dir / plugin_file_name(name_or_path);
     if (std::filesystem::exists(candidate)) {
       return candidate;
     }

@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <cstring>
 #include <exception>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -228,7 +229,7 @@ struct Instance {
 template <class T>
 constexpr std::size_t param_count() {
   if constexpr (requires { T::params; }) {
-    return sizeof(T::params) / sizeof(T::params[0]);
+    return std::size(T::params);
   } else {
     return 0;
   }
