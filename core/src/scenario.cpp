@@ -28,8 +28,14 @@ class Reader {
   explicit Reader(std::string source) : source_(std::move(source)) {}
 
   [[nodiscard]] std::string where(const toml::node* node) const {
-    if (node == nullptr || node->source().begin.line == 0) {
-      return node == nullptr ? source_ : std::string("--set");
+    if (node == nullptr) {
+      return source_;
+    }
+    // Values given with --set are parsed from a document named "--set" (or
+    // built without a source at all): report them as such, not as the file.
+    const auto& path = node->source().path;
+    if (node->source().begin.line == 0 || (path && *path == "--set")) {
+      return "--set";
     }
     return fmt::format("{}:{}:{}", source_, node->source().begin.line, node->source().begin.column);
   }
@@ -491,6 +497,7 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
         const std::string full = Reader::join(name, key_text);
         if (key_text == "plugin") {
           spec.plugin = reader.string(&value, full);
+          spec.where = reader.where(&value);
         } else if (key_text == "load") {
           spec.load_state = base / reader.string(&value, full);
         } else if (key_text == "save") {
