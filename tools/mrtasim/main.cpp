@@ -134,6 +134,10 @@ int command_run(const std::vector<std::string>& argv) {
     allocators.push_back(mrta::prepare_allocator(spec));
   }
   const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
+  // The result directory is made before the long work, so a bad --out is
+  // reported at once.
+  const fs::path dir = out.empty() ? fs::path("results") / scenario.name : fs::path(out);
+  fs::create_directories(dir);
 
   mrta::RunOptions run_options;
   run_options.timing = !no_timing;
@@ -150,8 +154,6 @@ int command_run(const std::vector<std::string>& argv) {
       std::cerr << "mrtasim: " << error.what() << "\n";
     }
   }
-  const fs::path dir = out.empty() ? fs::path("results") / scenario.name : fs::path(out);
-  fs::create_directories(dir);
   mrta::write_atomically(dir / "summary.json", mrta::summary_json(report));
   mrta::write_atomically(dir / "cycles.csv", mrta::cycles_csv(report));
   if (!quiet) {
