@@ -8,3 +8,6 @@ function(mrtasim_plugin name)
 endfunction()
 
 add_subdirectory(local)
+add_subdirectory(auction)
+add_subdirectory(pauction)
+add_subdirectory(central)

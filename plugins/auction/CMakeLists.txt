@@ -1,0 +1,1 @@
+mrtasim_plugin(auction auction.cpp)

@@ -1,0 +1,106 @@
+// Auction (`auction`), model section 6.2: market based, no preemption.
+//
+// A robot's turn (6.2):
+//   1. run every queued task that fits, in queue order;
+//   2. for each remaining task in order, hold one sequential single-item
+//      auction: broadcast the task to the robots in range (the host calls
+//      their `answer`), collect the bids of the published bid function
+//      (non-preemptive branch only), and transfer the task (5.3) to the
+//      highest valid bid, ties broken uniformly at random from the
+//      allocator's stream (documented choice);
+//   3. postpone the tasks nobody bought (the host counts the failed transfer).
+// A task that may not be offered (already transferred once, or at its
+// deadline while transfer.at_deadline is off, model 10) is postponed.
+#include <mrta/policy.hpp>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "../common/bid.hpp"
+
+namespace {
+
+class Auction {
+ public:
+  static constexpr mrta::PluginInfo info{
+      "auction", "Auction: run what fits, sell the rest by sequential single-item auctions", "1.0"};
+  static constexpr mrta_param_spec params[] = {
+      {"valid_bids", MRTA_PARAM_STRING, "any_branch",
+       "which bids count (model 10): \"any_branch\" (every bid of a bid branch) or "
+       "\"above_sentinel\" (only bids above -2)"},
+  };
+
+  explicit Auction(const mrta::Config& config)
+      : validity_(mrta::bid::parse_validity(config.get("valid_bids", "any_branch"))),
+        transfer_at_deadline_(config.run().transfer_at_deadline != 0) {}
+
+  void robot_turn(mrta::Turn& turn) {
+    // 1. Run every queued task that fits, in queue order.
+    for (const mrta_task& task : turn.pending()) {
+      if (turn.fits(task)) {
+        turn.run(task);
+      }
+    }
+    // 2. Auction the rest, in queue order. Transfers do not change the
+    // auctioneer's own resources, so the remaining list is stable.
+    for (const mrta_task& task : turn.pending()) {
+      if (!may_offer(turn, task)) {
+        turn.postpone(task);
+        continue;
+      }
+      const std::vector<mrta_answer> answers = turn.offer(task);
+      const int winner = pick_winner(turn, answers);
+      if (winner < 0 || turn.award(task, winner) != MRTA_OK) {
+        // 3. Nobody bought it: a failed transfer, the task is postponed.
+        turn.postpone(task);
+      }
+    }
+  }
+
+  // A bidder values the task with the non-preemptive branch of the bid.
+  mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int /*from*/) {
+    const mrta_robot_state self = turn.state();
+    const mrta::bid::Bid bid =
+        mrta::bid::evaluate(mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self),
+                            mrta::bid::load_of(turn.running()), mrta::bid::need_of(task),
+                            /*preemptive=*/false);
+    return mrta::bid::to_answer(bid);
+  }
+
+ private:
+  [[nodiscard]] bool may_offer(const mrta::Turn& turn, const mrta_task& task) const {
+    return task.transferred == 0 && (transfer_at_deadline_ || turn.now() < task.deadline);
+  }
+
+  // The robot with the highest valid bid; ties uniformly at random; -1 when
+  // no bid is valid.
+  [[nodiscard]] int pick_winner(const mrta::Turn& turn,
+                                const std::vector<mrta_answer>& answers) const {
+    std::vector<int> best;
+    double best_value = 0;
+    for (const mrta_answer& answer : answers) {
+      const bool from_branch = answer.kind == MRTA_ANSWER_BID;
+      if (!mrta::bid::is_valid(from_branch, answer.value, validity_)) {
+        continue;
+      }
+      if (best.empty() || answer.value > best_value) {
+        best.assign(1, answer.robot);
+        best_value = answer.value;
+      } else if (answer.value == best_value) {
+        best.push_back(answer.robot);
+      }
+    }
+    if (best.empty()) {
+      return -1;
+    }
+    return best.size() == 1 ? best.front() : best[turn.random_below(best.size())];
+  }
+
+  mrta::bid::Validity validity_;
+  bool transfer_at_deadline_;
+};
+
+}  // namespace
+
+MRTA_REGISTER_ALLOCATOR(Auction)

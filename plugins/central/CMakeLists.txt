@@ -1,0 +1,1 @@
+mrtasim_plugin(central central.cpp)

@@ -1,0 +1,135 @@
+// U-Bound (`central`), model section 6.4 and section 10 ("Centralized"): one
+// coordinator per area, outside the robots, with perfect knowledge of the
+// robots of its area. Its turn runs, for every area, before the robots decide.
+//
+// The pool (built by the host) is this cycle's new tasks of the robots now in
+// the area plus every task still queued on them. In queue order, each task:
+//   - goes to the fitting robot of the area with the most free CPU + memory
+//     (choice of 6.4; ties uniformly at random from the allocator's stream,
+//     model 10); it runs there at once, with no transfer overhead;
+//   - else, with preemption (5.4), to the robot where the eviction order
+//     frees the least CPU + memory to make it fit (ties at random); the tasks
+//     it evicts rejoin this cycle's pool in queue order, so the pool is
+//     re-read after every placement;
+//   - else it is surplus: queued (postponed, j += 1, failing at its deadline)
+//     on the area's robots in round robin, the pointer kept per area across
+//     cycles (model 10), so that a robot that moves carries its share away.
+// The robots themselves do nothing: the coordinator decided every task.
+#include <mrta/policy.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+class Central {
+ public:
+  static constexpr mrta::PluginInfo info{
+      "central", "U-Bound: per-area coordinators place every task, with preemption", "1.0"};
+
+  explicit Central(const mrta::Config& config)
+      : round_robin_(static_cast<std::size_t>(config.run().n_areas > 0 ? config.run().n_areas : 0),
+                     0) {}
+
+  void robot_turn(mrta::Turn& /*turn*/) {}
+
+  void coordinator_turn(mrta::Turn& turn) {
+    const std::vector<int> robots = turn.area_robots();
+    if (robots.empty()) {
+      return;  // an area without robots has an empty pool
+    }
+    for (;;) {
+      // Re-read the pool: evictions put tasks back into it, in queue order.
+      const std::vector<mrta_task> pool = turn.pending();
+      if (pool.empty()) {
+        return;
+      }
+      place(turn, robots, pool.front());
+    }
+  }
+
+ private:
+  void place(mrta::Turn& turn, const std::vector<int>& robots, const mrta_task& task) {
+    if (const int robot = most_free_fitting(turn, robots, task); robot >= 0) {
+      check(turn.assign(task, robot), "assign", task, robot);
+      return;
+    }
+    if (const int robot = cheapest_eviction(turn, robots, task); robot >= 0) {
+      check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
+      return;
+    }
+    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(turn.area()));
+    const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
+    ++pointer;
+    check(turn.enqueue(task, robot), "enqueue", task, robot);
+  }
+
+  // The fitting robot with the most free CPU + memory; -1 when none fits.
+  static int most_free_fitting(const mrta::Turn& turn, const std::vector<int>& robots,
+                               const mrta_task& task) {
+    std::vector<int> best;
+    double best_free = 0;
+    for (const int robot : robots) {
+      const mrta_robot_state state = turn.state(robot);
+      if (!mrta::Turn::fits(state, task)) {
+        continue;
+      }
+      const double free = mrta::Turn::free_cpu(state) + mrta::Turn::free_mem(state);
+      if (best.empty() || free > best_free) {
+        best.assign(1, robot);
+        best_free = free;
+      } else if (free == best_free) {
+        best.push_back(robot);
+      }
+    }
+    return draw(turn, best);
+  }
+
+  // The robot where preemption frees the least CPU + memory; -1 when
+  // eviction cannot make room anywhere.
+  static int cheapest_eviction(const mrta::Turn& turn, const std::vector<int>& robots,
+                               const mrta_task& task) {
+    std::vector<int> best;
+    double best_cost = 0;
+    for (const int robot : robots) {
+      const double cost = turn.eviction_cost(task, robot);
+      if (cost < 0) {
+        continue;
+      }
+      if (best.empty() || cost < best_cost) {
+        best.assign(1, robot);
+        best_cost = cost;
+      } else if (cost == best_cost) {
+        best.push_back(robot);
+      }
+    }
+    return draw(turn, best);
+  }
+
+  // One of the tied robots, uniformly from the allocator's stream (no draw
+  // when there is no tie).
+  static int draw(const mrta::Turn& turn, const std::vector<int>& tied) {
+    if (tied.empty()) {
+      return -1;
+    }
+    return tied.size() == 1 ? tied.front() : tied[turn.random_below(tied.size())];
+  }
+
+  // A refused placement would leave the task in the pool for ever: an error.
+  static void check(mrta_status status, const char* what, const mrta_task& task, int robot) {
+    if (status != MRTA_OK) {
+      throw std::runtime_error(std::string("central: ") + what + " of task " +
+                               std::to_string(task.id) + " on robot " + std::to_string(robot) +
+                               " was refused (status " + std::to_string(status) + ")");
+    }
+  }
+
+  std::vector<std::uint64_t> round_robin_;  // per area, across cycles
+};
+
+}  // namespace
+
+MRTA_REGISTER_ALLOCATOR(Central)

@@ -1,0 +1,161 @@
+// The published bid function of the auction allocators, model section 6.2
+// (used by `auction` with the non-preemptive branch only, and by `pauction`
+// with all three branches, model 6.3). Header-only and pure: it sees numbers,
+// never the host.
+//
+// Bid of a robot for task T (free CPU Rc, free memory Rm, active tasks A,
+// A_i those of priority i):
+//
+//   if Rc > cpu(T) and Rm > mem(T):                     bid = Rc + Rm
+//   else if preemptive and prio(T) == 1
+//           and Rc + sum_{A \ A1} cpu > cpu(T)
+//           and Rm + sum_{A \ A1} mem > mem(T):         bid = Rc + Rm - sum_{A1} (cpu + mem)
+//   else if preemptive and prio(T) == 2
+//           and Rc + sum_{A3} cpu > cpu(T)
+//           and Rm + sum_{A3} mem > mem(T):             bid = Rc + Rm - sum_{A \ A3} (cpu + mem)
+//   else:                                              bid = -2   (no bid)
+//
+// The comparisons are strict, as published. Model 10 ("Auctions"): free =
+// capacity - running - reserved, and A = the running tasks only (incoming
+// reservations are not active tasks).
+#ifndef MRTA_PLUGINS_COMMON_BID_HPP
+#define MRTA_PLUGINS_COMMON_BID_HPP
+
+#include <mrta/policy.h>
+
+#include <array>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace mrta::bid {
+
+// The value of the last branch: "no bid".
+inline constexpr double kNoBid = -2.0;
+
+// Which branch of the function produced the value.
+enum class Branch {
+  free,            // first branch: the task fits in the free resources
+  preempt_high,    // second branch: a priority-1 task displacing priorities 2 and 3
+  preempt_medium,  // third branch: a priority-2 task displacing priority 3
+  none,            // last branch: no bid (value kNoBid)
+};
+
+struct Bid {
+  double value = kNoBid;
+  Branch branch = Branch::none;
+
+  // Computed by one of the three bid branches (not the "no bid" branch).
+  [[nodiscard]] constexpr bool from_branch() const { return branch != Branch::none; }
+  // The bid relies on evicting running tasks (model 5.4).
+  [[nodiscard]] constexpr bool preemptive() const {
+    return branch == Branch::preempt_high || branch == Branch::preempt_medium;
+  }
+};
+
+// CPU and memory of a robot's running tasks, summed per priority (index 0 =
+// priority 1).
+struct Load {
+  std::array<double, 3> cpu{};
+  std::array<double, 3> mem{};
+};
+
+// What the task needs.
+struct Need {
+  double cpu = 0;
+  double mem = 0;
+  int priority = 3;
+};
+
+[[nodiscard]] inline Need need_of(const mrta_task& task) {
+  return Need{task.cpu, task.mem, task.priority};
+}
+
+// Sums running tasks by priority. Priorities outside 1..3 are refused.
+[[nodiscard]] inline Load load_of(const std::vector<mrta_task>& running) {
+  Load load;
+  for (const mrta_task& task : running) {
+    if (task.priority < 1 || task.priority > 3) {
+      throw std::invalid_argument("bid: task priority " + std::to_string(task.priority) +
+                                  " is not 1, 2 or 3");
+    }
+    const auto i = static_cast<std::size_t>(task.priority - 1);
+    load.cpu[i] += task.cpu;
+    load.mem[i] += task.mem;
+  }
+  return load;
+}
+
+// The bid function of model 6.2. `preemptive` enables the second and third
+// branches (P-Auction, model 6.3).
+[[nodiscard]] constexpr Bid evaluate(double free_cpu, double free_mem, const Load& active,
+                                     const Need& task, bool preemptive) {
+  if (free_cpu > task.cpu && free_mem > task.mem) {
+    return Bid{free_cpu + free_mem, Branch::free};
+  }
+  if (preemptive && task.priority == 1) {
+    // A \ A1: the running tasks of priorities 2 and 3.
+    const double cpu_lower = active.cpu[1] + active.cpu[2];
+    const double mem_lower = active.mem[1] + active.mem[2];
+    if (free_cpu + cpu_lower > task.cpu && free_mem + mem_lower > task.mem) {
+      return Bid{free_cpu + free_mem - (active.cpu[0] + active.mem[0]), Branch::preempt_high};
+    }
+  } else if (preemptive && task.priority == 2) {
+    // A3: the running tasks of priority 3.
+    if (free_cpu + active.cpu[2] > task.cpu && free_mem + active.mem[2] > task.mem) {
+      const double kept = active.cpu[0] + active.mem[0] + active.cpu[1] + active.mem[1];
+      return Bid{free_cpu + free_mem - kept, Branch::preempt_medium};
+    }
+  }
+  return Bid{kNoBid, Branch::none};
+}
+
+// Which bids take part in the auction (model 10, knob `valid_bids`).
+enum class Validity {
+  any_branch,      // every bid computed by one of the three branches, even <= -2
+  above_sentinel,  // only bids strictly above the -2 sentinel
+};
+
+[[nodiscard]] inline Validity parse_validity(const std::string& text) {
+  if (text == "any_branch") {
+    return Validity::any_branch;
+  }
+  if (text == "above_sentinel") {
+    return Validity::above_sentinel;
+  }
+  throw std::invalid_argument("valid_bids: '" + text +
+                              "' is not \"any_branch\" or \"above_sentinel\"");
+}
+
+// Whether a bid of `value`, computed by a bid branch when `from_branch`, is
+// valid under `rule`.
+[[nodiscard]] constexpr bool is_valid(bool from_branch, double value, Validity rule) {
+  if (!from_branch) {
+    return false;
+  }
+  return rule == Validity::any_branch || value > kNoBid;
+}
+
+[[nodiscard]] constexpr bool is_valid(const Bid& bid, Validity rule) {
+  return is_valid(bid.from_branch(), bid.value, rule);
+}
+
+// The answer a bidder sends: a bid (flagged preemptive when it relies on
+// eviction) or "no bid".
+[[nodiscard]] inline mrta_answer to_answer(const Bid& bid) {
+  mrta_answer answer{};
+  if (bid.from_branch()) {
+    answer.kind = MRTA_ANSWER_BID;
+    answer.value = bid.value;
+    answer.flags = bid.preemptive() ? MRTA_ANSWER_PREEMPTIVE : 0u;
+  } else {
+    answer.kind = MRTA_ANSWER_NO_BID;
+    answer.value = kNoBid;
+  }
+  return answer;
+}
+
+}  // namespace mrta::bid
+
+#endif  // MRTA_PLUGINS_COMMON_BID_HPP

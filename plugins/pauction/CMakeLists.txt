@@ -1,0 +1,1 @@
+mrtasim_plugin(pauction pauction.cpp)
