@@ -285,7 +285,8 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   if (now() >= task.deadline && !transfer_at_deadline_) {
     return MRTA_E_AT_DEADLINE;
   }
-  if (receiver == task.robot || !in_range(task.robot, receiver)) {
+  if (receiver < 0 || receiver >= robot_count() || receiver == task.robot ||
+      !in_range(task.robot, receiver)) {
     return MRTA_E_OUT_OF_RANGE;
   }
   if (!fits(task, receiver)) {
