@@ -58,7 +58,8 @@ include(CMakePackageConfigHelpers)
 install(EXPORT mrtasimTargets NAMESPACE mrtasim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mrtasim)
 configure_package_config_file(cmake/mrtasimConfig.cmake.in
   ${PROJECT_BINARY_DIR}/mrtasimConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mrtasim)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mrtasim
+  PATH_VARS MRTASIM_PLUGIN_INSTALL_DIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/mrtasimConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/mrtasimConfig.cmake ${PROJECT_BINARY_DIR}/mrtasimConfigVersion.cmake

@@ -11,13 +11,17 @@ target_compile_definitions(mrtasim_tests PRIVATE
   MRTASIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MRTASIM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures")
 # The tests load the in-tree plugins and the fixtures.
-add_dependencies(mrtasim_tests mrta_local)
+add_dependencies(mrtasim_tests mrta_local mrta_auction mrta_pauction mrta_central)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/CMakeLists.txt)
   add_subdirectory(fixtures)
+  add_dependencies(mrtasim_tests mrtasim_fixtures)
 endif()
 doctest_discover_tests(mrtasim_tests)
 
-# Command-line and golden-run tests (CTest runs the tool itself).
+# Golden runs (CTest runs the tool itself on a pinned scenario and seed).
+add_subdirectory(golden)
+
+# Command-line tests.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
 endif()

@@ -708,7 +708,17 @@ const mrta_host& Simulation::host_table() {
 PreparedAllocator prepare_allocator(const AllocatorSpec& spec) {
   PreparedAllocator prepared;
   prepared.spec = spec;
-  prepared.library = PluginLibrary::load(find_plugin(spec.plugin));
+  try {
+    prepared.library = PluginLibrary::load(find_plugin(spec.plugin));
+  } catch (const PluginError& error) {
+    // Point at the scenario: the `plugin` key, or where the allocator is named.
+    if (spec.where.empty()) {
+      throw;
+    }
+    throw PluginError(fmt::format("{}: {}: {}", spec.where,
+                                  spec.plugin != spec.name ? spec.name + ".plugin" : spec.name,
+                                  error.what()));
+  }
   const mrta_policy& table = prepared.library->table();
   for (const Param& param : spec.params) {
     const mrta_param_spec* declared = nullptr;

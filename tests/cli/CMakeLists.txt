@@ -1,0 +1,34 @@
+# Command-line tests: CTest runs the built tool through cli_test.sh, one
+# named test per case (see the cases in cli_test.sh).
+find_program(BASH_EXECUTABLE bash REQUIRED)
+set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
+
+foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace_roundtrip
+                      determinism plugins)
+  add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
+endforeach()
+
+# One test per bad scenario; each file ends in the "# expect:" message.
+file(GLOB bad_scenarios CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bad/*.toml)
+foreach(file IN LISTS bad_scenarios)
+  get_filename_component(stem ${file} NAME_WE)
+  add_test(NAME cli.bad.${stem} COMMAND ${cli_driver} bad ${file})
+endforeach()
+
+# Runs with the broken-plugin fixtures (tests/fixtures).
+if(TARGET mrtasim_fixtures)
+  add_test(NAME cli.run_failed
+           COMMAND ${cli_driver} run_failed $<TARGET_FILE:mrtasim_fixture_failing>)
+  add_test(NAME cli.invalid_actions
+           COMMAND ${cli_driver} invalid_actions $<TARGET_FILE:mrtasim_fixture_impossible>)
+  add_test(NAME cli.plugin_errors
+           COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
+                   ${CMAKE_SHARED_MODULE_SUFFIX})
+endif()
+
+# Install into a temporary prefix, build tests/external_plugin against it and
+# run the installed tool with that plugin.
+add_test(NAME cli.external_plugin
+         COMMAND ${cli_driver} external_plugin ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND}
+                 ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER})
+set_tests_properties(cli.external_plugin PROPERTIES TIMEOUT 300)
