@@ -5,10 +5,15 @@ target_include_directories(mrtasim_policy INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(mrtasim_policy INTERFACE cxx_std_20)
+# Without this, GCC marks inline statics (e.g. from std::to_string) as
+# STB_GNU_UNIQUE and glibc then never unloads the plugin library.
+target_compile_options(mrtasim_policy INTERFACE $<$<CXX_COMPILER_ID:GNU>:-fno-gnu-unique>)
 set_target_properties(mrtasim_policy PROPERTIES EXPORT_NAME policy)
 install(TARGETS mrtasim_policy EXPORT mrtasimTargets)
 install(DIRECTORY include/mrta DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
+file(RELATIVE_PATH MRTASIM_PLUGIN_DIR_FROM_BINARY
+  ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${MRTASIM_PLUGIN_INSTALL_DIR})
 configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
 
 # The simulator itself: kernel, world, mechanics, scenario, trace, metrics,

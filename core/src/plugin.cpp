@@ -11,6 +11,8 @@
 #include <cstring>
 #include <set>
 
+#include "version.hpp"
+
 namespace mrta {
 namespace {
 
@@ -85,7 +87,8 @@ std::vector<std::filesystem::path> plugin_search_path() {
   const std::filesystem::path self = boost::dll::program_location(error);
   if (!error) {
     dirs.push_back(self.parent_path());
-    dirs.push_back(self.parent_path().parent_path() / "lib" / "mrtasim" / "plugins");
+    // The install layout (e.g. ../lib/x86_64-linux-gnu/mrtasim/plugins).
+    dirs.push_back((self.parent_path() / kPluginDirFromBinary).lexically_normal());
   }
   if (const char* extra = std::getenv("MRTASIM_PLUGIN_PATH")) {
     std::string text(extra);

@@ -47,7 +47,8 @@ class PluginLibrary {
 };
 
 // Directories searched for plugins, in order: next to the running binary,
-// <binary>/../lib/mrtasim/plugins, then each entry of MRTASIM_PLUGIN_PATH.
+// the installed plugin folder relative to it (<libdir>/mrtasim/plugins),
+// then each entry of MRTASIM_PLUGIN_PATH.
 std::vector<std::filesystem::path> plugin_search_path();
 // File name of a plugin called `name`: mrta_<name> + the platform suffix.
 std::string plugin_file_name(const std::string& name);

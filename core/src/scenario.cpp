@@ -410,7 +410,8 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
           return type.cpu <= robot.cpu_capacity && type.mem <= robot.mem_capacity;
         });
     if (!fits_somewhere) {
-      reader.fail(set, "tasks.set",
+      // With the default set, point at the robots that are too small.
+      reader.fail(set != nullptr ? set : root.get("robots"), "tasks.set",
                   fmt::format("task type {} ({} cpu, {} mem) is larger than every robot", type.id,
                               type.cpu, type.mem));
     }
@@ -497,6 +498,15 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
         const std::string full = Reader::join(name, key_text);
         if (key_text == "plugin") {
           spec.plugin = reader.string(&value, full);
+          // A path (not a bare plugin name) is relative to the scenario file,
+          // like `trace`, `load` and `save`.
+          const std::filesystem::path as_path(spec.plugin);
+          const bool is_path = spec.plugin.find('/') != std::string::npos ||
+                               as_path.extension() == ".so" || as_path.extension() == ".dylib" ||
+                               as_path.extension() == ".dll";
+          if (is_path && as_path.is_relative()) {
+            spec.plugin = (base / spec.plugin).string();
+          }
           spec.where = reader.where(&value);
         } else if (key_text == "load") {
           spec.load_state = base / reader.string(&value, full);
