@@ -1,0 +1,462 @@
+// The environment trace (model sections 3, 4, 7 and 10): sawtooth arrivals,
+// seeded generation, and the CSV trace file.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "support.hpp"
+#include "trace.hpp"
+
+using namespace mrta;
+
+namespace {
+
+bool same_trace(const Trace& a, const Trace& b) {
+  if (a.cycles != b.cycles || a.n_robots != b.n_robots || a.moves != b.moves ||
+      a.order != b.order || a.arrivals.size() != b.arrivals.size()) {
+    return false;
+  }
+  for (std::size_t t = 0; t < a.arrivals.size(); ++t) {
+    if (a.arrivals[t].size() != b.arrivals[t].size()) {
+      return false;
+    }
+    for (std::size_t i = 0; i < a.arrivals[t].size(); ++i) {
+      const Arrival& x = a.arrivals[t][i];
+      const Arrival& y = b.arrivals[t][i];
+      if (x.robot != y.robot || x.type != y.type || x.cpu != y.cpu || x.mem != y.mem ||
+          x.priority != y.priority || x.execution_time != y.execution_time) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// A file in a fresh temporary directory, removed with the object.
+class TempFile {
+ public:
+  explicit TempFile(const std::string& name) {
+    static int counter = 0;
+    dir_ = std::filesystem::temp_directory_path() /
+           ("mrtasim_test_trace_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::filesystem::create_directories(dir_);
+    path_ = dir_ / name;
+  }
+  ~TempFile() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  void write(const std::string& text) const {
+    std::ofstream out(path_, std::ios::binary);
+    out << text;
+  }
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::filesystem::path path_;
+};
+
+// Two robots of 100/100, 3 cycles: small enough to write traces by hand.
+const char* kSmall = R"(
+cycles = 3
+warmup = 0
+robots = 2
+[areas]
+count = 2
+move_period = 0
+)";
+
+const char* kHeader =
+    "# mrtasim trace 1\n"
+    "kind,cycle,robot,type,cpu,mem,priority,execution_time,area,order\n";
+// Valid order rows for cycles 0..2 (lines 3..5 after the two header lines).
+const char* kOrders =
+    "order,0,,,,,,,,0 1\n"
+    "order,1,,,,,,,,1 0\n"
+    "order,2,,,,,,,,0 1\n";
+
+// Reads `text` as trace.csv and returns the ScenarioError message.
+std::string read_error(const std::string& text, const Scenario& scenario) {
+  TempFile file("trace.csv");
+  file.write(text);
+  try {
+    read_trace(file.path(), scenario);
+  } catch (const ScenarioError& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+// ------------------------------------------------------------- sawtooth --
+
+TEST_CASE("trace: the sawtooth is 2, 3, ..., 12, 11, ..., 3, 2, 3 with period 20") {
+  const Scenario scenario = test::scenario_from("");
+  // Model 10: starts at its minimum at t = 0, period 2 (max - min) = 20.
+  const std::vector<int> expected = {2,  3,  4, 5, 6, 7, 8, 9, 10, 11, 12,
+                                     11, 10, 9, 8, 7, 6, 5, 4, 3,  2,  3};
+  for (std::size_t t = 0; t < expected.size(); ++t) {
+    CAPTURE(t);
+    CHECK(arrivals_at(scenario, static_cast<std::int64_t>(t)) == expected[t]);
+  }
+  int total = 0;
+  for (std::int64_t t = 0; t < 800; ++t) {
+    CHECK(arrivals_at(scenario, t) == arrivals_at(scenario, t % 20));
+    total += arrivals_at(scenario, t);
+  }
+  // Mean 7 per cycle (model 4): 800 cycles are 40 whole periods.
+  CHECK(total == 7 * 800);
+}
+
+TEST_CASE("trace: sawtooth for the scale experiment (6..34, mean 20) and a constant one") {
+  Scenario scenario = test::scenario_from("[tasks]\nmin_per_cycle = 6\nmax_per_cycle = 34\n");
+  CHECK(arrivals_at(scenario, 0) == 6);
+  CHECK(arrivals_at(scenario, 28) == 34);
+  CHECK(arrivals_at(scenario, 29) == 33);
+  CHECK(arrivals_at(scenario, 56) == 6);  // period 2 * 28
+  int total = 0;
+  for (std::int64_t t = 0; t < 56; ++t) {
+    total += arrivals_at(scenario, t);
+  }
+  CHECK(total == 20 * 56);
+  // min == max: constant.
+  scenario = test::scenario_from("[tasks]\nmin_per_cycle = 5\nmax_per_cycle = 5\n");
+  for (std::int64_t t = 0; t < 30; ++t) {
+    CHECK(arrivals_at(scenario, t) == 5);
+  }
+  scenario = test::scenario_from("[tasks]\nmin_per_cycle = 0\nmax_per_cycle = 0\n");
+  CHECK(arrivals_at(scenario, 17) == 0);
+}
+
+// ----------------------------------------------------------- generation --
+
+TEST_CASE("trace: generation follows the scenario's counts, sets and ranges") {
+  const Scenario scenario = test::scenario_from("cycles = 100\nwarmup = 10\n");
+  const Trace trace = generate_trace(scenario, 42);
+  CHECK(trace.cycles == 100);
+  CHECK(trace.n_robots == 7);
+  REQUIRE(trace.arrivals.size() == 100);
+  REQUIRE(trace.moves.size() == 100);
+  REQUIRE(trace.order.size() == 100);
+  const auto& set = balanced_task_set();
+  for (std::int64_t t = 0; t < 100; ++t) {
+    const auto& arrivals = trace.arrivals[static_cast<std::size_t>(t)];
+    CHECK(static_cast<int>(arrivals.size()) == arrivals_at(scenario, t));
+    for (const Arrival& a : arrivals) {
+      CHECK(a.robot >= 0);
+      CHECK(a.robot < 7);
+      CHECK(a.priority >= 1);
+      CHECK(a.priority <= 3);
+      CHECK(a.execution_time == 4);
+      const auto type =
+          std::find_if(set.begin(), set.end(), [&](const TaskType& tt) { return tt.id == a.type; });
+      REQUIRE(type != set.end());
+      CHECK(type->cpu == a.cpu);
+      CHECK(type->mem == a.mem);
+    }
+  }
+}
+
+TEST_CASE("trace: the same seed gives the same trace, another seed another") {
+  const Scenario scenario = test::scenario_from("cycles = 200\nwarmup = 0\n");
+  const Trace a = generate_trace(scenario, 7);
+  const Trace b = generate_trace(scenario, 7);
+  const Trace c = generate_trace(scenario, 8);
+  CHECK(same_trace(a, b));
+  CHECK_FALSE(same_trace(a, c));
+  // Both the arrivals and the orders differ, not just one field somewhere.
+  CHECK(a.order != c.order);
+  std::size_t differing_robots = 0;
+  for (std::size_t t = 0; t < a.arrivals.size(); ++t) {
+    for (std::size_t i = 0; i < a.arrivals[t].size(); ++i) {
+      differing_robots += a.arrivals[t][i].robot != c.arrivals[t][i].robot ? 1 : 0;
+    }
+  }
+  CHECK(differing_robots > 100);
+}
+
+TEST_CASE("trace: moves happen only every move_period cycles, the first at move_period") {
+  const Scenario scenario =
+      test::scenario_from("cycles = 95\nwarmup = 0\n[areas]\nmove_period = 10\n");
+  const Trace trace = generate_trace(scenario, 3);
+  for (std::size_t t = 0; t < trace.moves.size(); ++t) {
+    CAPTURE(t);
+    if (t > 0 && t % 10 == 0) {
+      REQUIRE(trace.moves[t].size() == 7);
+      for (const int area : trace.moves[t]) {
+        CHECK(area >= 0);
+        CHECK(area < 3);
+      }
+    } else {
+      CHECK(trace.moves[t].empty());
+    }
+  }
+  // move_period = 0: nobody ever moves.
+  const Scenario still = test::scenario_from("cycles = 50\nwarmup = 0\n[areas]\nmove_period = 0\n");
+  const Trace none = generate_trace(still, 3);
+  CHECK(std::all_of(none.moves.begin(), none.moves.end(), [](const auto& m) { return m.empty(); }));
+}
+
+TEST_CASE("trace: areas are drawn with probabilities 1/2, 1/3, 1/6") {
+  // 7 robots x 3000 move cycles = 21000 draws; the standard error of a
+  // frequency is at most 0.0035, so 0.02 is over 5 sigma.
+  const Scenario scenario =
+      test::scenario_from("cycles = 3001\nwarmup = 0\n[areas]\nmove_period = 1\n");
+  const Trace trace = generate_trace(scenario, 11);
+  std::array<double, 3> counts{};
+  double total = 0;
+  for (const auto& moves : trace.moves) {
+    for (const int area : moves) {
+      counts[static_cast<std::size_t>(area)] += 1;
+      total += 1;
+    }
+  }
+  REQUIRE(total == 21000);
+  CHECK(std::abs(counts[0] / total - 1.0 / 2.0) < 0.02);
+  CHECK(std::abs(counts[1] / total - 1.0 / 3.0) < 0.02);
+  CHECK(std::abs(counts[2] / total - 1.0 / 6.0) < 0.02);
+}
+
+TEST_CASE("trace: priorities and robots are drawn uniformly") {
+  const Scenario scenario = test::scenario_from("cycles = 1000\nwarmup = 0\n");
+  const Trace trace = generate_trace(scenario, 5);
+  std::array<double, 3> priorities{};
+  std::array<double, 7> robots{};
+  double total = 0;
+  for (const auto& arrivals : trace.arrivals) {
+    for (const Arrival& a : arrivals) {
+      priorities[static_cast<std::size_t>(a.priority - 1)] += 1;
+      robots[static_cast<std::size_t>(a.robot)] += 1;
+      total += 1;
+    }
+  }
+  REQUIRE(total == 7000);
+  for (const double p : priorities) {
+    CHECK(std::abs(p / total - 1.0 / 3.0) < 0.03);
+  }
+  for (const double r : robots) {
+    CHECK(std::abs(r / total - 1.0 / 7.0) < 0.03);
+  }
+}
+
+TEST_CASE("trace: every order row is a permutation of the robots, and they vary") {
+  const Scenario scenario = test::scenario_from("cycles = 300\nwarmup = 0\n");
+  const Trace trace = generate_trace(scenario, 9);
+  std::vector<int> identity(7);
+  std::iota(identity.begin(), identity.end(), 0);
+  std::map<std::vector<int>, int> distinct;
+  std::array<int, 7> first_counts{};
+  for (const auto& order : trace.order) {
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    CHECK(sorted == identity);
+    ++distinct[order];
+    ++first_counts[static_cast<std::size_t>(order.front())];
+  }
+  // A fresh permutation each cycle (model 1): 7! = 5040 possibilities, so
+  // 300 draws are nearly all distinct, and every robot goes first sometimes.
+  CHECK(distinct.size() > 280);
+  for (const int c : first_counts) {
+    CHECK(c > 10);
+  }
+}
+
+TEST_CASE("trace: a custom task set and execution time are used by the generator") {
+  const Scenario scenario = test::scenario_from(R"(
+cycles = 40
+warmup = 0
+robots = 3
+[tasks]
+execution_time = 2
+set = [{id = "A", cpu = 12.5, mem = 7}, {id = "B", cpu = 3, mem = 44.25}]
+)");
+  const Trace trace = generate_trace(scenario, 1);
+  std::map<std::string, int> seen;
+  for (const auto& arrivals : trace.arrivals) {
+    for (const Arrival& a : arrivals) {
+      ++seen[a.type];
+      CHECK(a.execution_time == 2);
+      CHECK((a.type == "A" ? a.cpu == 12.5 && a.mem == 7 : a.cpu == 3 && a.mem == 44.25));
+    }
+  }
+  CHECK(seen.size() == 2);
+}
+
+// ---------------------------------------------------------------- files --
+
+TEST_CASE("trace: write_trace then read_trace gives the identical trace") {
+  const Scenario scenario = test::scenario_from(R"(
+cycles = 60
+warmup = 0
+[robots]
+count = 4
+cpu = [100, 80, 120, 100]
+[areas]
+move_period = 7
+[tasks]
+set = [{id = "frac", cpu = 12.5, mem = 0.75}, {id = "int", cpu = 40, mem = 30}]
+)");
+  const Trace original = generate_trace(scenario, 1234);
+  TempFile file("roundtrip.csv");
+  {
+    std::ofstream out(file.path(), std::ios::binary);
+    write_trace(original, out);
+  }
+  const Trace back = read_trace(file.path(), scenario);
+  CHECK(same_trace(original, back));
+  // Writing it again gives the same bytes.
+  std::ostringstream first;
+  std::ostringstream second;
+  write_trace(original, first);
+  write_trace(back, second);
+  CHECK(first.str() == second.str());
+  CHECK(first.str().rfind("# mrtasim trace 1\n", 0) == 0);
+}
+
+TEST_CASE("trace: scenario_trace reads the scenario's trace file when set") {
+  Scenario scenario = test::scenario_from(kSmall);
+  TempFile file("given.csv");
+  file.write(std::string(kHeader) + "arrival,1,1,T9,20,35,3,4,,\n" + kOrders);
+  scenario.trace_file = file.path();
+  const Trace trace = scenario_trace(scenario, 99);
+  CHECK(trace.arrivals[0].empty());
+  REQUIRE(trace.arrivals[1].size() == 1);
+  CHECK(trace.arrivals[1][0].robot == 1);
+  CHECK(trace.arrivals[1][0].type == "T9");
+  CHECK(trace.arrivals[1][0].cpu == 20);
+  CHECK(trace.arrivals[1][0].mem == 35);
+  CHECK(trace.arrivals[1][0].priority == 3);
+  CHECK(trace.order[1] == std::vector<int>{1, 0});
+  // Without a file it is the generated one.
+  scenario.trace_file.reset();
+  CHECK(same_trace(scenario_trace(scenario, 99), generate_trace(scenario, 99)));
+}
+
+TEST_CASE("trace: read_trace accepts CRLF line ends, comments and blank lines") {
+  const Scenario scenario = test::scenario_from(kSmall);
+  const std::string text =
+      "# mrtasim trace 1\r\n# a comment\r\n\r\n"
+      "kind,cycle,robot,type,cpu,mem,priority,execution_time,area,order\r\n"
+      "move,1,0,,,,,,1,\r\nmove,1,1,,,,,,0,\r\n"
+      "order,0,,,,,,,,0 1\r\norder,1,,,,,,,,0 1\r\norder,2,,,,,,,,1 0\r\n";
+  TempFile file("crlf.csv");
+  file.write(text);
+  const Trace trace = read_trace(file.path(), scenario);
+  CHECK(trace.moves[1] == std::vector<int>{1, 0});
+  CHECK(trace.moves[0].empty());
+  CHECK(trace.order[2] == std::vector<int>{1, 0});
+}
+
+TEST_CASE("trace: read_trace errors name the file and the line") {
+  const Scenario scenario = test::scenario_from(kSmall);
+  const std::string header(kHeader);
+  struct Case {
+    const char* what;
+    std::string text;
+    std::string location;  // "trace.csv:LINE"
+    std::string message;   // a fragment of the explanation
+  };
+  const std::vector<Case> cases = {
+      {"bad version line", "mrtasim trace\n" + header.substr(18) + kOrders,
+       "trace.csv:1:", "not an mrtasim trace"},
+      {"bad column header", "# mrtasim trace 1\nkind,cycle,robot\n" + std::string(kOrders),
+       "trace.csv:2:", "unexpected column header"},
+      {"too few columns", header + "arrival,0,1,T1,5,30,1,4\n" + kOrders,
+       "trace.csv:3:", "expected 10 columns, found 8"},
+      {"non-numeric column", header + kOrders + "arrival,1,1,T1,five,30,1,4,,\n",
+       "trace.csv:6:", "column cpu"},
+      {"non-integer cycle", header + "arrival,x,1,T1,5,30,1,4,,\n" + kOrders,
+       "trace.csv:3:", "column cycle"},
+      {"cycle out of range", header + kOrders + "arrival,3,1,T1,5,30,1,4,,\n",
+       "trace.csv:6:", "column cycle: 3 is out of range"},
+      {"robot out of range", header + "arrival,0,2,T1,5,30,1,4,,\n" + kOrders,
+       "trace.csv:3:", "column robot: 2 is out of range"},
+      {"priority 4",
+       header + "order,0,,,,,,,,0 1\narrival,1,0,T1,5,30,4,4,,\n" +
+           "order,1,,,,,,,,0 1\norder,2,,,,,,,,0 1\n",
+       "trace.csv:4:", "column priority: 4 is out of range"},
+      {"priority 0", header + "arrival,1,0,T1,5,30,0,4,,\n" + kOrders,
+       "trace.csv:3:", "column priority"},
+      {"zero execution time", header + "arrival,1,0,T1,5,30,1,0,,\n" + kOrders,
+       "trace.csv:3:", "column execution_time"},
+      {"negative mem", header + "arrival,1,0,T1,5,-3,1,4,,\n" + kOrders,
+       "trace.csv:3:", "column mem"},
+      {"duplicate robot in order", header + "order,0,,,,,,,,0 1\norder,1,,,,,,,,1 1\n",
+       "trace.csv:4:", "robot 1 appears twice in the order"},
+      {"short order", header + "order,0,,,,,,,,0\n",
+       "trace.csv:3:", "the order lists 1 robots, the scenario has 2"},
+      {"second order row", header + kOrders + "order,2,,,,,,,,1 0\n",
+       "trace.csv:6:", "second order row for cycle 2"},
+      {"unknown row kind", header + kOrders + "teleport,1,0,,,,,,1,\n",
+       "trace.csv:6:", "unknown row kind 'teleport'"},
+      {"area out of range", header + "move,1,0,,,,,,2,\n" + kOrders,
+       "trace.csv:3:", "column area: 2 is out of range"},
+      {"robot moves twice", header + "move,1,0,,,,,,1,\nmove,1,0,,,,,,0,\n" + kOrders,
+       "trace.csv:4:", "robot 0 moves twice in cycle 1"},
+      {"task larger than every robot", header + kOrders + "arrival,2,0,BIG,101,10,1,4,,\n",
+       "trace.csv:6:", "larger than every robot"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.what);
+    const std::string message = read_error(c.text, scenario);
+    CAPTURE(message);
+    CHECK(message.find(c.location) != std::string::npos);
+    CHECK(message.find(c.message) != std::string::npos);
+  }
+}
+
+TEST_CASE("trace: whole-file errors of read_trace name the file") {
+  const Scenario scenario = test::scenario_from(kSmall);
+  // Missing order rows and partial moves are found at the end of the file:
+  // no single line is at fault, so the message names the file and the cycle.
+  std::string message = read_error(std::string(kHeader) + "order,0,,,,,,,,0 1\n", scenario);
+  CHECK(message.find("trace.csv") != std::string::npos);
+  CHECK(message.find("no order row for cycle 1") != std::string::npos);
+  message = read_error(std::string(kHeader) + "move,1,0,,,,,,1,\n" + kOrders, scenario);
+  CHECK(message.find("trace.csv") != std::string::npos);
+  CHECK(message.find("cycle 1 moves some robots but not all") != std::string::npos);
+  message = read_error("# mrtasim trace 1\n", scenario);
+  CHECK(message.find("trace.csv: no column header") != std::string::npos);
+  // A file that does not exist.
+  CHECK_THROWS_WITH_AS(read_trace("no/such/dir/trace.csv", scenario),
+                       doctest::Contains("no/such/dir/trace.csv"), ScenarioError);
+}
+
+TEST_CASE("trace: a task that fits only one heterogeneous robot is accepted") {
+  // The size check is "fits some robot", on both resources of one robot.
+  const Scenario scenario = test::scenario_from(R"(
+cycles = 1
+warmup = 0
+[robots]
+count = 2
+cpu = [150, 50]
+mem = [50, 150]
+[areas]
+count = 1
+move_period = 0
+[tasks]
+set = [{id = "s", cpu = 10, mem = 10}]
+)");
+  TempFile file("hetero.csv");
+  file.write(std::string(kHeader) + "arrival,0,1,A,140,40,1,4,,\norder,0,,,,,,,,0 1\n");
+  CHECK(read_trace(file.path(), scenario).arrivals[0].size() == 1);
+  // 140 CPU and 140 memory: no single robot has both.
+  CHECK(read_error(std::string(kHeader) + "arrival,0,1,A,140,140,1,4,,\norder,0,,,,,,,,0 1\n",
+                   scenario)
+            .find("trace.csv:3:") != std::string::npos);
+}
