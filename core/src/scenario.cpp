@@ -348,7 +348,9 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
   scenario.max_per_cycle =
       static_cast<int>(reader.integer(tasks, "tasks", "max_per_cycle", 12, 0, 1 << 20));
   if (scenario.max_per_cycle < scenario.min_per_cycle) {
-    reader.fail(tasks.get("max_per_cycle"), "tasks.max_per_cycle",
+    reader.fail(tasks.get("max_per_cycle") != nullptr ? tasks.get("max_per_cycle")
+                                                      : tasks.get("min_per_cycle"),
+                "tasks.max_per_cycle",
                 fmt::format("{} is below tasks.min_per_cycle ({})", scenario.max_per_cycle,
                             scenario.min_per_cycle));
   }
@@ -543,7 +545,8 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   scenario.cycles = reader.integer(root, "", "cycles", 800, 1, std::int64_t{1} << 40);
   scenario.warmup = reader.integer(root, "", "warmup", 300, 0);
   if (scenario.warmup >= scenario.cycles) {
-    reader.fail(root.get("warmup"), "warmup",
+    // With the default warmup, point at the cycles that are too few.
+    reader.fail(root.get("warmup") != nullptr ? root.get("warmup") : root.get("cycles"), "warmup",
                 fmt::format("{} must be below cycles ({})", scenario.warmup, scenario.cycles));
   }
   read_robots(reader, root, scenario);
