@@ -19,6 +19,12 @@ option(MRTASIM_WERROR "Treat warnings as errors" OFF)
 set(MRTASIM_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# GCC 12 at -O3 reports false -Wrestrict overlaps inside libstdc++'s
+# std::string assignment (GCC bug 105329, fixed in GCC 13); every other
+# warning stays on.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(MRTASIM_WERROR)
   add_compile_options(-Werror)
 endif()
