@@ -26,7 +26,8 @@ add_library(mrtasim_core STATIC
   src/metrics.cpp
   src/plugin.cpp
   src/simulation.cpp
-  src/output.cpp)
+  src/output.cpp
+  src/stats.cpp)
 target_include_directories(mrtasim_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt tomlplusplus::tomlplusplus
                       Boost::headers ${CMAKE_DL_LIBS})

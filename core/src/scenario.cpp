@@ -18,7 +18,7 @@ namespace {
 // Sections of a scenario file besides the allocators' own tables.
 const std::set<std::string, std::less<>> kTopLevelKeys = {
     "name",  "description", "seed",  "cycles", "warmup",     "robots",
-    "areas", "transfer",    "tasks", "trace",  "allocators",
+    "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
 };
 // Keys of an allocator's table that the host reads itself.
 const std::set<std::string, std::less<>> kHostAllocatorKeys = {"plugin", "load", "save"};
@@ -549,6 +549,7 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
     reader.fail(root.get("warmup") != nullptr ? root.get("warmup") : root.get("cycles"), "warmup",
                 fmt::format("{} must be below cycles ({})", scenario.warmup, scenario.cycles));
   }
+  scenario.replications = reader.integer(root, "", "replications", 1, 1);
   read_robots(reader, root, scenario);
   read_areas(reader, root, scenario);
   read_transfer(reader, root, scenario);

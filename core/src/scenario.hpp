@@ -62,6 +62,8 @@ struct Scenario {
   std::uint64_t seed = 1;
   std::int64_t cycles = 800;
   std::int64_t warmup = 300;
+  // Independent replications of the whole comparison (key `replications`).
+  std::int64_t replications = 1;
 
   std::vector<RobotSpec> robots;
   int start_area = 0;

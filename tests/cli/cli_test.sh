@@ -82,7 +82,7 @@ case $case_name in
   check_baseline)
     # The published baseline validates, with its plugins.
     run 0 "$tool" check "$baseline"
-    has out "baseline.toml: ok (7 robots, 3 areas, 800 cycles, allocators: local)"
+    has out "baseline.toml: ok (7 robots, 3 areas, 800 cycles, allocators: local, auction, pauction, central)"
     ;;
 
   bad)
@@ -157,6 +157,98 @@ case $case_name in
     run 0 "$tool" plugins
     matches out "^local [^ ]+ \\(ABI $abi\\) — "
     has out "capabilities: robot turn"
+    ;;
+
+  replications)
+    # N replications: runs.csv has a row per (replication, allocator),
+    # aggregate.csv one per (allocator, metric), paired.csv one per
+    # (pair, metric); summary.json and cycles.csv keep replication 0 and add
+    # the aggregate; cycles_all.csv has every replication.
+    small=(--set cycles=60 --set warmup=10 --no-timing)
+    run 0 "$tool" run "$baseline" "${small[@]}" --replications 3 --jobs 2 --out "$work/r3"
+    has out "3 replications from seed 1; mean ± 95% CI half width"
+    has out "local - auction"
+    header="scenario,seed,replication,mrtasim_version,allocator,arrived,completed,failed,pending_at_end,completed_1,completed_2,completed_3,failed_1,failed_2,failed_3,completed_window,failed_window,cpu_payload,cpu_overhead,mem_payload,mem_overhead,transfers_succeeded,transfers_failed,own_wins,preemptions,messages,invalid_actions,decision_mean_us,decision_p99_us"
+    [[ $(head -n 1 "$work/r3/runs.csv") == "$header" ]] || fail "runs.csv header: $(head -n 1 "$work/r3/runs.csv")"
+    [[ $(wc -l <"$work/r3/runs.csv") -eq 13 ]] || fail "runs.csv has $(wc -l <"$work/r3/runs.csv") lines, expected 1 + 3 x 4"
+    # (replication, allocator) in list order; replication 0 has the scenario's
+    # seed, the others derived seeds that differ from it and each other.
+    order=$(tail -n +2 "$work/r3/runs.csv" | cut -d, -f3,5 | tr '\n' ' ')
+    [[ $order == "0,local 0,auction 0,pauction 0,central 1,local 1,auction 1,pauction 1,central 2,local 2,auction 2,pauction 2,central " ]] ||
+      fail "runs.csv order: $order"
+    seeds=$(tail -n +2 "$work/r3/runs.csv" | cut -d, -f2 | uniq | tr '\n' ' ')
+    [[ $seeds =~ ^1\ ([0-9]+)\ ([0-9]+)\ $ && ${BASH_REMATCH[1]} != 1 && ${BASH_REMATCH[1]} != "${BASH_REMATCH[2]}" ]] ||
+      fail "replication seeds: $seeds"
+    [[ $(head -n 1 "$work/r3/aggregate.csv") == "scenario,allocator,metric,n,mean,sd,ci95_low,ci95_high" ]] ||
+      fail "aggregate.csv header"
+    [[ $(wc -l <"$work/r3/aggregate.csv") -eq 97 ]] || fail "aggregate.csv: expected 1 + 4 x 24 lines"
+    [[ $(head -n 1 "$work/r3/paired.csv") == "scenario,allocator_a,allocator_b,metric,n,mean_diff,sd_diff,ci95_low,ci95_high,welch_ci95_low,welch_ci95_high" ]] ||
+      fail "paired.csv header"
+    [[ $(wc -l <"$work/r3/paired.csv") -eq 145 ]] || fail "paired.csv: expected 1 + 6 x 24 lines"
+    # The aggregate is the mean of the runs: local's completed_window (column 16).
+    want=$(awk -F, '$5 == "local" {s += $16; n++} END {printf "3,%.6f", s / n}' "$work/r3/runs.csv")
+    got=$(awk -F, '$2 == "local" && $3 == "completed_window" {print $4 "," $5}' "$work/r3/aggregate.csv")
+    [[ $got == "$want" ]] || fail "aggregate of local completed_window is $got, runs.csv gives $want"
+    # Paired difference local - auction of completed_window: mean of the differences.
+    want=$(awk -F, '$5 == "local" {a[$3] = $16} $5 == "auction" {b[$3] = $16}
+      END {for (r in a) s += a[r] - b[r]; printf "3,%.6f", s / 3}' "$work/r3/runs.csv")
+    got=$(awk -F, '$2 == "local" && $3 == "auction" && $4 == "completed_window" {print $5 "," $6}' "$work/r3/paired.csv")
+    [[ $got == "$want" ]] || fail "paired local - auction completed_window is $got, runs.csv gives $want"
+    # Untimed runs have no decision-time values.
+    grep -q '^baseline,local,decision_mean_us,0,,,,$' "$work/r3/aggregate.csv" ||
+      fail "aggregate.csv has decision times of an untimed run"
+    for key in '"replications": 3,' '"aggregate": {' '"paired": {' '"completed_window": {"n": 3, "mean": '; do
+      grep -qF -- "$key" "$work/r3/summary.json" || fail "summary.json lacks $key"
+    done
+    # Replication 0 is exactly the plain run: cycles.csv and its rows of
+    # runs.csv and cycles_all.csv.
+    run 0 "$tool" run "$baseline" "${small[@]}" --out "$work/r1"
+    cmp "$work/r1/cycles.csv" "$work/r3/cycles.csv" || fail "cycles.csv differs from the single run"
+    [[ ! -e $work/r1/cycles_all.csv ]] || fail "a single replication wrote cycles_all.csv"
+    if grep -q '"aggregate"' "$work/r1/summary.json"; then fail "a single run has an aggregate block"; fi
+    cmp <(head -n 5 "$work/r1/runs.csv") <(head -n 5 "$work/r3/runs.csv") ||
+      fail "replication 0 of runs.csv differs from the single run"
+    [[ $(wc -l <"$work/r3/cycles_all.csv") -eq $((1 + 3 * 4 * 60)) ]] || fail "cycles_all.csv: expected 1 + 3 x 4 x 60 lines"
+    cmp <(grep '^0,' "$work/r3/cycles_all.csv" | cut -d, -f2-) <(tail -n +2 "$work/r3/cycles.csv") ||
+      fail "replication 0 of cycles_all.csv differs from cycles.csv"
+    # The scenario key gives the same; --replications overrides it.
+    { echo 'replications = 3'; cat "$baseline"; } >"$work/three.toml"
+    run 0 "$tool" run "$work/three.toml" "${small[@]}" --quiet --out "$work/key"
+    [[ ! -s $work/out && ! -s $work/err ]] || fail "--quiet printed something"
+    cmp "$work/r3/runs.csv" "$work/key/runs.csv" || fail "replications = 3 differs from --replications 3"
+    run 0 "$tool" run "$work/three.toml" "${small[@]}" --replications 2 --quiet --out "$work/two"
+    [[ $(wc -l <"$work/two/runs.csv") -eq 9 ]] || fail "--replications 2 did not override the key"
+    ;;
+
+  jobs_invariance)
+    # The results do not depend on the number of threads.
+    small=(--set cycles=100 --set warmup=20 --no-timing --quiet --replications 4)
+    run 0 "$tool" run "$baseline" "${small[@]}" --jobs 1 --out "$work/j1"
+    run 0 "$tool" run "$baseline" "${small[@]}" --jobs 2 --out "$work/j2"
+    run 0 "$tool" run "$baseline" "${small[@]}" --jobs 5 --out "$work/j5"
+    for f in runs.csv aggregate.csv paired.csv summary.json cycles.csv cycles_all.csv; do
+      [[ -s $work/j1/$f ]] || fail "no $f written"
+      cmp "$work/j1/$f" "$work/j2/$f" || fail "$f differs between --jobs 1 and --jobs 2"
+      cmp "$work/j1/$f" "$work/j5/$f" || fail "$f differs between --jobs 1 and --jobs 5"
+    done
+    ;;
+
+  replications_bad)
+    # Zero replications (option or key) and zero jobs are bad input naming
+    # the option or key; nothing is written.
+    run 2 "$tool" run "$baseline" --replications 0 --out "$work/results"
+    has err "mrtasim: --replications: 0 is out of range (must be >= 1)"
+    run 2 "$tool" run "$baseline" --jobs 0 --out "$work/results"
+    has err "mrtasim: --jobs: 0 is out of range (must be >= 1)"
+    { echo 'replications = 0'; cat "$baseline"; } >"$work/zero.toml"
+    run 2 "$tool" run "$work/zero.toml" --out "$work/results"
+    has err "zero.toml:1:16: replications: 0 is out of range (must be >= 1)"
+    run 2 "$tool" check "$work/zero.toml"
+    has err "zero.toml:1:16: replications: 0 is out of range (must be >= 1)"
+    { echo 'replications = "three"'; cat "$baseline"; } >"$work/text.toml"
+    run 2 "$tool" check "$work/text.toml"
+    has err "text.toml:1:16: replications: expected an integer, got a string"
+    [[ ! -e $work/results ]] || fail "a bad replication count wrote $work/results"
     ;;
 
   run_failed)

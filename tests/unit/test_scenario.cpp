@@ -514,3 +514,13 @@ TEST_CASE("scenario: an allocator parameter given by --set is located at --set")
     CHECK(p.where == "--set");
   }
 }
+
+TEST_CASE("scenario: replications default to 1 and must be >= 1") {
+  CHECK(parse("").replications == 1);
+  CHECK(parse("replications = 30\n").replications == 30);
+  CHECK(parse("", {"replications=5"}).replications == 5);
+  CHECK(error_of("replications = 0\n") ==
+        "test.toml:1:16: replications: 0 is out of range (must be >= 1)");
+  CHECK(error_of("replications = 2.5\n") ==
+        "test.toml:1:16: replications: expected an integer, got a float");
+}

@@ -1,15 +1,22 @@
 // mrtasim: the command-line front end over the core library.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <atomic>
 #include <boost/program_options.hpp>
+#include <exception>
 #include <filesystem>
 #include <iostream>
+#include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "output.hpp"
 #include "plugin.hpp"
+#include "progress.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
 #include "trace.hpp"
@@ -30,6 +37,7 @@ Discrete-event simulator for multi-robot processing task allocation.
 
 commands:
   run SCENARIO      run the scenario's allocators side by side on one trace
+                    (per replication, with --replications N)
   check SCENARIO    validate a scenario and its plugins without running it
   trace SCENARIO    write the scenario's environment trace (CSV)
   plugins           list the allocator plugins found, with their parameters
@@ -100,6 +108,96 @@ bool parse(const std::vector<std::string>& argv, const char* synopsis,
   return true;
 }
 
+// Runs every (replication, allocator) simulation on `jobs` threads. Results
+// land in pre-sized slots, so they depend neither on the number of threads
+// nor on the order in which runs finish.
+struct RunSlots {
+  std::vector<std::optional<mrta::AllocatorResult>> results;  // [r * allocators + a]
+  std::vector<std::string> errors;                            // "" when the run finished
+};
+
+RunSlots run_all(const mrta::Scenario& scenario,
+                 const std::vector<mrta::PreparedAllocator>& allocators,
+                 const std::vector<std::uint64_t>& seeds,
+                 const std::optional<mrta::Trace>& file_trace, const mrta::RunOptions& run_options,
+                 std::size_t jobs, mrtasim::Progress& progress) {
+  const std::size_t n_allocators = allocators.size();
+  const std::size_t n_replications = seeds.size();
+  const std::size_t total = n_allocators * n_replications;
+  RunSlots slots;
+  slots.results.resize(total);
+  slots.errors.resize(total);
+  // Only replication 0 saves plugin state (every replication would write the
+  // same file).
+  std::vector<mrta::PreparedAllocator> no_save = allocators;
+  for (mrta::PreparedAllocator& allocator : no_save) {
+    allocator.spec.save_state.reset();
+  }
+  // A generated trace per replication, made by the first run that needs it
+  // and dropped when the replication's last run is done.
+  std::vector<std::optional<mrta::Trace>> traces(n_replications);
+  std::vector<std::once_flag> made(n_replications);
+  std::vector<std::atomic<std::size_t>> remaining(n_replications);
+  for (auto& count : remaining) {
+    count.store(n_allocators);
+  }
+  std::atomic<std::size_t> next{0};
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+
+  const auto worker = [&] {
+    for (;;) {
+      const std::size_t job = next.fetch_add(1);
+      if (job >= total) {
+        return;
+      }
+      const std::size_t r = job / n_allocators;
+      const std::size_t a = job % n_allocators;
+      try {
+        const mrta::Trace* trace = nullptr;
+        if (file_trace) {
+          trace = &*file_trace;
+        } else {
+          std::call_once(made[r], [&] { traces[r] = mrta::generate_trace(scenario, seeds[r]); });
+          trace = &*traces[r];
+        }
+        const mrta::PreparedAllocator& allocator = r == 0 ? allocators[a] : no_save[a];
+        try {
+          slots.results[job] = mrta::simulate(scenario, *trace, allocator, seeds[r], run_options);
+        } catch (const mrta::SimulationError& error) {
+          slots.errors[job] = error.what();
+        }
+        if (remaining[r].fetch_sub(1) == 1) {
+          traces[r].reset();
+        }
+        progress.done(allocators[a].spec.name, r);
+      } catch (...) {
+        // Anything but a failed run (out of memory, ...) ends the whole run.
+        const std::lock_guard lock(failure_mutex);
+        if (!failure) {
+          failure = std::current_exception();
+        }
+        next.store(total);
+        return;
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  const std::size_t n_threads = std::min(jobs, total);
+  for (std::size_t i = 1; i < n_threads; ++i) {
+    threads.emplace_back(worker);
+  }
+  worker();
+  for (std::thread& thread : threads) {
+    thread.join();
+  }
+  progress.finish();
+  if (failure) {
+    std::rethrow_exception(failure);
+  }
+  return slots;
+}
+
 int command_run(const std::vector<std::string>& argv) {
   ScenarioArgs args;
   std::string out;
@@ -109,31 +207,75 @@ int command_run(const std::vector<std::string>& argv) {
   po::options_description options("run options");
   options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)")(
       "out,o", po::value(&out), "result directory (default: results/<scenario name>)")(
+      "replications,r", po::value<std::int64_t>(),
+      "independent replications, each on its own trace (overrides the scenario's "
+      "`replications`, default 1)")(
+      "jobs,j", po::value<std::int64_t>(),
+      "simulations run in parallel (default: the number of hardware threads); the results do "
+      "not depend on it")(
       "no-timing", po::bool_switch(&no_timing),
       "do not measure wall-clock decision times (decision_time_us is null); every output is "
       "then byte-identical for the same scenario and seed")(
       "check-invariants", po::bool_switch(&check_invariants),
       "check the model's invariants after every cycle (always on in debug builds)")(
-      "quiet,q", po::bool_switch(&quiet), "print nothing but errors");
+      "quiet,q", po::bool_switch(&quiet), "print nothing but errors (and no progress)");
   add_scenario_options(options, args);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
   if (!parse(argv,
-             "usage: mrtasim run SCENARIO [--set K=V]... [--seed N] [--allocators a,b] [--out DIR]",
+             "usage: mrtasim run SCENARIO [--set K=V]... [--seed N] [--allocators a,b] "
+             "[--replications N] [--jobs J] [--out DIR]",
              options, positional, vm)) {
     return kExitOk;
   }
   if (vm.count("seed") != 0) {
     args.seed = vm["seed"].as<std::uint64_t>();
   }
+  std::size_t jobs = std::max(1U, std::thread::hardware_concurrency());
+  if (vm.count("jobs") != 0) {
+    const auto value = vm["jobs"].as<std::int64_t>();
+    if (value < 1) {
+      throw mrta::ScenarioError(fmt::format("--jobs: {} is out of range (must be >= 1)", value));
+    }
+    jobs = static_cast<std::size_t>(value);
+  }
   const mrta::Scenario scenario = load(args);
+  std::int64_t n_replications = scenario.replications;
+  if (vm.count("replications") != 0) {
+    n_replications = vm["replications"].as<std::int64_t>();
+    if (n_replications < 1) {
+      throw mrta::ScenarioError(
+          fmt::format("--replications: {} is out of range (must be >= 1)", n_replications));
+    }
+  }
   // Every plugin is loaded and checked before anything runs or is written.
   std::vector<mrta::PreparedAllocator> allocators;
   for (const mrta::AllocatorSpec& spec : scenario.allocators) {
     allocators.push_back(mrta::prepare_allocator(spec));
+    if (n_replications > 1 && spec.load_state && spec.save_state &&
+        *spec.load_state == *spec.save_state) {
+      throw mrta::ScenarioError(fmt::format(
+          "{}: {}: `load` and `save` name the same file, which replication 0 would write while "
+          "the other replications read it",
+          spec.where, spec.name));
+    }
   }
-  const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
+  // A trace file is read (and checked) once, before anything is written.
+  std::optional<mrta::Trace> file_trace;
+  if (scenario.trace_file) {
+    file_trace = mrta::read_trace(*scenario.trace_file, scenario);
+    if (n_replications > 1 && !quiet) {
+      std::cerr << fmt::format(
+          "warning: the trace is read from {}: the {} replications differ only in the "
+          "allocators' random streams\n",
+          scenario.trace_file->string(), n_replications);
+    }
+  }
+  std::vector<std::uint64_t> seeds;
+  for (std::int64_t r = 0; r < n_replications; ++r) {
+    seeds.push_back(mrta::replication_seed(scenario.seed, static_cast<std::size_t>(r)));
+  }
   // The result directory is made before the long work, so a bad --out is
   // reported at once.
   const fs::path dir = out.empty() ? fs::path("results") / scenario.name : fs::path(out);
@@ -142,32 +284,83 @@ int command_run(const std::vector<std::string>& argv) {
   mrta::RunOptions run_options;
   run_options.timing = !no_timing;
   run_options.check_invariants = run_options.check_invariants || check_invariants;
+  // RunOptions.event_log stays null: runs share nothing mutable.
+  mrtasim::Progress progress(seeds.size() * allocators.size(), scenario.cycles, !quiet);
+  RunSlots slots = run_all(scenario, allocators, seeds, file_trace, run_options, jobs, progress);
+
+  const bool replicated = seeds.size() > 1;
+  mrta::Replications replications;
+  replications.scenario = &scenario;
+  replications.seeds = seeds;
+  for (const auto& allocator : allocators) {
+    replications.allocators.push_back(allocator.spec.name);
+  }
   mrta::RunReport report;
   report.scenario = &scenario;
   report.seed = scenario.seed;
-  for (const mrta::PreparedAllocator& allocator : allocators) {
-    try {
-      report.results.push_back(
-          mrta::simulate(scenario, trace, allocator, scenario.seed, run_options));
-    } catch (const mrta::SimulationError& error) {
-      report.errors[allocator.spec.name] = error.what();
-      std::cerr << "mrtasim: " << error.what() << "\n";
+  std::size_t failed_runs = 0;
+  for (std::size_t r = 0; r < seeds.size(); ++r) {
+    auto& row = replications.results.emplace_back();
+    for (std::size_t a = 0; a < allocators.size(); ++a) {
+      const std::size_t job = r * allocators.size() + a;
+      const std::string& name = allocators[a].spec.name;
+      const std::string& error = slots.errors[job];
+      if (!error.empty()) {
+        ++failed_runs;
+        const std::string message =
+            replicated ? fmt::format("replication {} (seed {}): {}", r, seeds[r], error) : error;
+        std::cerr << "mrtasim: " << message << "\n";
+        report.errors.emplace(name, message);  // the first failure of each allocator
+      } else if (r == 0) {
+        report.results.push_back(*slots.results[job]);
+      }
+      row.push_back(std::move(slots.results[job]));
     }
   }
-  mrta::write_atomically(dir / "summary.json", mrta::summary_json(report));
-  mrta::write_atomically(dir / "cycles.csv", mrta::cycles_csv(report));
+  std::vector<std::pair<fs::path, std::string>> files = {
+      {dir / "summary.json", mrta::summary_json(report, &replications)},
+      {dir / "cycles.csv", mrta::cycles_csv(report)},
+      {dir / "runs.csv", mrta::runs_csv(replications)},
+      {dir / "aggregate.csv", mrta::aggregate_csv(replications)},
+      {dir / "paired.csv", mrta::paired_csv(replications)},
+  };
+  if (replicated) {
+    files.emplace_back(dir / "cycles_all.csv", mrta::cycles_all_csv(replications));
+  } else {
+    // A stale one from an earlier replicated run into the same directory
+    // would not belong to these results.
+    std::error_code ignored;
+    fs::remove(dir / "cycles_all.csv", ignored);
+  }
+  for (const auto& [path, content] : files) {
+    mrta::write_atomically(path, content);
+  }
   if (!quiet) {
-    std::cout << mrta::results_table(report);
-    for (const auto& result : report.results) {
-      if (result.summary.invalid_actions > 0) {
-        std::cout << fmt::format("warning: allocator '{}' made {} requests the host refused\n",
-                                 result.name, result.summary.invalid_actions);
+    std::cout << (replicated ? mrta::replications_table(replications)
+                             : mrta::results_table(report));
+    for (std::size_t a = 0; a < allocators.size(); ++a) {
+      std::uint64_t invalid = 0;
+      for (const auto& row : replications.results) {
+        invalid += row[a] ? row[a]->summary.invalid_actions : 0;
+      }
+      if (invalid > 0) {
+        std::cout << fmt::format(
+            "warning: allocator '{}' made {} requests the host refused{}\n",
+            allocators[a].spec.name, invalid,
+            replicated ? fmt::format(" (over {} replications)", seeds.size()) : std::string());
       }
     }
-    std::cout << fmt::format("wrote {} and {}\n", (dir / "summary.json").string(),
-                             (dir / "cycles.csv").string());
+    std::string names;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      names += fmt::format("{}{}",
+                           i == 0                  ? ""
+                           : i + 1 == files.size() ? " and "
+                                                   : ", ",
+                           files[i].first.filename().string());
+    }
+    std::cout << fmt::format("wrote {} into {}\n", names, dir.string());
   }
-  return report.errors.empty() ? kExitOk : kExitRunFailed;
+  return failed_runs == 0 ? kExitOk : kExitRunFailed;
 }
 
 int command_check(const std::vector<std::string>& argv) {
