@@ -25,3 +25,8 @@ add_subdirectory(golden)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
 endif()
+
+# The figure tool (tools/plot/report.py).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plot/CMakeLists.txt)
+  add_subdirectory(plot)
+endif()

@@ -8,6 +8,7 @@ packages=(
   libboost-dev libboost-program-options-dev libboost-graph-dev
   libeigen3-dev libfmt-dev libtomlplusplus-dev
   doctest-dev libbenchmark-dev
+  python3-matplotlib chromium
 )
 if [ "$(id -u)" -ne 0 ]; then
   exec sudo "$0" "$@"

@@ -1,0 +1,286 @@
+#!/usr/bin/env bash
+# Tests of the figure tool tools/plot/report.py, one case per CTest test:
+#
+#   plot_test.sh CASE
+#
+# The tool runs with $MRTASIM_PYTHON (default /usr/bin/python3, Debian's,
+# which has python3-matplotlib) on the hand-made result directories next to
+# this script (fixture/: one run of 2 allocators over 40 cycles;
+# fixture_replicated/: 3 runs with aggregate.csv). A case prints what it saw
+# and exits 1 on the first mismatch, or 77 (skipped) when matplotlib, or for
+# the chromium case Chromium, is not installed. Work happens in a fresh
+# temporary directory that is removed afterwards.
+set -u
+
+case_name=${1:?usage: plot_test.sh CASE}
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+tool=$root/tools/plot/report.py
+python=${MRTASIM_PYTHON:-/usr/bin/python3}
+single=$here/fixture
+replicated=$here/fixture_replicated
+work=$(mktemp -d "${TMPDIR:-/tmp}/mrtasim_plot.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+# matplotlib keeps a font cache; keep it out of $HOME.
+export MPLCONFIGDIR=$work/mplconfig
+
+figures=(completed failed load transfers_time learning)
+
+fail() {
+  echo "FAIL [$case_name]: $*" >&2
+  for stream in out err; do
+    if [[ -s $work/$stream ]]; then
+      echo "--- std$stream:" >&2
+      head -n 40 "$work/$stream" >&2
+    fi
+  done
+  exit 1
+}
+
+skip() {
+  echo "SKIP [$case_name]: $*"
+  exit 77
+}
+
+if ! "$python" -c 'import matplotlib, numpy' 2>/dev/null; then
+  skip "matplotlib is not available to $python (Debian: apt-get install python3-matplotlib;" \
+       "or set MRTASIM_PYTHON to a Python 3 that has it)"
+fi
+
+# run EXPECTED_EXIT ARGS...: runs the tool, output in $work/out and $work/err.
+run() {
+  local want=$1
+  shift
+  "$python" "$tool" "$@" >"$work/out" 2>"$work/err"
+  local got=$?
+  if [[ $got -ne $want ]]; then
+    fail "'report.py $*' exited $got, expected $want"
+  fi
+  if grep -q "Traceback" "$work/err"; then
+    fail "'report.py $*' printed a traceback"
+  fi
+}
+
+# has STREAM TEXT: the stream (out|err) contains TEXT literally.
+has() {
+  grep -qF -- "$2" "$work/$1" || fail "std$1 does not contain: $2"
+}
+
+# check DIR STEM...: every figure is a valid PNG and SVG, index.html is
+# well-formed and references them all.
+check() {
+  "$python" "$here/check_output.py" "$@" >"$work/check" 2>&1 || {
+    cat "$work/check" >&2
+    fail "check_output.py $* found problems"
+  }
+  cat "$work/check"
+}
+
+# error_case DIR TEXT...: the tool fails on DIR with status 1, and its one
+# error line names every TEXT.
+error_case() {
+  local dir=$1
+  shift
+  run 1 "$dir" --out "$work/error_out"
+  has err "report.py: error: "
+  local text
+  for text in "$@"; do
+    has err "$text"
+  done
+  echo "ok: $(head -n 1 "$work/err")"
+}
+
+case $case_name in
+  single)
+    # One run: the five figures and index.html, with the single-run values.
+    run 0 "$single" --out "$work/a"
+    has out "wrote $work/a/index.html and 5 figures"
+    check "$work/a" "${figures[@]}"
+    grep -qF '<th>dqn</th>' "$work/a/index.html" || fail "index.html has no row for dqn"
+    grep -qF 'one run' "$work/a/index.html" || fail "index.html does not say 'one run'"
+    if grep -qF '&#177;' "$work/a/index.html"; then
+      fail "index.html shows confidence intervals for a single run"
+    fi
+    # The same input gives byte-identical files.
+    run 0 "$single" --out "$work/b"
+    for file in index.html "${figures[@]/%/.png}" "${figures[@]/%/.svg}"; do
+      cmp -s "$work/a/$file" "$work/b/$file" || fail "$file differs between two renderings"
+    done
+    ;;
+
+  replicated)
+    # aggregate.csv: means and 95 % CIs; --compare adds the comparison.
+    run 0 "$replicated" --compare "$single" --out "$work/a"
+    has out "wrote $work/a/index.html and 6 figures"
+    check "$work/a" "${figures[@]}" compare_transfers
+    grep -qF '&#177;' "$work/a/index.html" || fail "index.html shows no confidence intervals"
+    grep -qF 'aggregate.csv' "$work/a/index.html" || fail "index.html does not name aggregate.csv"
+    grep -qF '<tr><th>runs</th><td>3' "$work/a/index.html" || fail "index.html does not say 3 runs"
+    grep -qF 'id="compare"' "$work/a/index.html" || fail "index.html has no comparison section"
+    grep -qF 'mean over the 3 runs in cycles_all.csv' "$work/a/index.html" \
+      || fail "the curves are not averaged over the runs of cycles_all.csv"
+    # Without aggregate.csv, the "aggregate" block of summary.json is used.
+    mkdir "$work/block"
+    cp "$replicated/summary.json" "$replicated/cycles.csv" "$work/block/"
+    run 0 "$work/block"
+    check "$work/block" "${figures[@]}"
+    grep -qF '&#177;' "$work/block/index.html" || fail "the aggregate block gave no intervals"
+    ;;
+
+  default_out)
+    # Without --out the files go into the result directory itself, and a
+    # second run replaces them.
+    cp -r "$single" "$work/result"
+    run 0 "$work/result"
+    check "$work/result" "${figures[@]}"
+    run 0 "$work/result" --scenario "$root/scenarios/baseline.toml" --bin 5 --smooth 3
+    check "$work/result" "${figures[@]}"
+    grep -qF 'baseline.toml' "$work/result/index.html" || fail "index.html does not show --scenario"
+    ;;
+
+  errors)
+    # Bad input: status 1 and a message naming the file and what is wrong,
+    # never a traceback; bad options: status 2.
+    error_case "$work/nowhere" "$work/nowhere" "not a directory"
+    mkdir "$work/empty"
+    error_case "$work/empty" "$work/empty/summary.json" "not found"
+    mkdir "$work/nocycles"
+    cp "$single/summary.json" "$work/nocycles/"
+    error_case "$work/nocycles" "$work/nocycles/cycles.csv" "not found"
+
+    mkdir "$work/column"
+    cp "$single/summary.json" "$work/column/"
+    # Drop the column transfers_failed (the 20th).
+    cut -d, -f1-19,21- "$single/cycles.csv" >"$work/column/cycles.csv"
+    error_case "$work/column" "$work/column/cycles.csv" "missing column 'transfers_failed'"
+
+    mkdir "$work/number"
+    cp "$single/summary.json" "$work/number/"
+    sed '5s/^\([^,]*,[^,]*,[^,]*,[^,]*\),[0-9]*,/\1,lots,/' "$single/cycles.csv" \
+      >"$work/number/cycles.csv"
+    error_case "$work/number" "$work/number/cycles.csv:5" "'arrived'" "'lots'"
+
+    mkdir "$work/json"
+    cp "$single/cycles.csv" "$work/json/"
+    head -c 200 "$single/summary.json" >"$work/json/summary.json"
+    error_case "$work/json" "$work/json/summary.json" "not valid JSON"
+
+    mkdir "$work/key"
+    cp "$single/cycles.csv" "$work/key/"
+    grep -v '"mem_overhead"' "$single/summary.json" \
+      | sed 's/"mem_payload": \([0-9.]*\),/"mem_payload": \1/' >"$work/key/summary.json"
+    error_case "$work/key" "$work/key/summary.json" "allocators.local.window.load.mem_overhead"
+
+    mkdir "$work/aggregate"
+    cp "$replicated/summary.json" "$replicated/cycles.csv" "$work/aggregate/"
+    sed '1s/,ci95_high$//; 2,$s/,[^,]*$//' "$replicated/aggregate.csv" \
+      >"$work/aggregate/aggregate.csv"
+    error_case "$work/aggregate" "$work/aggregate/aggregate.csv" "missing column 'ci95_high'"
+
+    mkdir "$work/metric"
+    cp "$replicated/summary.json" "$replicated/cycles.csv" "$work/metric/"
+    grep -v ',dqn,transfers_failed,' "$replicated/aggregate.csv" >"$work/metric/aggregate.csv"
+    error_case "$work/metric" "$work/metric/aggregate.csv" "'dqn'" "'transfers_failed'"
+
+    run 1 "$single" --compare "$work/empty" --out "$work/error_out"
+    has err "$work/empty/summary.json: not found"
+
+    run 2 "$single" --bin 0
+    has err "--bin must be >= 1"
+    run 2
+    has err "usage: report.py"
+    # Nothing was written for the failed runs.
+    [[ ! -e $work/error_out ]] || [[ -z $(ls -A "$work/error_out") ]] \
+      || fail "a failed run wrote into its output directory: $(ls "$work/error_out")"
+    ;;
+
+  escaping)
+    # Names and messages from the result files are escaped in index.html;
+    # an allocator whose run failed (summary.json "errors") is listed.
+    mkdir "$work/odd"
+    sed 's/"dqn"/"d<q>\&amp;n"/; s/"fixture"/"fix<b>ture<\/b>"/' "$single/summary.json" \
+      | sed '$d' >"$work/odd/summary.json"
+    printf '%s\n' '  ,"errors": {"broken": "plugin <crashed> & burned"}' '}' >>"$work/odd/summary.json"
+    sed 's/,dqn,/,d<q>\&amp;n,/' "$single/cycles.csv" >"$work/odd/cycles.csv"
+    run 0 "$work/odd"
+    check "$work/odd" "${figures[@]}"
+    grep -qF '<th>d&lt;q&gt;&amp;amp;n</th>' "$work/odd/index.html" \
+      || fail "index.html does not escape the allocator name"
+    grep -qF 'fix&lt;b&gt;ture&lt;/b&gt;' "$work/odd/index.html" \
+      || fail "index.html does not escape the scenario name"
+    grep -qF 'run failed: plugin &lt;crashed&gt; &amp; burned' "$work/odd/index.html" \
+      || fail "index.html does not show the failed run"
+    ;;
+
+  chromium)
+    # index.html in headless Chromium: no console error, every image (the
+    # PNGs shown and the SVGs linked) loads, the DOM has every figure.
+    chromium=${CHROMIUM:-}
+    if [[ -z $chromium ]]; then
+      for candidate in chromium chromium-browser; do
+        if command -v "$candidate" >/dev/null 2>&1; then
+          chromium=$(command -v "$candidate")
+          break
+        fi
+      done
+    fi
+    [[ -n $chromium ]] || skip "Chromium is not installed (Debian: apt-get install chromium)"
+    run 0 "$replicated" --compare "$single" --out "$work/page"
+    all=("${figures[@]}" compare_transfers)
+    # A copy of the page that also loads the SVGs and reports, after the
+    # load event, how many images loaded (a missing image logs nothing).
+    "$python" - "$work/page" <<'EOF' || fail "cannot write the probe page"
+import re, sys
+directory = sys.argv[1]
+with open(f"{directory}/index.html", encoding="utf-8") as f:
+    page = f.read()
+stems = re.findall(r'<img src="([^"]+)\.png"', page)
+probe = "".join(f'<img class="probe" src="{s}.svg" alt=""/>' for s in stems)
+probe += """<script>
+window.addEventListener("load", function () {
+  var images = Array.prototype.slice.call(document.images), ok = 0;
+  images.forEach(function (image) {
+    if (image.complete && image.naturalWidth > 0) { ok++; }
+    else { console.error("image failed to load: " + image.getAttribute("src")); }
+  });
+  document.body.setAttribute("data-images-ok", ok + "/" + images.length);
+});
+</script>"""
+with open(f"{directory}/probe.html", "w", encoding="utf-8") as f:
+    f.write(page.replace("</body>", probe + "</body>"))
+EOF
+    browse() {
+      local profile
+      profile=$(mktemp -d "$work/profile.XXXXXX")
+      timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --disable-quic \
+        --no-first-run --disable-background-networking --disable-component-update \
+        --disable-sync --user-data-dir="$profile" --enable-logging=stderr --v=0 "$@"
+    }
+    for page in index.html probe.html; do
+      browse --dump-dom "file://$work/page/$page" >"$work/out" 2>"$work/err" \
+        || fail "chromium exited $? on $page"
+      if grep -E "CONSOLE|Uncaught" "$work/err" >"$work/console"; then
+        cat "$work/console" >&2
+        fail "console messages while loading $page"
+      fi
+      for stem in "${all[@]}"; do
+        grep -qF "src=\"$stem.png\"" "$work/out" || fail "the DOM of $page has no $stem.png"
+        grep -qF "href=\"$stem.svg\"" "$work/out" || fail "the DOM of $page has no $stem.svg"
+      done
+    done
+    want="data-images-ok=\"$((2 * ${#all[@]}))/$((2 * ${#all[@]}))\""
+    grep -qF "$want" "$work/out" \
+      || fail "not every image loaded: $(grep -o 'data-images-ok="[^"]*"' "$work/out")"
+    browse --window-size=1200,3000 --screenshot="$work/page/screenshot.png" \
+      "file://$work/page/index.html" >"$work/out" 2>"$work/err" \
+      || fail "chromium --screenshot exited $?"
+    [[ -s $work/page/screenshot.png ]] || fail "no screenshot"
+    echo "ok: chromium loaded index.html with ${#all[@]} figures, no console message, $want"
+    ;;
+
+  *)
+    echo "plot_test.sh: unknown case '$case_name'" >&2
+    exit 2
+    ;;
+esac
+echo "PASS [$case_name]"
