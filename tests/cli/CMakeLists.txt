@@ -7,6 +7,9 @@ foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace
                       determinism plugins replications jobs_invariance replications_bad)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
+# Needs python3-matplotlib; skipped (77) without it.
+add_test(NAME cli.report COMMAND ${cli_driver} report)
+set_tests_properties(cli.report PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # One test per bad scenario; each file ends in the "# expect:" message.
 file(GLOB bad_scenarios CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bad/*.toml)

@@ -358,6 +358,29 @@ EOF
     matches out "^external 0\\.1 \\(ABI [0-9]+\\) — smallest tasks first$"
     ;;
 
+  report)
+    # `mrtasim report DIR` draws the figures and index.html of a run, and a
+    # missing directory is bad input (exit 2) named in the message.
+    python=${MRTASIM_PYTHON:-/usr/bin/python3}
+    if ! "$python" -c 'import matplotlib' 2>/dev/null; then
+      echo "skipped: $python has no matplotlib (python3-matplotlib)"
+      exit 77
+    fi
+    run 0 "$tool" run "$baseline" --allocators local,auction --set cycles=60 --set warmup=10 \
+      --no-timing --quiet --out "$work/results"
+    [[ -f $work/results/scenario.toml ]] || fail "run did not copy the scenario"
+    has_file() { [[ -s $work/results/$1 ]] || fail "report did not write $1"; }
+    run 0 "$tool" report "$work/results"
+    for figure in completed failed load transfers_time learning; do
+      has_file "$figure.png"
+      has_file "$figure.svg"
+    done
+    has_file index.html
+    grep -q 'completed.png' "$work/results/index.html" || fail "index.html lacks the figures"
+    run 2 "$tool" report "$work/nowhere"
+    has err "nowhere"
+    ;;
+
   *)
     fail "unknown case '$case_name'"
     ;;

@@ -1,11 +1,17 @@
 // mrtasim: the command-line front end over the core library.
 #include <fmt/format.h>
 
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <algorithm>
 #include <atomic>
+
 #include <boost/program_options.hpp>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <optional>
@@ -41,6 +47,7 @@ commands:
   check SCENARIO    validate a scenario and its plugins without running it
   trace SCENARIO    write the scenario's environment trace (CSV)
   plugins           list the allocator plugins found, with their parameters
+  report DIR        figures (PNG, SVG) and index.html from a result directory
 
 Run 'mrtasim <command> --help' for the options of a command.
 global options:
@@ -324,6 +331,18 @@ int command_run(const std::vector<std::string>& argv) {
       {dir / "aggregate.csv", mrta::aggregate_csv(replications)},
       {dir / "paired.csv", mrta::paired_csv(replications)},
   };
+  // The scenario as given (before --set), so a result directory says what
+  // produced it; overrides are listed in a leading comment.
+  if (!scenario.file.empty()) {
+    std::ifstream in(scenario.file, std::ios::binary);
+    std::ostringstream text;
+    text << "# copied by mrtasim run from " << scenario.file.filename().string() << "\n";
+    for (const std::string& assignment : args.sets) {
+      text << "# --set " << assignment << "\n";
+    }
+    text << in.rdbuf();
+    files.emplace_back(dir / "scenario.toml", text.str());
+  }
   if (replicated) {
     files.emplace_back(dir / "cycles_all.csv", mrta::cycles_all_csv(replications));
   } else {
@@ -432,6 +451,75 @@ const char* type_name(int type) {
   }
 }
 
+// The figure script: $MRTASIM_PLOT_SCRIPT, the installed copy beside the
+// binary (../share/mrtasim/plot), else the source tree it was built from.
+fs::path plot_script() {
+  if (const char* script = std::getenv("MRTASIM_PLOT_SCRIPT")) {
+    return script;
+  }
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    const fs::path installed = self.parent_path() / mrta::kPlotScriptFromBinary;
+    if (fs::exists(installed)) {
+      return installed.lexically_normal();
+    }
+  }
+  return mrta::kPlotScriptInSource;
+}
+
+int command_report(const std::vector<std::string>& argv) {
+  std::string dir;
+  std::string compare;
+  std::string out;
+  po::options_description options("report options");
+  options.add_options()("dir", po::value(&dir)->required(), "result directory of `mrtasim run`")(
+      "compare", po::value(&compare),
+      "a second result directory (e.g. range next to baseline): adds the comparison of "
+      "transfers by range")("out,o", po::value(&out),
+                            "where to write the figures and index.html (default: DIR)");
+  po::positional_options_description positional;
+  positional.add("dir", 1);
+  po::variables_map vm;
+  if (!parse(argv,
+             "usage: mrtasim report DIR [--compare OTHER_DIR] [--out OUT_DIR]\n\n"
+             "Runs tools/plot/report.py with $MRTASIM_PYTHON (default /usr/bin/python3, which "
+             "needs python3-matplotlib).",
+             options, positional, vm)) {
+    return kExitOk;
+  }
+  const fs::path script = plot_script();
+  if (!fs::exists(script)) {
+    throw std::runtime_error(
+        fmt::format("{}: the figure script is missing (set MRTASIM_PLOT_SCRIPT)", script.string()));
+  }
+  const char* python_env = std::getenv("MRTASIM_PYTHON");
+  const std::string python = python_env != nullptr ? python_env : "/usr/bin/python3";
+  std::vector<std::string> command = {python, script.string(), dir};
+  if (!compare.empty()) {
+    command.insert(command.end(), {"--compare", compare});
+  }
+  if (!out.empty()) {
+    command.insert(command.end(), {"--out", out});
+  }
+  std::vector<char*> raw;
+  for (std::string& word : command) {
+    raw.push_back(word.data());
+  }
+  raw.push_back(nullptr);
+  pid_t child = 0;
+  if (posix_spawn(&child, python.c_str(), nullptr, nullptr, raw.data(), environ) != 0) {
+    throw std::runtime_error(fmt::format("{}: cannot start Python (set MRTASIM_PYTHON)", python));
+  }
+  int status = 0;
+  if (waitpid(child, &status, 0) < 0 || !WIFEXITED(status)) {
+    throw std::runtime_error("the figure script did not finish");
+  }
+  // The script's own messages name the file and key; keep its exit status
+  // (1 bad input, 2 bad usage) as ours for bad input.
+  return WEXITSTATUS(status) == 0 ? kExitOk : kExitBadInput;
+}
+
 int command_plugins(const std::vector<std::string>& argv) {
   po::options_description options("plugins options");
   po::positional_options_description positional;
@@ -497,6 +585,9 @@ int main(int argc, char** argv) {
     }
     if (command == "trace") {
       return command_trace(args);
+    }
+    if (command == "report") {
+      return command_report(args);
     }
     if (command == "plugins") {
       return command_plugins(args);
