@@ -123,8 +123,8 @@ case $case_name in
     head -n 1 "$work/trace.csv" | grep -q '^# mrtasim trace' || fail "trace has no version line"
     { echo 'trace = "trace.csv"'; cat "$baseline"; } >"$work/replay.toml"
     run 0 "$tool" check "$work/replay.toml"
-    run 0 "$tool" run "$baseline" --no-timing --quiet --out "$work/generated"
-    run 0 "$tool" run "$work/replay.toml" --no-timing --quiet --out "$work/replayed"
+    run 0 "$tool" run "$baseline" --replications 1 --no-timing --quiet --out "$work/generated"
+    run 0 "$tool" run "$work/replay.toml" --replications 1 --no-timing --quiet --out "$work/replayed"
     [[ ! -s $work/out ]] || fail "--quiet printed something"
     cmp "$work/generated/summary.json" "$work/replayed/summary.json" ||
       fail "summary.json differs between generated and replayed trace"
@@ -137,14 +137,14 @@ case $case_name in
 
   determinism)
     # Two runs without timing are byte-identical; another seed is not.
-    run 0 "$tool" run "$baseline" --no-timing --out "$work/a"
+    run 0 "$tool" run "$baseline" --replications 3 --no-timing --out "$work/a"
     has out "wrote "
-    run 0 "$tool" run "$baseline" --no-timing --out "$work/b"
+    run 0 "$tool" run "$baseline" --replications 3 --no-timing --out "$work/b"
     for f in summary.json cycles.csv; do
       [[ -s $work/a/$f ]] || fail "run wrote no $f"
       cmp "$work/a/$f" "$work/b/$f" || fail "$f differs between two identical runs"
     done
-    run 0 "$tool" run "$baseline" --no-timing --seed 2 --out "$work/c"
+    run 0 "$tool" run "$baseline" --replications 3 --no-timing --seed 2 --out "$work/c"
     if cmp -s "$work/a/cycles.csv" "$work/c/cycles.csv"; then
       fail "cycles.csv is the same for seeds 1 and 2"
     fi
@@ -202,7 +202,7 @@ case $case_name in
     done
     # Replication 0 is exactly the plain run: cycles.csv and its rows of
     # runs.csv and cycles_all.csv.
-    run 0 "$tool" run "$baseline" "${small[@]}" --out "$work/r1"
+    run 0 "$tool" run "$baseline" "${small[@]}" --replications 1 --out "$work/r1"
     cmp "$work/r1/cycles.csv" "$work/r3/cycles.csv" || fail "cycles.csv differs from the single run"
     [[ ! -e $work/r1/cycles_all.csv ]] || fail "a single replication wrote cycles_all.csv"
     if grep -q '"aggregate"' "$work/r1/summary.json"; then fail "a single run has an aggregate block"; fi
@@ -212,7 +212,7 @@ case $case_name in
     cmp <(grep '^0,' "$work/r3/cycles_all.csv" | cut -d, -f2-) <(tail -n +2 "$work/r3/cycles.csv") ||
       fail "replication 0 of cycles_all.csv differs from cycles.csv"
     # The scenario key gives the same; --replications overrides it.
-    { echo 'replications = 3'; cat "$baseline"; } >"$work/three.toml"
+    sed 's/^replications = 30$/replications = 3/' "$baseline" >"$work/three.toml"
     run 0 "$tool" run "$work/three.toml" "${small[@]}" --quiet --out "$work/key"
     [[ ! -s $work/out && ! -s $work/err ]] || fail "--quiet printed something"
     cmp "$work/r3/runs.csv" "$work/key/runs.csv" || fail "replications = 3 differs from --replications 3"
@@ -240,14 +240,16 @@ case $case_name in
     has err "mrtasim: --replications: 0 is out of range (must be >= 1)"
     run 2 "$tool" run "$baseline" --jobs 0 --out "$work/results"
     has err "mrtasim: --jobs: 0 is out of range (must be >= 1)"
-    { echo 'replications = 0'; cat "$baseline"; } >"$work/zero.toml"
+    sed 's/^replications = 30$/replications = 0/' "$baseline" >"$work/zero.toml"
+    line=$(grep -n '^replications = 0$' "$work/zero.toml" | cut -d: -f1)
+    [[ -n $line ]] || fail "the baseline scenario has no 'replications = 30' line to change"
     run 2 "$tool" run "$work/zero.toml" --out "$work/results"
-    has err "zero.toml:1:16: replications: 0 is out of range (must be >= 1)"
+    has err "zero.toml:$line:16: replications: 0 is out of range (must be >= 1)"
     run 2 "$tool" check "$work/zero.toml"
-    has err "zero.toml:1:16: replications: 0 is out of range (must be >= 1)"
-    { echo 'replications = "three"'; cat "$baseline"; } >"$work/text.toml"
+    has err "zero.toml:$line:16: replications: 0 is out of range (must be >= 1)"
+    sed 's/^replications = 30$/replications = "three"/' "$baseline" >"$work/text.toml"
     run 2 "$tool" check "$work/text.toml"
-    has err "text.toml:1:16: replications: expected an integer, got a string"
+    has err "text.toml:$line:16: replications: expected an integer, got a string"
     [[ ! -e $work/results ]] || fail "a bad replication count wrote $work/results"
     ;;
 
@@ -366,7 +368,7 @@ EOF
       echo "skipped: $python has no matplotlib (python3-matplotlib)"
       exit 77
     fi
-    run 0 "$tool" run "$baseline" --allocators local,auction --set cycles=60 --set warmup=10 \
+    run 0 "$tool" run "$baseline" --allocators local,auction --replications 1 --set cycles=60 --set warmup=10 \
       --no-timing --quiet --out "$work/results"
     [[ -f $work/results/scenario.toml ]] || fail "run did not copy the scenario"
     has_file() { [[ -s $work/results/$1 ]] || fail "report did not write $1"; }

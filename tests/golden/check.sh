@@ -6,7 +6,7 @@ set -euo pipefail
 tool=$1 source=$2 scenario=$3 allocators=$4 golden=$5 mode=${6:-}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$tool" run "$source/scenarios/$scenario.toml" --allocators "$allocators" --no-timing --quiet \
+"$tool" run "$source/scenarios/$scenario.toml" --allocators "$allocators" --replications 1 --no-timing --quiet \
   --check-invariants --out "$out"
 if [ "$mode" = "--update" ]; then
   mkdir -p "$golden"
