@@ -31,6 +31,7 @@ void BM_BaselineRun(benchmark::State& state, const char* allocator) {
   state.SetItemsProcessed(state.iterations() * scenario.cycles);
 }
 BENCHMARK_CAPTURE(BM_BaselineRun, local, "local")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
 
 // Drawing the environment trace of the baseline.
 void BM_BaselineTrace(benchmark::State& state) {

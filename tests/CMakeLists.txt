@@ -12,6 +12,8 @@ target_compile_definitions(mrtasim_tests PRIVATE
   MRTASIM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures")
 # The tests load the in-tree plugins and the fixtures.
 add_dependencies(mrtasim_tests mrta_local mrta_auction mrta_pauction mrta_central)
+target_link_libraries(mrtasim_tests PRIVATE mrtasim_nn)
+add_dependencies(mrtasim_tests mrta_dqn)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/CMakeLists.txt)
   add_subdirectory(fixtures)
   add_dependencies(mrtasim_tests mrtasim_fixtures)
