@@ -243,6 +243,17 @@ class Simulation final : public WorldObserver {
     return count;
   }
 
+  std::size_t offer_answers(const mrta_turn* t, mrta_answer* buf, std::size_t cap) const {
+    if (t->kind != mrta_turn::Kind::Robot || !open_offer_) {
+      return 0;
+    }
+    const auto& answers = open_offer_->answers;
+    for (std::size_t i = 0; i < answers.size() && i < cap && buf != nullptr; ++i) {
+      buf[i] = answers[i];
+    }
+    return answers.size();
+  }
+
   mrta_status award(const mrta_turn* t, TaskId id, int receiver, std::uint32_t flags) {
     if (t->kind != mrta_turn::Kind::Robot) {
       return refuse(MRTA_E_NOT_ALLOWED);
@@ -697,6 +708,9 @@ const mrta_host& Simulation::host_table() {
     };
     h.random_unit = [](const mrta_turn* t) {
       return guard(t, 0.0, [](Simulation& s) { return s.random().unit(); });
+    };
+    h.offer_answers = [](const mrta_turn* t, mrta_answer* buf, std::size_t cap) {
+      return guard(t, std::size_t{0}, [&](Simulation& s) { return s.offer_answers(t, buf, cap); });
     };
     return h;
   }();

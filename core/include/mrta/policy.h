@@ -99,8 +99,9 @@ typedef struct mrta_answer {
 } mrta_answer;
 
 /* Flags for run / award / assign. */
-#define MRTA_PREEMPT 1u /* evict strictly lower-priority running tasks (model 5.4) until it fits \
-                         */
+#define MRTA_PREEMPT                                                          \
+  1u /* evict strictly lower-priority running tasks (model 5.4) until it fits \
+      */
 
 /* Task outcome notifications (optional capability `on_event`). */
 #define MRTA_EVENT_STARTED 1 /* began running (robot = where) */
@@ -204,6 +205,12 @@ typedef struct mrta_host {
   /* The allocator's own random stream (independent of the environment). */
   uint64_t (*random_u64)(const mrta_turn* t);
   double (*random_unit)(const mrta_turn* t); /* uniform in [0, 1) */
+
+  /* Appended services: check struct_size before use (as for every pointer
+   * after this comment in later versions). */
+  /* The answers of this turn's open offer, all of them (when the buffer
+   * given to `offer` was too small). Returns their count. */
+  size_t (*offer_answers)(const mrta_turn* t, mrta_answer* buf, size_t cap);
 } mrta_host;
 
 /* ---- The plugin's table ------------------------------------------------ */

@@ -26,6 +26,7 @@
 
 #include <array>
 #include <concepts>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <exception>
@@ -170,8 +171,17 @@ class Turn {
     }
     last_status_ = MRTA_OK;
     const auto n = static_cast<std::size_t>(count);
-    return {buf.begin(),
-            buf.begin() + static_cast<std::ptrdiff_t>(n < buf.size() ? n : buf.size())};
+    if (n <= buf.size()) {
+      return {buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n)};
+    }
+    // More robots answered than the stack buffer holds: read them all.
+    std::vector<mrta_answer> all(n);
+    if (host_->struct_size >= offsetof(mrta_host, offer_answers) + sizeof(void*)) {
+      all.resize(host_->offer_answers(turn_, all.data(), all.size()));
+    } else {
+      all.assign(buf.begin(), buf.end());
+    }
+    return all;
   }
   [[nodiscard]] mrta_status last_offer_status() const { return last_status_; }
   mrta_status award(const mrta_task& task, int receiver, bool preempt = false) {
