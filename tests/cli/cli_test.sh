@@ -82,7 +82,7 @@ case $case_name in
   check_baseline)
     # The published baseline validates, with its plugins.
     run 0 "$tool" check "$baseline"
-    has out "baseline.toml: ok (7 robots, 3 areas, 800 cycles, allocators: local, auction, pauction, central)"
+    has out "baseline.toml: ok (7 robots, 3 areas, 800 cycles, allocators: local, auction, pauction, central, dqn)"
     ;;
 
   bad)
@@ -123,8 +123,9 @@ case $case_name in
     head -n 1 "$work/trace.csv" | grep -q '^# mrtasim trace' || fail "trace has no version line"
     { echo 'trace = "trace.csv"'; cat "$baseline"; } >"$work/replay.toml"
     run 0 "$tool" check "$work/replay.toml"
-    run 0 "$tool" run "$baseline" --replications 1 --no-timing --quiet --out "$work/generated"
-    run 0 "$tool" run "$work/replay.toml" --replications 1 --no-timing --quiet --out "$work/replayed"
+    classic=(--allocators local,auction,pauction,central --replications 1 --no-timing --quiet)
+    run 0 "$tool" run "$baseline" "${classic[@]}" --out "$work/generated"
+    run 0 "$tool" run "$work/replay.toml" "${classic[@]}" --out "$work/replayed"
     [[ ! -s $work/out ]] || fail "--quiet printed something"
     cmp "$work/generated/summary.json" "$work/replayed/summary.json" ||
       fail "summary.json differs between generated and replayed trace"
@@ -136,15 +137,22 @@ case $case_name in
     ;;
 
   determinism)
-    # Two runs without timing are byte-identical; another seed is not.
-    run 0 "$tool" run "$baseline" --replications 3 --no-timing --out "$work/a"
+    # Two runs without timing are byte-identical; another seed is not. The
+    # whole baseline for the classic allocators, a shortened one for dqn
+    # (whose full run is slow under the sanitizers).
+    classic=(--allocators local,auction,pauction,central --replications 3 --no-timing)
+    run 0 "$tool" run "$baseline" "${classic[@]}" --out "$work/a"
     has out "wrote "
-    run 0 "$tool" run "$baseline" --replications 3 --no-timing --out "$work/b"
+    run 0 "$tool" run "$baseline" "${classic[@]}" --out "$work/b"
+    learner=(--allocators dqn --set cycles=150 --set warmup=50 --replications 2 --no-timing -q)
+    run 0 "$tool" run "$baseline" "${learner[@]}" --out "$work/dqn_a"
+    run 0 "$tool" run "$baseline" "${learner[@]}" --out "$work/dqn_b"
     for f in summary.json cycles.csv; do
-      [[ -s $work/a/$f ]] || fail "run wrote no $f"
+      [[ -s $work/a/$f && -s $work/dqn_a/$f ]] || fail "run wrote no $f"
       cmp "$work/a/$f" "$work/b/$f" || fail "$f differs between two identical runs"
+      cmp "$work/dqn_a/$f" "$work/dqn_b/$f" || fail "dqn: $f differs between two identical runs"
     done
-    run 0 "$tool" run "$baseline" --replications 3 --no-timing --seed 2 --out "$work/c"
+    run 0 "$tool" run "$baseline" "${classic[@]}" --seed 2 --out "$work/c"
     if cmp -s "$work/a/cycles.csv" "$work/c/cycles.csv"; then
       fail "cycles.csv is the same for seeds 1 and 2"
     fi
@@ -164,7 +172,7 @@ case $case_name in
     # aggregate.csv one per (allocator, metric), paired.csv one per
     # (pair, metric); summary.json and cycles.csv keep replication 0 and add
     # the aggregate; cycles_all.csv has every replication.
-    small=(--set cycles=60 --set warmup=10 --no-timing)
+    small=(--allocators local,auction,pauction,central --set cycles=60 --set warmup=10 --no-timing)
     run 0 "$tool" run "$baseline" "${small[@]}" --replications 3 --jobs 2 --out "$work/r3"
     has out "3 replications from seed 1; mean ± 95% CI half width"
     has out "local - auction"
@@ -222,7 +230,8 @@ case $case_name in
 
   jobs_invariance)
     # The results do not depend on the number of threads.
-    small=(--set cycles=100 --set warmup=20 --no-timing --quiet --replications 4)
+    # dqn included: its learners must not share state across threads.
+    small=(--set cycles=60 --set warmup=20 --no-timing --quiet --replications 4)
     run 0 "$tool" run "$baseline" "${small[@]}" --jobs 1 --out "$work/j1"
     run 0 "$tool" run "$baseline" "${small[@]}" --jobs 2 --out "$work/j2"
     run 0 "$tool" run "$baseline" "${small[@]}" --jobs 5 --out "$work/j5"
