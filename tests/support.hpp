@@ -21,13 +21,8 @@ inline Scenario scenario_from(const std::string& toml) {
 // A trace with no arrivals, no moves and robots deciding in id order; tests
 // then add the arrivals and moves they need.
 inline Trace empty_trace(const Scenario& scenario) {
-  Trace trace;
-  trace.cycles = scenario.cycles;
-  trace.n_robots = static_cast<int>(scenario.robots.size());
-  const auto n = static_cast<std::size_t>(scenario.cycles);
-  trace.arrivals.resize(n);
-  trace.moves.resize(n);
-  trace.order.assign(n, std::vector<int>(scenario.robots.size()));
+  Trace trace = mrta::empty_trace(scenario);
+  trace.order.assign(trace.order.size(), std::vector<int>(scenario.robots.size()));
   for (auto& order : trace.order) {
     std::iota(order.begin(), order.end(), 0);
   }

@@ -276,30 +276,17 @@ class Simulation final : public WorldObserver {
   }
 
   mrta_status assign(const mrta_turn* t, TaskId id, int robot, std::uint32_t flags) {
-    if (t->kind != mrta_turn::Kind::Coordinator) {
-      return refuse(MRTA_E_NOT_ALLOWED);
-    }
-    if (!is_pending_in_turn(t, id)) {
-      return refuse(MRTA_E_NOT_PENDING);
-    }
-    if (!robot_exists(robot) || world_.robot(robot).area != t->area) {
-      return refuse(MRTA_E_OUT_OF_RANGE);
+    const mrta_status checked = check_placement(t, id, robot);
+    if (checked != MRTA_OK) {
+      return refuse(checked);
     }
     const mrta_status status = world_.run(id, robot, (flags & MRTA_PREEMPT) != 0);
     return status == MRTA_OK ? status : refuse(status);
   }
 
   mrta_status enqueue(const mrta_turn* t, TaskId id, int robot) {
-    if (t->kind != mrta_turn::Kind::Coordinator) {
-      return refuse(MRTA_E_NOT_ALLOWED);
-    }
-    if (!is_pending_in_turn(t, id)) {
-      return refuse(MRTA_E_NOT_PENDING);
-    }
-    if (!robot_exists(robot) || world_.robot(robot).area != t->area) {
-      return refuse(MRTA_E_OUT_OF_RANGE);
-    }
-    return world_.enqueue(id, robot);
+    const mrta_status checked = check_placement(t, id, robot);
+    return checked == MRTA_OK ? world_.enqueue(id, robot) : refuse(checked);
   }
 
   std::size_t area_robots(const mrta_turn* t, std::int32_t* buf, std::size_t cap) const {
@@ -412,6 +399,20 @@ class Simulation final : public WorldObserver {
   mrta_status refuse(mrta_status status) {
     metrics_.invalid_action();
     return status;
+  }
+
+  // A coordinator places a task of its pool on a robot of its own area.
+  [[nodiscard]] mrta_status check_placement(const mrta_turn* t, TaskId id, int robot) const {
+    if (t->kind != mrta_turn::Kind::Coordinator) {
+      return MRTA_E_NOT_ALLOWED;
+    }
+    if (!is_pending_in_turn(t, id)) {
+      return MRTA_E_NOT_PENDING;
+    }
+    if (!robot_exists(robot) || world_.robot(robot).area != t->area) {
+      return MRTA_E_OUT_OF_RANGE;
+    }
+    return MRTA_OK;
   }
 
   [[nodiscard]] bool robot_exists(int robot) const {

@@ -12,8 +12,7 @@
 
 namespace mrta {
 
-Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
-  Random random(derive_seed(seed, "environment"));
+Trace empty_trace(const Scenario& scenario) {
   Trace trace;
   trace.cycles = scenario.cycles;
   trace.n_robots = static_cast<int>(scenario.robots.size());
@@ -21,6 +20,12 @@ Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
   trace.arrivals.resize(cycles);
   trace.moves.resize(cycles);
   trace.order.resize(cycles);
+  return trace;
+}
+
+Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
+  Random random(derive_seed(seed, "environment"));
+  Trace trace = empty_trace(scenario);
   std::vector<int> order(scenario.robots.size());
   for (std::int64_t t = 0; t < scenario.cycles; ++t) {
     const auto index = static_cast<std::size_t>(t);
@@ -133,13 +138,8 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
   if (!in) {
     throw ScenarioError(fmt::format("{}: cannot open the trace file", file.string()));
   }
-  Trace trace;
-  trace.cycles = scenario.cycles;
-  trace.n_robots = static_cast<int>(scenario.robots.size());
+  Trace trace = empty_trace(scenario);
   const auto cycles = static_cast<std::size_t>(scenario.cycles);
-  trace.arrivals.resize(cycles);
-  trace.moves.resize(cycles);
-  trace.order.resize(cycles);
   const int robots = trace.n_robots;
   std::string line;
   std::size_t number = 0;

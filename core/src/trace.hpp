@@ -31,6 +31,10 @@ struct Trace {
   std::vector<std::vector<int>> order;         // per cycle: robots' decision order
 };
 
+// A trace of the scenario's size with nothing in it: no arrival, no move,
+// and no order row yet.
+Trace empty_trace(const Scenario& scenario);
+
 // Draws the trace from the stream derive_seed(seed, "environment").
 // The draws per cycle, in this order: the area of each robot (move cycles
 // only), then per arrival its task type, priority and robot, then the robot
