@@ -549,6 +549,7 @@ std::string replications_table(const Replications& reps) {
   // cells[a][c], then right-aligned to the widest cell of each column.
   std::vector<std::vector<std::string>> cells(reps.allocators.size());
   std::vector<std::size_t> widths;
+  widths.reserve(columns.size());
   for (const Column& column : columns) {
     widths.push_back(display_width(column.header));
   }

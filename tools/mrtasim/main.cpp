@@ -503,6 +503,7 @@ int command_report(const std::vector<std::string>& argv) {
     command.insert(command.end(), {"--out", out});
   }
   std::vector<char*> raw;
+  raw.reserve(command.size() + 1);
   for (std::string& word : command) {
     raw.push_back(word.data());
   }

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 #include <unistd.h>
+#include <cmath>
 
 #include <chrono>
 #include <cstdint>
@@ -85,7 +86,7 @@ class Progress {
   }
 
   static std::string duration(double seconds) {
-    const auto s = static_cast<long long>(seconds + 0.5);
+    const auto s = std::llround(seconds);
     if (s >= 3600) {
       return fmt::format("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60);
     }
