@@ -325,26 +325,11 @@ class Simulation final : public WorldObserver {
 
   // ---- WorldObserver: forwards outcomes to the plugin ------------------
   void on_arrival(const Task& task) override { log("arrive", task); }
-  void on_start(const Task& task) override {
-    log("start", task);
-    notify(MRTA_EVENT_STARTED, task);
-  }
-  void on_complete(const Task& task) override {
-    log("complete", task);
-    notify(MRTA_EVENT_COMPLETED, task);
-  }
-  void on_fail(const Task& task) override {
-    log("fail", task);
-    notify(MRTA_EVENT_FAILED, task);
-  }
-  void on_postpone(const Task& task) override {
-    log("postpone", task);
-    notify(MRTA_EVENT_POSTPONED, task);
-  }
-  void on_preempt(const Task& task) override {
-    log("preempt", task);
-    notify(MRTA_EVENT_PREEMPTED, task);
-  }
+  void on_start(const Task& task) override { report("start", MRTA_EVENT_STARTED, task); }
+  void on_complete(const Task& task) override { report("complete", MRTA_EVENT_COMPLETED, task); }
+  void on_fail(const Task& task) override { report("fail", MRTA_EVENT_FAILED, task); }
+  void on_postpone(const Task& task) override { report("postpone", MRTA_EVENT_POSTPONED, task); }
+  void on_preempt(const Task& task) override { report("preempt", MRTA_EVENT_PREEMPTED, task); }
   void on_transfer(const Task& task, int from) override {
     if (options_.event_log != nullptr) {
       options_.event_log->push_back(fmt::format("t={} transfer task={} from={} robot={} prio={}",
@@ -476,6 +461,11 @@ class Simulation final : public WorldObserver {
       metrics_.transfer_failed();
       open_offer_.reset();
     }
+  }
+
+  void report(const char* what, int kind, const Task& task) {
+    log(what, task);
+    notify(kind, task);
   }
 
   void log(const char* what, const Task& task) {

@@ -25,11 +25,7 @@ class Auction {
  public:
   static constexpr mrta::PluginInfo info{
       "auction", "Auction: run what fits, sell the rest by sequential single-item auctions", "1.0"};
-  static constexpr mrta_param_spec params[] = {
-      {"valid_bids", MRTA_PARAM_STRING, "any_branch",
-       "which bids count (model 10): \"any_branch\" (every bid of a bid branch) or "
-       "\"above_sentinel\" (only bids above -2)"},
-  };
+  static constexpr mrta_param_spec params[] = {mrta::bid::kValidBidsParam};
 
   explicit Auction(const mrta::Config& config)
       : validity_(mrta::bid::parse_validity(config.get("valid_bids", "any_branch"))),
@@ -37,11 +33,7 @@ class Auction {
 
   void robot_turn(mrta::Turn& turn) {
     // 1. Run every queued task that fits, in queue order.
-    for (const mrta_task& task : turn.pending()) {
-      if (turn.fits(task)) {
-        turn.run(task);
-      }
-    }
+    mrta::bid::run_every_fitting_task(turn);
     // 2. Auction the rest, in queue order. Transfers do not change the
     // auctioneer's own resources, so the remaining list is stable.
     for (const mrta_task& task : turn.pending()) {

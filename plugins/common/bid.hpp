@@ -21,7 +21,7 @@
 #ifndef MRTA_PLUGINS_COMMON_BID_HPP
 #define MRTA_PLUGINS_COMMON_BID_HPP
 
-#include <mrta/policy.h>
+#include <mrta/policy.hpp>
 
 #include <array>
 #include <cstddef>
@@ -116,6 +116,22 @@ enum class Validity {
   any_branch,      // every bid computed by one of the three branches, even <= -2
   above_sentinel,  // only bids strictly above the -2 sentinel
 };
+
+// The `valid_bids` parameter both auctions declare.
+inline constexpr mrta_param_spec kValidBidsParam = {
+    "valid_bids", MRTA_PARAM_STRING, "any_branch",
+    "which bids count (model 10): \"any_branch\" (every bid of a bid branch, even <= -2) or "
+    "\"above_sentinel\" (only bids above -2)"};
+
+// Step 1 of both auctions (model 6.2, 6.3): run every queued task that fits,
+// in queue order.
+inline void run_every_fitting_task(mrta::Turn& turn) {
+  for (const mrta_task& task : turn.pending()) {
+    if (turn.fits(task)) {
+      turn.run(task);
+    }
+  }
+}
 
 [[nodiscard]] inline Validity parse_validity(const std::string& text) {
   if (text == "any_branch") {

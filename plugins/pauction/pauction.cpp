@@ -37,11 +37,7 @@ class PAuction {
  public:
   static constexpr mrta::PluginInfo info{
       "pauction", "P-Auction: auctions with preemptive bids; the auctioneer bids too", "1.0"};
-  static constexpr mrta_param_spec params[] = {
-      {"valid_bids", MRTA_PARAM_STRING, "any_branch",
-       "which bids count (model 10): \"any_branch\" (every bid of a bid branch, even <= -2) or "
-       "\"above_sentinel\" (only bids above -2)"},
-  };
+  static constexpr mrta_param_spec params[] = {mrta::bid::kValidBidsParam};
 
   explicit PAuction(const mrta::Config& config)
       : validity_(mrta::bid::parse_validity(config.get("valid_bids", "any_branch"))),
@@ -49,11 +45,7 @@ class PAuction {
 
   void robot_turn(mrta::Turn& turn) {
     // 1. Run every queued task that fits, in queue order.
-    for (const mrta_task& task : turn.pending()) {
-      if (turn.fits(task)) {
-        turn.run(task);
-      }
-    }
+    mrta::bid::run_every_fitting_task(turn);
     // 2. Auction the rest. The pending list is re-read each time: tasks this
     // robot evicts to make room rejoin it, in queue order.
     std::unordered_set<std::uint64_t> auctioned;
