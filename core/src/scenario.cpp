@@ -257,7 +257,8 @@ void read_areas(const Reader& reader, const toml::table& root, Scenario& scenari
   const toml::table* table = reader.table_or_null(root, "areas");
   const toml::table& areas = table != nullptr ? *table : empty;
   reader.check_keys(areas, "areas", {"count", "probabilities", "move_period", "edges"});
-  scenario.n_areas = static_cast<int>(reader.integer(areas, "areas", "count", 3, 1, 1 << 20));
+  // Every run holds an areas x areas hop matrix: keep it small.
+  scenario.n_areas = static_cast<int>(reader.integer(areas, "areas", "count", 3, 1, 1024));
   scenario.move_period =
       static_cast<int>(reader.integer(areas, "areas", "move_period", 10, 0, 1 << 30));
   if (const toml::node* node = areas.get("probabilities")) {

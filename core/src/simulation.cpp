@@ -289,7 +289,13 @@ class Simulation final : public WorldObserver {
     return checked == MRTA_OK ? world_.enqueue(id, robot) : refuse(checked);
   }
 
-  std::size_t area_robots(const mrta_turn* t, std::int32_t* buf, std::size_t cap) const {
+  std::size_t area_robots(const mrta_turn* t, std::int32_t* buf, std::size_t cap) {
+    // A robot does not know who shares its area (model 3); only an area
+    // coordinator does.
+    if (t->kind != mrta_turn::Kind::Coordinator) {
+      refuse(MRTA_E_NOT_ALLOWED);
+      return 0;
+    }
     std::size_t count = 0;
     for (int r = 0; r < world_.robot_count(); ++r) {
       if (world_.robot(r).area == t->area) {

@@ -524,3 +524,9 @@ TEST_CASE("scenario: replications default to 1 and must be >= 1") {
   CHECK(error_of("replications = 2.5\n") ==
         "test.toml:1:16: replications: expected an integer, got a float");
 }
+
+TEST_CASE("scenario: areas.count is bounded (each run holds a count x count hop matrix)") {
+  CHECK_THROWS_WITH_AS(mrta::parse_scenario("[areas]\ncount = 5000\n", "test.toml"),
+                       "test.toml:2:9: areas.count: 5000 is out of range (must be 1..1024)",
+                       mrta::ScenarioError);
+}

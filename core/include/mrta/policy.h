@@ -194,7 +194,8 @@ typedef struct mrta_host {
    * transfer overhead), or queue it on one as postponed. */
   mrta_status (*assign)(mrta_turn* t, uint64_t task, int32_t robot, uint32_t flags);
   mrta_status (*enqueue)(mrta_turn* t, uint64_t task, int32_t robot);
-  /* Robots of the coordinator's area, by id. */
+  /* Robots of the coordinator's area, by id (coordinator turns only: a
+   * robot does not know who shares its area; elsewhere 0, refused). */
   size_t (*area_robots)(const mrta_turn* t, int32_t* buf, size_t cap);
 
   /* What running `task` on `robot` with MRTA_PREEMPT would evict (model 5.4):
