@@ -1,12 +1,17 @@
 #include "output.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <random>
 #include <span>
 #include <stdexcept>
 
@@ -40,17 +45,6 @@ std::string json_string(std::string_view text) {
 // Fixed precision keeps the files byte-identical across runs and machines.
 std::string number(double value) {
   return fmt::format("{:.6f}", value);
-}
-
-std::string csv_field(std::string_view text) {
-  if (text.find_first_of(",\"\n") == std::string_view::npos) {
-    return std::string(text);
-  }
-  std::string out = "\"";
-  for (const char c : text) {
-    out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  }
-  return out + "\"";
 }
 
 // Statistics: fixed precision, and -0 printed as 0.
@@ -190,6 +184,41 @@ void append_cycle_rows(std::string& out, const std::string& prefix, const std::s
 
 }  // namespace
 
+std::string csv_field(std::string_view text) {
+  if (text.find_first_of(",\"\n") == std::string_view::npos) {
+    return std::string(text);
+  }
+  std::string out = "\"";
+  for (const char c : text) {
+    out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  }
+  return out + "\"";
+}
+
+std::string metric_fields(const std::vector<double>& values, bool timed) {
+  const auto& metrics = summary_metrics();
+  std::string out;
+  for (std::size_t k = 0; k < metrics.size(); ++k) {
+    if (metrics[k].timing && !timed) {
+      out += ",";
+    } else if (metrics[k].integer) {
+      out += fmt::format(",{:.0f}", values[k]);
+    } else {
+      out += fmt::format(",{}", number(values[k]));
+    }
+  }
+  return out;
+}
+
+std::string estimate_fields(const std::vector<double>& sample) {
+  if (sample.empty()) {
+    return "0,,,,";
+  }
+  const stats::Estimate e = stats::estimate(sample);
+  return fmt::format("{},{},{},{},{}", e.n, stat_number(e.mean), stat_number(e.sd),
+                     stat_number(e.ci95_low), stat_number(e.ci95_high));
+}
+
 std::uint64_t replication_seed(std::uint64_t seed, std::size_t replication) {
   return replication == 0 ? seed : derive_seed(seed, fmt::format("replication:{}", replication));
 }
@@ -255,26 +284,61 @@ std::vector<double> metric_values(const Summary& m) {
 }
 
 void write_atomically(const std::filesystem::path& path, const std::string& content) {
+  // A name no other thread, process or host writing the same directory
+  // picks (sweep shards on a shared file system write one manifest).
+  static std::atomic<std::uint64_t> counter{0};
+  static const std::uint64_t process_salt = std::random_device{}();
   const std::filesystem::path temporary =
-      path.parent_path() / fmt::format(".{}.tmp.{}", path.filename().string(), ::getpid());
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << content;
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temporary, ignored);
-      throw std::runtime_error(fmt::format("{}: cannot write", temporary.string()));
-    }
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
+      path.parent_path() / fmt::format(".{}.tmp.{}.{:x}.{}", path.filename().string(), ::getpid(),
+                                       process_salt, counter.fetch_add(1));
+  const auto fail = [&](std::string_view what) {
+    const int code = errno;
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
-    throw std::runtime_error(
-        fmt::format("{}: cannot rename into place: {}", path.string(), error.message()));
+    throw std::runtime_error(fmt::format("{}: {}: {}", path.string(), what, std::strerror(code)));
+  };
+  // POSIX calls rather than a stream: the data must be on the disk (fsync)
+  // before the rename makes it visible, or a power loss could leave a
+  // complete-looking name over an empty file.
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    fail("cannot create a temporary file beside it");
   }
+  std::size_t written = 0;
+  while (written < content.size()) {
+    const ::ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    if (n < 0 && errno == EINTR) {
+      continue;
+    }
+    if (n <= 0) {
+      ::close(fd);
+      fail("cannot write");
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    fail("cannot flush to disk");
+  }
+  if (::close(fd) != 0) {
+    fail("cannot write");
+  }
+  if (::rename(temporary.c_str(), path.c_str()) != 0) {
+    fail("cannot rename into place");
+  }
+  // The rename itself is durable once the directory is flushed; a file
+  // system that cannot fsync a directory still has the file.
+  const std::filesystem::path dir = path.parent_path().empty() ? "." : path.parent_path();
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+bool is_temporary_file(const std::filesystem::path& path) {
+  const std::string name = path.filename().string();
+  return name.starts_with('.') && name.find(".tmp.") != std::string::npos;
 }
 
 std::string summary_json(const RunReport& report, const Replications* replications) {
@@ -392,16 +456,7 @@ std::string runs_csv(const Replications& reps) {
       }
       out += fmt::format("{},{},{},{},{}", scenario, reps.seeds[r], r, version,
                          csv_field(result->name));
-      const std::vector<double> values = metric_values(result->summary);
-      for (std::size_t k = 0; k < metrics.size(); ++k) {
-        if (metrics[k].timing && !result->summary.timed) {
-          out += ",";
-        } else if (metrics[k].integer) {
-          out += fmt::format(",{:.0f}", values[k]);
-        } else {
-          out += fmt::format(",{}", number(values[k]));
-        }
-      }
+      out += metric_fields(metric_values(result->summary), result->summary.timed);
       out += "\n";
     }
   }
@@ -415,13 +470,8 @@ std::string aggregate_csv(const Replications& reps) {
   const std::string scenario = csv_field(reps.scenario->name);
   for (std::size_t a = 0; a < reps.allocators.size(); ++a) {
     for (std::size_t k = 0; k < metrics.size(); ++k) {
-      out += fmt::format("{},{},{},", scenario, csv_field(reps.allocators[a]), metrics[k].name);
-      if (const auto e = estimate_of(table.column(a, k))) {
-        out += fmt::format("{},{},{},{},{}\n", e->n, stat_number(e->mean), stat_number(e->sd),
-                           stat_number(e->ci95_low), stat_number(e->ci95_high));
-      } else {
-        out += "0,,,,\n";
-      }
+      out += fmt::format("{},{},{},{}\n", scenario, csv_field(reps.allocators[a]), metrics[k].name,
+                         estimate_fields(table.column(a, k)));
     }
   }
   return out;

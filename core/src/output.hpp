@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "scenario.hpp"
@@ -16,8 +17,13 @@ namespace mrta {
 
 // Writes `content` to a temporary file beside `path`, flushes it, then
 // renames it over `path`: a reader sees the old file or the new one, never
-// half of one. Throws std::runtime_error naming the path.
+// half of one. The data and the rename are flushed to disk (fsync) first, so
+// a power loss cannot leave the name over an incomplete file. Throws
+// std::runtime_error naming the path.
 void write_atomically(const std::filesystem::path& path, const std::string& content);
+// Whether `path` is one of write_atomically's temporary files (".NAME.tmp.*"),
+// left behind when a process was killed while writing.
+bool is_temporary_file(const std::filesystem::path& path);
 
 struct RunReport {
   const Scenario* scenario = nullptr;
@@ -49,6 +55,14 @@ struct MetricInfo {
 };
 const std::vector<MetricInfo>& summary_metrics();
 std::vector<double> metric_values(const Summary& summary);
+// The metric columns of a runs.csv row, each preceded by a comma: counts
+// without decimals, the rest with 6; the timing ones empty when not `timed`.
+std::string metric_fields(const std::vector<double>& values, bool timed);
+// "n,mean,sd,ci95_low,ci95_high" of a sample (Student t), "0,,,," when empty:
+// the statistics columns of aggregate.csv.
+std::string estimate_fields(const std::vector<double>& sample);
+// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a newline.
+std::string csv_field(std::string_view text);
 
 // `replications`, when given with more than one replication, adds the
 // "replications", "aggregate" and "paired" blocks.

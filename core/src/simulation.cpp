@@ -716,11 +716,21 @@ const mrta_host& Simulation::host_table() {
 
 }  // namespace
 
-PreparedAllocator prepare_allocator(const AllocatorSpec& spec) {
+PreparedAllocator prepare_allocator(const AllocatorSpec& spec, PluginCache* cache) {
   PreparedAllocator prepared;
   prepared.spec = spec;
   try {
-    prepared.library = PluginLibrary::load(find_plugin(spec.plugin));
+    if (cache != nullptr) {
+      if (const auto found = cache->find(spec.plugin); found != cache->end()) {
+        prepared.library = found->second;
+      }
+    }
+    if (!prepared.library) {
+      prepared.library = PluginLibrary::load(find_plugin(spec.plugin));
+      if (cache != nullptr) {
+        cache->emplace(spec.plugin, prepared.library);
+      }
+    }
   } catch (const PluginError& error) {
     // Point at the scenario: the `plugin` key, or where the allocator is named.
     if (spec.where.empty()) {

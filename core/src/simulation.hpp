@@ -3,6 +3,7 @@
 #ifndef MRTA_SIMULATION_HPP
 #define MRTA_SIMULATION_HPP
 
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -41,9 +42,14 @@ struct PreparedAllocator {
   std::shared_ptr<const PluginLibrary> library;
 };
 
-// Finds and loads the plugin and checks the parameters (names and types).
-// Throws PluginError or ScenarioError (with the key's file:line:col).
-PreparedAllocator prepare_allocator(const AllocatorSpec& spec);
+// Plugins already loaded, by the `plugin` text of the spec: a sweep
+// prepares the same allocators for every point and loads each library once.
+using PluginCache = std::map<std::string, std::shared_ptr<const PluginLibrary>>;
+
+// Finds and loads the plugin (or takes it from `cache`, adding it there) and
+// checks the parameters (names and types). Throws PluginError or
+// ScenarioError (with the key's file:line:col).
+PreparedAllocator prepare_allocator(const AllocatorSpec& spec, PluginCache* cache = nullptr);
 
 struct AllocatorResult {
   std::string name;
