@@ -6,7 +6,10 @@
 # The tool runs with $MRTASIM_PYTHON (default /usr/bin/python3, Debian's,
 # which has python3-matplotlib) on the hand-made result directories next to
 # this script (fixture/: one run of 2 allocators over 40 cycles;
-# fixture_replicated/: 3 runs with aggregate.csv). A case prints what it saw
+# fixture_replicated/: 3 runs with aggregate.csv; fixture_sweep/: a sweep of
+# 2 allocators over robots = 4, 7, 10 and transfer.range = area, all with 3
+# replications, where point 4 has one finished run of auction and point 5
+# none of local). A case prints what it saw
 # and exits 1 on the first mismatch, or 77 (skipped) when matplotlib, or for
 # the chromium case Chromium, is not installed. Work happens in a fresh
 # temporary directory that is removed afterwards.
@@ -19,12 +22,16 @@ tool=$root/tools/plot/report.py
 python=${MRTASIM_PYTHON:-/usr/bin/python3}
 single=$here/fixture
 replicated=$here/fixture_replicated
+sweep=$here/fixture_sweep
 work=$(mktemp -d "${TMPDIR:-/tmp}/mrtasim_plot.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 # matplotlib keeps a font cache; keep it out of $HOME.
 export MPLCONFIGDIR=$work/mplconfig
 
 figures=(completed failed load transfers_time learning)
+sweep_figures=(sweep_completed_window sweep_failed_window sweep_failed_1 sweep_cpu_payload
+               sweep_cpu_overhead sweep_transfers_succeeded sweep_transfers_failed
+               sweep_messages sweep_preemptions)
 
 fail() {
   echo "FAIL [$case_name]: $*" >&2
@@ -210,6 +217,118 @@ case $case_name in
       || fail "index.html does not escape the scenario name"
     grep -qF 'run failed: plugin &lt;crashed&gt; &amp; burned' "$work/odd/index.html" \
       || fail "index.html does not show the failed run"
+    ;;
+
+  sweep)
+    # A sweep directory (sweep.toml): one figure per metric against robots,
+    # a panel per transfer.range, and the completed_window table.
+    run 0 "$sweep" --out "$work/a"
+    has out "wrote $work/a/index.html and 10 figures"
+    check "$work/a" "${sweep_figures[@]}" sweep_decision_mean_us
+    page=$work/a/index.html
+    for text in '<title>baseline: sweep over robots, transfer.range</title>' \
+                '6 points, 3 replications each, 2 allocators (local, auction).' \
+                '<tr><th>x axis</th><td>robots</td></tr>' \
+                '<tr><th>panels</th><td>one per value of transfer.range</td></tr>' \
+                '<th>robots</th><th>transfer.range</th><th>local</th><th>auction</th></tr>' \
+                '<td class="num">114.7 <span class="ci">&#177;&#160;8.0</span></td>' \
+                '332.0 <span class="ci">(n&#160;=&#160;1)</span>' \
+                '&#8211; <span class="ci">(no run)</span>'; do
+      grep -qF -- "$text" "$page" || fail "index.html does not contain: $text"
+    done
+    for stem in "${sweep_figures[@]}" sweep_decision_mean_us; do
+      grep -qF "id=\"fig-$stem\"" "$page" || fail "index.html does not show $stem"
+    done
+    grep -qF '<code>' "$page" && fail "index.html shows a where filter, the sweep has none"
+    # The same input gives byte-identical files.
+    run 0 "$sweep" --out "$work/b"
+    for file in index.html "${sweep_figures[@]/%/.png}" "${sweep_figures[@]/%/.svg}"; do
+      cmp -s "$work/a/$file" "$work/b/$file" || fail "$file differs between two renderings"
+    done
+    # Untimed (decision_*_us all n = 0): no decision-time figure; a where
+    # filter is shown, escaped; without --out the files go into DIR.
+    cp -r "$sweep" "$work/untimed"
+    sed -E 's/^(([^,]*,){5}decision_(mean|p99)_us),[0-9]+,[^,]*,[^,]*,[^,]*,[^,]*$/\1,0,,,,/' \
+      "$sweep/aggregate.csv" >"$work/untimed/aggregate.csv"
+    sed -i 's/^where = ""$/where = "robots > 3 \&\& transfer.range != \\"<none>\\""/' \
+      "$work/untimed/sweep.toml"
+    run 0 "$work/untimed"
+    has out "wrote $work/untimed/index.html and 9 figures"
+    check "$work/untimed" "${sweep_figures[@]}"
+    [[ ! -e $work/untimed/sweep_decision_mean_us.png ]] \
+      || fail "a decision-time figure for a sweep without timing"
+    grep -qF 'decision_mean_us' "$work/untimed/index.html" \
+      && fail "index.html mentions decision_mean_us for a sweep without timing"
+    where='robots &gt; 3 &amp;&amp; transfer.range != &quot;&lt;none&gt;&quot;'
+    grep -qF "; where <code>$where</code>." "$work/untimed/index.html" \
+      || fail "index.html does not show the where filter, escaped"
+    ;;
+
+  sweep_x)
+    # --x picks the key on the x axis (categorical here: area, all), with a
+    # panel per robots; an unknown key is bad input, --x of a run directory
+    # bad usage.
+    run 0 "$sweep" --x transfer.range --out "$work/x"
+    check "$work/x" "${sweep_figures[@]}" sweep_decision_mean_us
+    grep -qF '<tr><th>x axis</th><td>transfer.range</td></tr>' "$work/x/index.html" \
+      || fail "index.html does not name transfer.range as the x axis"
+    grep -qF 'one panel per value of robots' "$work/x/index.html" \
+      || fail "index.html does not say there is a panel per robots"
+    run 0 "$sweep" --x robots --out "$work/robots"
+    cmp -s "$work/x/sweep_completed_window.svg" "$work/robots/sweep_completed_window.svg" \
+      && fail "--x transfer.range and --x robots drew the same figure"
+    run 1 "$sweep" --x nosuch --out "$work/nosuch"
+    has err "report.py: error: --x 'nosuch' is not a key of $sweep/sweep.toml"
+    has err "(its keys: robots, transfer.range)"
+    [[ ! -e $work/nosuch ]] || fail "--x nosuch wrote $(ls "$work/nosuch")"
+    run 2 "$single" --x robots --out "$work/run"
+    has err "--x is for sweep directories"
+    echo "ok: $(head -n 1 "$work/err")"
+    ;;
+
+  sweep_errors)
+    # A sweep directory with a broken sweep.toml or aggregate.csv: status 1
+    # and a message naming the file, the line and the column or key.
+    copy() { cp -r "$sweep" "$work/$1"; }
+    copy mean
+    sed '10s/^\(\([^,]*,\)\{6\}[0-9]*\),[0-9.]*,/\1,lots,/' "$sweep/aggregate.csv" \
+      >"$work/mean/aggregate.csv"
+    error_case "$work/mean" "$work/mean/aggregate.csv:10:" "column 'mean'" "'lots'"
+    copy nokey
+    cut -d, -f1-3,5- "$sweep/aggregate.csv" >"$work/nokey/aggregate.csv"
+    error_case "$work/nokey" "$work/nokey/aggregate.csv" "missing column 'transfer.range'"
+    copy order
+    awk -F, -v OFS=, '{ t = $3; $3 = $4; $4 = t; print }' "$sweep/aggregate.csv" \
+      >"$work/order/aggregate.csv"
+    error_case "$work/order" "$work/order/aggregate.csv" "'transfer.range', 'robots'" \
+      "$work/order/sweep.toml"
+    copy point
+    sed '20s/^baseline,0,/baseline,6,/' "$sweep/aggregate.csv" >"$work/point/aggregate.csv"
+    error_case "$work/point" "$work/point/aggregate.csv:20:" "column 'point' is 6, out of range"
+    copy value
+    sed '60s/^baseline,1,4,/baseline,1,5,/' "$sweep/aggregate.csv" >"$work/value/aggregate.csv"
+    error_case "$work/value" "$work/value/aggregate.csv:60:" "column 'robots' is '5'" \
+      "point 1 of $work/value/sweep.toml has '4'"
+    copy row
+    grep -v '^baseline,3,7,all,auction,messages,' "$sweep/aggregate.csv" >"$work/row/aggregate.csv"
+    error_case "$work/row" "$work/row/aggregate.csv" "point 3 (robots=7, transfer.range=all)" \
+      "allocator 'auction'" "metric 'messages'"
+    copy noaggregate
+    rm "$work/noaggregate/aggregate.csv"
+    error_case "$work/noaggregate" "$work/noaggregate/aggregate.csv: not found"
+    copy toml
+    sed -i 's/^replications = 3$/replications = /' "$work/toml/sweep.toml"
+    error_case "$work/toml" "$work/toml/sweep.toml:5:" "not valid TOML"
+    copy keys
+    sed -i 's/^keys = .*/keys = ["robots"]/' "$work/keys/sweep.toml"
+    error_case "$work/keys" "$work/keys/sweep.toml" "'points[0].values' has 2 values"
+    # --compare is for run directories, either way round: bad usage.
+    run 2 "$sweep" --compare "$single" --out "$work/error_out"
+    has err "--compare is for run directories"
+    run 2 "$single" --compare "$sweep" --out "$work/error_out"
+    has err "--compare is for run directories; $sweep is a sweep directory"
+    [[ ! -e $work/error_out ]] || [[ -z $(ls -A "$work/error_out") ]] \
+      || fail "a failed run wrote into its output directory: $(ls "$work/error_out")"
     ;;
 
   chromium)

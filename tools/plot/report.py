@@ -1,12 +1,15 @@
 #!/usr/bin/python3
 """Figures and an HTML page from an mrtasim result directory.
 
-    report.py DIR [--compare OTHER_DIR] [--out OUT_DIR] [--scenario FILE]
+    report.py DIR [--compare OTHER_DIR] [--out OUT_DIR] [--scenario FILE] [--x KEY]
 
 DIR holds what `mrtasim run` wrote: summary.json and cycles.csv, and, for a
 replicated run, aggregate.csv (means and 95 % confidence intervals over the
-runs). The figures (PNG and SVG) and index.html are written into OUT_DIR
-(default DIR), each atomically (a temporary file renamed into place).
+runs). Or it is what `mrtasim sweep` wrote (it has sweep.toml, and
+aggregate.csv per point, allocator and metric): then each main metric is
+drawn against a varied key (--x), one line per allocator with its 95 %
+confidence band. The figures (PNG and SVG) and index.html are written into
+OUT_DIR (default DIR), each atomically (a temporary file renamed into place).
 
 Exit status: 0 success, 1 bad or missing input or a write failure (the
 message names the file, and the key or column), 2 bad command line.
@@ -392,6 +395,326 @@ class Result:
         return self.scenario if rng is None else f"{self.scenario} (range: {rng})"
 
 
+# ---------------------------------------------------------------- sweeps
+
+SWEEP_FILE = "sweep.toml"
+# The figures of a sweep directory, in this order: (metric, label). The
+# label is the axis label; capitalised, it is the figure's title.
+SWEEP_METRICS = (
+    ("completed_window", "tasks completed in the window"),
+    ("failed_window", "tasks failed in the window"),
+    ("failed_1", "priority-1 (high) tasks failed in the window"),
+    ("cpu_payload", "CPU load of running tasks (% of capacity)"),
+    ("cpu_overhead", "CPU transfer overhead (% of capacity)"),
+    ("transfers_succeeded", "transfer requests succeeded in the window"),
+    ("transfers_failed", "transfer requests failed in the window"),
+    ("messages", "messages in the window"),
+    ("preemptions", "preemptions in the window"),
+)
+# Drawn only when some point has a value (a sweep run with timing).
+SWEEP_OPTIONAL_METRICS = (
+    ("decision_mean_us", "mean decision time (\u00b5s)"),
+)
+SWEEP_AGGREGATE_COLUMNS = ("scenario", "point", "allocator", "metric", "n", "mean", "sd",
+                           "ci95_low", "ci95_high")
+SWEEP_TABLE_METRIC = "completed_window"
+MAX_PANELS = 12
+MAX_TICKS = 12
+
+
+class UsageError(ReportError):
+    """A bad combination of options and directories (exit status 2)."""
+
+
+def warn(text):
+    print(f"{PROG}: warning: {text}", file=sys.stderr)
+
+
+def is_sweep(directory):
+    """A directory written by `mrtasim sweep`: it has sweep.toml."""
+    return os.path.isfile(os.path.join(directory, SWEEP_FILE))
+
+
+def quoted_list(items):
+    return ", ".join(f"'{x}'" for x in items)
+
+
+def read_toml(path):
+    try:
+        import tomllib
+    except ImportError:
+        raise ReportError(f"{path}: reading it needs Python 3.11 or later (tomllib); "
+                          f"{sys.executable} is {sys.version.split()[0]}")
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        import re
+        text = str(e)
+        where = re.search(r"\s*\(at line (\d+), column (\d+)\)$", text)
+        if where:
+            raise ReportError(f"{path}:{where.group(1)}:{where.group(2)}: not valid TOML: "
+                              f"{text[:where.start()]}")
+        raise ReportError(f"{path}: not valid TOML: {text}")
+    except FileNotFoundError:
+        raise ReportError(f"{path}: not found")
+    except (OSError, UnicodeDecodeError) as e:
+        raise ReportError(f"{path}: cannot read: {e}")
+
+
+class Sweep:
+    """A result directory of `mrtasim sweep`: sweep.toml (the campaign and
+    its points) and aggregate.csv (per point, allocator and metric: n, mean
+    and the 95 % confidence interval over the replications)."""
+
+    def __init__(self, directory):
+        self.directory = directory
+        self.toml_path = os.path.join(directory, SWEEP_FILE)
+        self.aggregate_path = os.path.join(directory, "aggregate.csv")
+        self._read_toml()
+        # (point, allocator, metric) -> Value, or None when n = 0.
+        self.values = {}
+        self._read_aggregate()
+        # Distinct values of each key over the points, in first-appearance order.
+        self.distinct = {k: list(dict.fromkeys(p[i] for p in self.points))
+                         for i, k in enumerate(self.keys)}
+
+    def _get(self, table, key, kind, where="", required=True, default=None):
+        name = f"{where}{key}"
+        if key not in table:
+            if required:
+                raise ReportError(f"{self.toml_path}: missing key '{name}'")
+            return default
+        value = table[key]
+        if kind == "string":
+            ok = isinstance(value, str)
+        elif kind == "strings":
+            ok = isinstance(value, list) and all(isinstance(x, str) for x in value)
+        elif kind == "count":
+            ok = isinstance(value, int) and not isinstance(value, bool) and value >= 1
+        else:    # "tables"
+            ok = isinstance(value, list) and all(isinstance(x, dict) for x in value)
+        if not ok:
+            what = {"string": "a string", "strings": "a list of strings",
+                    "count": "a whole number >= 1", "tables": "an array of tables"}[kind]
+            raise ReportError(f"{self.toml_path}: '{name}' is not {what}: {value!r}")
+        return value
+
+    def _read_toml(self):
+        path = self.toml_path
+        doc = read_toml(path)
+        self.scenario = self._get(doc, "scenario", "string")
+        self.version = self._get(doc, "mrtasim_version", "string", required=False)
+        self.fingerprint = self._get(doc, "fingerprint", "string", required=False)
+        self.allocators = self._get(doc, "allocators", "strings")
+        self.replications = self._get(doc, "replications", "count")
+        self.keys = self._get(doc, "keys", "strings")
+        self.where = self._get(doc, "where", "string", required=False, default="")
+        for name, items in (("allocators", self.allocators), ("keys", self.keys)):
+            if not items:
+                raise ReportError(f"{path}: '{name}' is empty")
+            twice = [x for i, x in enumerate(items) if x in items[:i]]
+            if twice:
+                raise ReportError(f"{path}: '{name}' lists {quoted_list(twice[:1])} twice")
+        points = self._get(doc, "points", "tables")
+        if not points:
+            raise ReportError(f"{path}: no [[points]]")
+        self.points = []    # per point: the display values, one per key
+        self.ids = []
+        for i, point in enumerate(points):
+            where = f"points[{i}]."
+            values = self._get(point, "values", "strings", where)
+            if len(values) != len(self.keys):
+                raise ReportError(f"{path}: 'points[{i}].values' has {len(values)} "
+                                  f"value{'s' if len(values) != 1 else ''}, but 'keys' has "
+                                  f"{len(self.keys)} ({', '.join(self.keys)})")
+            self.points.append(tuple(values))
+            self.ids.append(self._get(point, "id", "string", where, required=False))
+
+    def _read_aggregate(self):
+        path = self.aggregate_path
+        if not os.path.exists(path):
+            raise ReportError(f"{path}: not found (the directory has {SWEEP_FILE}, so it is "
+                              "a sweep directory; did the sweep finish?)")
+        reader, f, header = open_csv(path, SWEEP_AGGREGATE_COLUMNS)
+        with f:
+            missing = [k for k in self.keys if k not in header]
+            if missing:
+                raise ReportError(
+                    f"{path}: missing column{'s' if len(missing) > 1 else ''} "
+                    f"{quoted_list(missing)} (keys of {self.toml_path}: "
+                    f"{', '.join(self.keys)})")
+            between = header[header.index("point") + 1:header.index("allocator")]
+            if between != self.keys:
+                raise ReportError(
+                    f"{path}: the key columns (between 'point' and 'allocator') are "
+                    f"{quoted_list(between) or 'none'}, but the keys of {self.toml_path} "
+                    f"are {quoted_list(self.keys)}")
+            seen = {}
+            try:
+                for row in reader:
+                    if not row or (len(row) == 1 and not row[0].strip()):
+                        continue
+                    line = reader.line_num
+                    if len(row) != len(header):
+                        raise ReportError(f"{path}:{line}: {len(row)} fields, the header has "
+                                          f"{len(header)}")
+                    self._read_row(path, line, dict(zip(header, row)), seen)
+            except (csv.Error, UnicodeDecodeError) as e:
+                raise ReportError(f"{path}:{reader.line_num}: cannot parse: {e}")
+        if not seen:
+            raise ReportError(f"{path}: no rows")
+        required = [m for m, _ in SWEEP_METRICS]
+        if SWEEP_TABLE_METRIC not in required:
+            required.append(SWEEP_TABLE_METRIC)
+        for p in range(len(self.points)):
+            for name in self.allocators:
+                for metric in required:
+                    if (p, name, metric) not in self.values:
+                        raise ReportError(
+                            f"{path}: no row for point {p} ({self.point_text(p)}), "
+                            f"allocator '{name}', metric '{metric}'")
+
+    def _read_row(self, path, line, row, seen):
+        text = row["point"].strip()
+        if not text.isdigit():
+            raise ReportError(f"{path}:{line}: column 'point' is not a point index: {text!r}")
+        p = int(text)
+        if p >= len(self.points):
+            raise ReportError(f"{path}:{line}: column 'point' is {p}, out of range: "
+                              f"{self.toml_path} has {len(self.points)} points "
+                              f"(0..{len(self.points) - 1})")
+        for key, want in zip(self.keys, self.points[p]):
+            got = row[key].strip()
+            if got != want.strip():
+                raise ReportError(f"{path}:{line}: column '{key}' is {got!r}, but point {p} "
+                                  f"of {self.toml_path} has {want!r}")
+        name = row["allocator"].strip()
+        if name not in self.allocators:
+            raise ReportError(f"{path}:{line}: column 'allocator' is {name!r}, which is not "
+                              f"one of the allocators of {self.toml_path} "
+                              f"({', '.join(self.allocators)})")
+        metric = row["metric"].strip()
+        if not metric:
+            raise ReportError(f"{path}:{line}: column 'metric' is empty")
+        if (p, name, metric) in seen:
+            raise ReportError(f"{path}:{line}: a second row for point {p}, allocator "
+                              f"'{name}', metric '{metric}' (the first is line "
+                              f"{seen[(p, name, metric)]})")
+        seen[(p, name, metric)] = line
+        n = parse_float(row["n"], path, line, "n")
+        if n < 0 or n != int(n):
+            raise ReportError(f"{path}:{line}: column 'n' is not a count: {row['n']!r}")
+        n = int(n)
+        numbers = {c: parse_float(row[c], path, line, c, allow_empty=True)
+                   for c in ("mean", "sd", "ci95_low", "ci95_high")}
+        if n == 0:    # no finished run: no value
+            self.values[(p, name, metric)] = None
+            return
+        if numbers["mean"] is None:
+            raise ReportError(f"{path}:{line}: column 'mean' is empty, but n is {n}")
+        low, high = numbers["ci95_low"], numbers["ci95_high"]
+        if n < 2 or low is None or high is None:
+            low = high = None
+        elif low > high:
+            raise ReportError(f"{path}:{line}: column 'ci95_low' ({row['ci95_low'].strip()}) "
+                              f"is above column 'ci95_high' ({row['ci95_high'].strip()})")
+        self.values[(p, name, metric)] = Value(numbers["mean"], low, high, n)
+
+    def point_text(self, p):
+        return ", ".join(f"{k}={v}" for k, v in zip(self.keys, self.points[p]))
+
+    def has_values(self, metric):
+        return any(v is not None for (_, _, m), v in self.values.items() if m == metric)
+
+    def label(self):
+        return f"{self.scenario}: sweep over {', '.join(self.keys)}"
+
+
+def as_finite_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+class SweepLayout:
+    """How the points are drawn: the x key, its positions and scale, and the
+    panels (one per combination of the other varied keys)."""
+
+    def __init__(self, sweep, x_key=None):
+        keys = sweep.keys
+        if x_key is None:
+            x_key = next((k for k in keys if len(sweep.distinct[k]) >= 2), keys[0])
+        elif x_key not in keys:
+            raise ReportError(f"--x '{x_key}' is not a key of {sweep.toml_path} "
+                              f"(its keys: {', '.join(keys)})")
+        self.x = x_key
+        xi = keys.index(x_key)
+        self.x_values = sweep.distinct[x_key]
+        numbers = [as_finite_float(v) for v in self.x_values]
+        self.numeric = all(v is not None for v in numbers)
+        if self.numeric:
+            order = sorted(range(len(numbers)), key=lambda i: numbers[i])
+            self.x_values = [self.x_values[i] for i in order]
+            self.position = {v: as_finite_float(v) for v in self.x_values}
+            low, high = min(self.position.values()), max(self.position.values())
+            self.log = low > 0 and high / low >= 100
+        else:
+            self.position = {v: float(i) for i, v in enumerate(self.x_values)}
+            self.log = False
+
+        def follows_x(k):
+            """k's value is a function of x's over the points (zipped with x)."""
+            j = keys.index(k)
+            seen = {}
+            return all(seen.setdefault(p[xi], p[j]) == p[j] for p in sweep.points)
+
+        varying = [k for k in keys if k != x_key and len(sweep.distinct[k]) >= 2]
+        self.zipped = [k for k in varying if len(self.x_values) >= 2 and follows_x(k)]
+        self.panel_keys = [k for k in varying if k not in self.zipped]
+        self.fixed = [(k, sweep.distinct[k][0]) for k in keys
+                      if k != x_key and len(sweep.distinct[k]) == 1]
+        columns = [keys.index(k) for k in self.panel_keys]
+        panels = {}    # combination -> point indices
+        for p, values in enumerate(sweep.points):
+            panels.setdefault(tuple(values[j] for j in columns), []).append(p)
+        self.panels = []    # (title, [point indices in x order])
+        self.duplicates = []
+        for combination, members in panels.items():
+            title = ", ".join(f"{k}={v}" for k, v in zip(self.panel_keys, combination))
+            by_x = {}
+            for p in members:
+                if sweep.points[p][xi] in by_x:
+                    self.duplicates.append((p, by_x[sweep.points[p][xi]]))
+                else:
+                    by_x[sweep.points[p][xi]] = p
+            self.panels.append((title, sorted(by_x.values(),
+                                              key=lambda p: self.position[sweep.points[p][xi]])))
+        self.left_out = max(0, len(self.panels) - MAX_PANELS)
+        self.panels = self.panels[:MAX_PANELS]
+        self.xi = xi
+        # Explicit ticks (the values as written, with those of the zipped
+        # keys below them) when there are few values.
+        self.ticks = None
+        if not self.numeric or len(self.x_values) <= MAX_TICKS:
+            follow = [keys.index(k) for k in self.zipped]
+            first = {}
+            for values in sweep.points:
+                first.setdefault(values[xi], values)
+            self.ticks = ([self.position[v] for v in self.x_values],
+                          ["\n".join([v] + [first[v][j] for j in follow])
+                           for v in self.x_values])
+
+    def x_label(self):
+        if not self.zipped:
+            return self.x
+        if self.ticks is not None:
+            return " / ".join([self.x] + self.zipped)
+        return f"{self.x} (zipped with {', '.join(self.zipped)})"
+
+
 # ---------------------------------------------------------------- writing
 
 
@@ -714,6 +1037,132 @@ class Figures:
                   f"per allocator, for {labels[0]} and {labels[1]}"
                   + (", mean over the runs with 95 % confidence intervals." if ci else "."))
 
+    def sweep_metric(self, sweep, layout, metric, label):
+        """One metric of a sweep against the x key: a line per allocator (the
+        means) with its 95 % confidence band, one panel per combination of
+        the other keys."""
+        import numpy as np
+        from matplotlib.lines import Line2D
+        from matplotlib.ticker import NullFormatter, NullLocator
+        plt = self.plt
+        count = len(layout.panels)
+        ncols = {1: 1, 2: 2, 4: 2}.get(count, 3 if count <= 9 else 4)
+        nrows = math.ceil(count / ncols)
+        if count == 1:
+            figsize = (8, 4.8)
+        else:
+            figsize = (3.5 * ncols + 0.6, 2.7 * nrows + 1.3)
+        fig = plt.figure(figsize=figsize, layout="constrained")
+        grid = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1] * nrows + [0.09 * (
+            1 if count == 1 else 1.5)])
+        axes = []
+        for i in range(count):
+            share = axes[0] if axes else None
+            axes.append(fig.add_subplot(grid[i // ncols, i % ncols], sharex=share,
+                                        sharey=share))
+        strip = fig.add_subplot(grid[nrows, :])
+        strip.axis("off")
+        xi = layout.xi
+        any_data = False
+        for ax, (title, members) in zip(axes, layout.panels):
+            xs = np.array([layout.position[sweep.points[p][xi]] for p in members])
+            drawn = False
+            for name in sweep.allocators:
+                colour = self.colour(name)
+                values = [sweep.values.get((p, name, metric)) for p in members]
+                means = np.array([v.mean if v is not None else np.nan for v in values])
+                lows = np.array([v.low if v is not None and v.has_ci else np.nan
+                                 for v in values])
+                highs = np.array([v.high if v is not None and v.has_ci else np.nan
+                                  for v in values])
+                if np.isnan(means).all():
+                    continue
+                drawn = True
+                ax.fill_between(xs, lows, highs, color=colour, alpha=0.2, lw=0, zorder=2)
+                # A band point with no band neighbour would be a zero-width
+                # band: a whisker instead.
+                has = ~np.isnan(lows)
+                alone = has & ~np.concatenate(([False], has[:-1])) \
+                    & ~np.concatenate((has[1:], [False]))
+                if alone.any():
+                    ax.errorbar(xs[alone], means[alone],
+                                yerr=[np.maximum(means[alone] - lows[alone], 0),
+                                      np.maximum(highs[alone] - means[alone], 0)],
+                                fmt="none", ecolor=colour, elinewidth=1, capsize=3,
+                                alpha=0.6, zorder=2)
+                ax.plot(xs, means, lw=1.5, color=colour, zorder=3, clip_on=False)
+                full = np.array([v is not None and v.n >= sweep.replications for v in values])
+                part = np.array([v is not None and v.n < sweep.replications for v in values])
+                if full.any():
+                    ax.plot(xs[full], means[full], ls="none", marker="o", markersize=4,
+                            color=colour, zorder=4, clip_on=False)
+                if part.any():
+                    ax.plot(xs[part], means[part], ls="none", marker="o", markersize=4.5,
+                            markerfacecolor="white", markeredgecolor=colour, zorder=4,
+                            clip_on=False)
+            if not drawn:
+                ax.text(0.5, 0.5, "no finished run", ha="center", va="center",
+                        transform=ax.transAxes, color="#666666")
+            any_data = any_data or drawn
+            if title:
+                ax.set_title(title, fontsize=9)
+            ax.grid(color="#e5e5e5", zorder=0)
+            ax.set_axisbelow(True)
+            for side in ("top", "right"):
+                ax.spines[side].set_visible(False)
+        first = axes[0]
+        if layout.log:
+            first.set_xscale("log")
+        if layout.ticks is not None:
+            positions, labels = layout.ticks
+            first.set_xticks(positions, labels)
+            if layout.log:
+                first.xaxis.set_minor_locator(NullLocator())
+                first.xaxis.set_minor_formatter(NullFormatter())
+        if not layout.numeric:
+            first.set_xlim(-0.5, len(layout.x_values) - 0.5)
+        if any_data:
+            first.set_ylim(bottom=0)
+        # Rotated tick labels when, side by side, they would not fit.
+        rotate = layout.ticks is not None and sum(
+            max(len(part) for part in t.split("\n")) + 2
+            for t in layout.ticks[1]) > (70 if count == 1 else 28)
+        for i, ax in enumerate(axes):
+            bottom = i + ncols >= count    # no panel below this one
+            ax.tick_params(labelbottom=bottom, labelleft=i % ncols == 0)
+            if bottom:
+                ax.set_xlabel(layout.x_label())
+                if rotate:
+                    ax.tick_params(axis="x", labelrotation=30)
+            if i % ncols == 0:
+                ax.set_ylabel(label, fontsize=8 if count > 1 else 9)
+        handles = [Line2D([], [], color=self.colour(n), lw=1.5, marker="o", markersize=4,
+                          label=n) for n in sweep.allocators]
+        strip.legend(handles=handles, loc="center", ncols=min(len(handles), 6), fontsize=8,
+                     frameon=False, title="allocator", title_fontsize=8)
+        subtitle = [f"mean of {sweep.replications} runs per point, band: 95 % CI"]
+        if layout.fixed:
+            subtitle.append(", ".join(f"{k}={v}" for k, v in layout.fixed))
+        if layout.left_out:
+            subtitle.append(f"first {MAX_PANELS} of {MAX_PANELS + layout.left_out} panels")
+        fig.suptitle(f"{sweep.scenario}: {label}\n({'; '.join(subtitle)})", fontsize=11)
+        title = label[0].upper() + label[1:]
+        caption = (f"{title} against {layout.x}"
+                   + (f" (with {', '.join(layout.zipped)}, which vary with it)"
+                      if layout.zipped else "")
+                   + f", one line per allocator: the mean over the {sweep.replications} "
+                   "replications of each point, shaded: its 95 % confidence interval")
+        if layout.panel_keys:
+            caption += (f"; one panel per value of {', '.join(layout.panel_keys)}"
+                        + (f" (the first {MAX_PANELS}; {layout.left_out} left out)"
+                           if layout.left_out else ""))
+        if layout.log:
+            caption += f"; {layout.x} on a log scale"
+        caption += (". A point with no finished run is left out (a gap in the line); a "
+                    "hollow marker has fewer finished runs than replications (with one, no "
+                    "band).")
+        self.save(fig, f"sweep_{metric}", title, caption)
+
 
 def format_mean(v):
     """A bar's label: a whole count as is, a mean with one decimal."""
@@ -851,14 +1300,89 @@ def index_html(result, other, figures, scenario_text, scenario_name):
     if other is not None:
         parts += ['<section id="compare">', f"<h2>Compared with {esc(other.label())}</h2>",
                   meta_table(other), results_table(other), "</section>"]
-    parts += ['<section id="figures">', "<h2>Figures</h2>"]
+    parts += figures_section(figures)
+    parts += ["</body>", "</html>", ""]
+    return "\n".join(parts)
+
+
+def figures_section(figures):
+    """The figures of index.html: each PNG, linking to its SVG, with a caption."""
+    parts = ['<section id="figures">', "<h2>Figures</h2>"]
     for stem, fig_title, caption in figures:
         parts += [f'<figure id="fig-{esc(stem)}">', f"<h3>{esc(fig_title)}</h3>",
                   f'<a href="{esc(stem)}.svg"><img src="{esc(stem)}.png" '
                   f'alt="{esc(fig_title)}"/></a>',
                   f'<figcaption>{esc(caption)} <a href="{esc(stem)}.svg">SVG</a>, '
                   f'<a href="{esc(stem)}.png">PNG</a>.</figcaption>', "</figure>"]
-    parts += ["</section>", "</body>", "</html>", ""]
+    parts.append("</section>")
+    return parts
+
+
+def sweep_table(sweep):
+    """completed_window per point (rows) and allocator (columns)."""
+    metric = SWEEP_TABLE_METRIC
+    out = ['<div class="wide"><table class="results">',
+           "<thead><tr><th>point</th>" + "".join(f"<th>{esc(k)}</th>" for k in sweep.keys)
+           + "".join(f"<th>{esc(n)}</th>" for n in sweep.allocators) + "</tr></thead>",
+           "<tbody>"]
+    for p, values in enumerate(sweep.points):
+        cells = [f'<td class="num">{p}</td>'] + [f"<td>{esc(v)}</td>" for v in values]
+        for name in sweep.allocators:
+            v = sweep.values.get((p, name, metric))
+            text = fmt_value(v, 1)
+            if v is None:
+                text += ' <span class="ci">(no run)</span>'
+            elif v.n < sweep.replications:
+                text += f' <span class="ci">(n&#160;=&#160;{esc(v.n)})</span>'
+            cells.append(f'<td class="num">{text}</td>')
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</tbody></table></div>")
+    return "\n".join(out)
+
+
+def sweep_meta_table(sweep, layout):
+    rows = [("scenario", sweep.scenario)]
+    for k in sweep.keys:
+        rows.append((f"{k} (varied)", ", ".join(sweep.distinct[k])))
+    if sweep.where:
+        rows.append(("where", sweep.where))
+    rows.append(("x axis", layout.x + (" (log scale)" if layout.log else "")))
+    if layout.panel_keys:
+        rows.append(("panels", f"one per value of {', '.join(layout.panel_keys)}"
+                     + (f" (the first {MAX_PANELS}; {layout.left_out} left out)"
+                        if layout.left_out else "")))
+    rows.append(("allocators", ", ".join(sweep.allocators)))
+    for key, label in (("fingerprint", "fingerprint"), ("version", "mrtasim version")):
+        if getattr(sweep, key):
+            rows.append((label, getattr(sweep, key)))
+    return ('<table class="meta">\n'
+            + "\n".join(f"<tr><th>{esc(a)}</th><td>{esc(b)}</td></tr>" for a, b in rows)
+            + "\n</table>")
+
+
+def sweep_index_html(sweep, layout, figures, scenario_text, scenario_name):
+    title = sweep.label()
+    points = len(sweep.points)
+    summary = (f"{points} point{'s' if points != 1 else ''}, {sweep.replications} "
+               f"replication{'s' if sweep.replications != 1 else ''} each, "
+               f"{len(sweep.allocators)} allocator{'s' if len(sweep.allocators) != 1 else ''} "
+               f"({', '.join(sweep.allocators)})")
+    line = esc(summary) + (f"; where <code>{esc(sweep.where)}</code>" if sweep.where else "")
+    parts = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8"/>',
+             '<meta name="viewport" content="width=device-width, initial-scale=1"/>',
+             f"<title>{esc(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>",
+             f"<h1>{esc(title)}</h1>", '<section id="sweep">', "<h2>Campaign</h2>",
+             f'<p class="summary">{line}.</p>', sweep_meta_table(sweep, layout)]
+    if scenario_text is not None:
+        parts.append(f"<p>Scenario file <code>{esc(scenario_name)}</code>:</p>")
+        parts.append(f"<pre>{esc(scenario_text)}</pre>")
+    parts += ["</section>", '<section id="results">',
+              "<h2>Tasks completed in the window</h2>", sweep_table(sweep),
+              "<p>Per point and allocator, the mean over the runs of the point; &#177; is "
+              "half the 95 % confidence interval; (n = k): only k runs finished, "
+              "(no run): none did.</p>", "</section>"]
+    parts += figures_section(figures)
+    parts += ["</body>", "</html>", ""]
     return "\n".join(parts)
 
 
@@ -868,10 +1392,14 @@ def index_html(result, other, figures, scenario_text, scenario_name):
 def parse_args(argv):
     parser = argparse.ArgumentParser(
         prog=PROG, description="Figures (PNG and SVG) and index.html from an mrtasim "
-        "result directory (summary.json, cycles.csv and, when replicated, aggregate.csv).")
-    parser.add_argument("directory", metavar="DIR", help="result directory of `mrtasim run`")
+        "result directory (summary.json, cycles.csv and, when replicated, aggregate.csv), "
+        "or from a sweep directory of `mrtasim sweep` (sweep.toml and aggregate.csv).")
+    parser.add_argument("directory", metavar="DIR",
+                        help="result directory of `mrtasim run`, or of `mrtasim sweep` (it "
+                        "has sweep.toml)")
     parser.add_argument("--compare", metavar="OTHER_DIR",
-                        help="second result directory: adds the transfers-by-range comparison")
+                        help="second result directory: adds the transfers-by-range comparison "
+                        "(run directories only)")
     parser.add_argument("--out", metavar="OUT_DIR",
                         help="where to write the figures and index.html (default: DIR)")
     parser.add_argument("--scenario", metavar="FILE",
@@ -883,6 +1411,9 @@ def parse_args(argv):
     parser.add_argument("--smooth", type=int, metavar="N",
                         help="cycles of the learning curve's trailing mean (default: the "
                         "smallest multiple of the arrival period >= 20, else 25)")
+    parser.add_argument("--x", metavar="KEY",
+                        help="sweep directories: the varied key on the x axis (default: the "
+                        "first key of sweep.toml that takes two values or more)")
     args = parser.parse_args(argv)
     if args.bin is not None and args.bin < 1:
         parser.error("--bin must be >= 1")
@@ -904,26 +1435,21 @@ def run(args):
     matplotlib.rcParams.update({"svg.hashsalt": "mrtasim", "font.size": 9,
                                 "axes.titlesize": 10, "figure.facecolor": "white"})
 
+    if is_sweep(args.directory):
+        if args.compare:
+            raise UsageError(f"--compare is for run directories; {args.directory} is a sweep "
+                             f"directory (it has {SWEEP_FILE})")
+        return run_sweep(args, plt)
+    if args.x is not None:
+        raise UsageError(f"--x is for sweep directories; {args.directory} has no {SWEEP_FILE}")
+    if args.compare and is_sweep(args.compare):
+        raise UsageError(f"--compare is for run directories; {args.compare} is a sweep "
+                         f"directory (it has {SWEEP_FILE})")
+
     result = Result(args.directory)
     other = Result(args.compare) if args.compare else None
-
-    scenario_path = args.scenario
-    if scenario_path is None:
-        candidate = os.path.join(args.directory, "scenario.toml")
-        scenario_path = candidate if os.path.isfile(candidate) else None
-    scenario_text = None
-    if scenario_path is not None:
-        try:
-            with open(scenario_path, encoding="utf-8") as f:
-                scenario_text = f.read()
-        except (OSError, UnicodeDecodeError) as e:
-            raise ReportError(f"{scenario_path}: cannot read: {e}")
-
-    out_dir = args.out or args.directory
-    try:
-        os.makedirs(out_dir, exist_ok=True)
-    except OSError as e:
-        raise ReportError(f"{out_dir}: cannot create the output directory: {e}")
+    scenario_path, scenario_text = read_scenario_text(args)
+    out_dir = make_out_dir(args)
 
     figures = Figures(out_dir, plt)
     for name in result.allocators + (other.allocators if other else []):
@@ -942,18 +1468,81 @@ def run(args):
 
     page = index_html(result, other, figures.written, scenario_text,
                       os.path.basename(scenario_path) if scenario_path else None)
+    return write_index(out_dir, page), figures.written
+
+
+def read_scenario_text(args):
+    """(path, text) of the scenario file shown in index.html: --scenario, else
+    DIR/scenario.toml when it exists; (None, None) when there is none."""
+    scenario_path = args.scenario
+    if scenario_path is None:
+        candidate = os.path.join(args.directory, "scenario.toml")
+        scenario_path = candidate if os.path.isfile(candidate) else None
+    scenario_text = None
+    if scenario_path is not None:
+        try:
+            with open(scenario_path, encoding="utf-8") as f:
+                scenario_text = f.read()
+        except (OSError, UnicodeDecodeError) as e:
+            raise ReportError(f"{scenario_path}: cannot read: {e}")
+    return scenario_path, scenario_text
+
+
+def make_out_dir(args):
+    out_dir = args.out or args.directory
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+    except OSError as e:
+        raise ReportError(f"{out_dir}: cannot create the output directory: {e}")
+    return out_dir
+
+
+def write_index(out_dir, page):
     index = os.path.join(out_dir, "index.html")
     try:
         atomic_write(index, lambda f: f.write(page.encode("utf-8")))
     except OSError as e:
         raise ReportError(f"{index}: cannot write: {e}")
-    return index, figures.written
+    return index
+
+
+def run_sweep(args, plt):
+    """report.py DIR on a directory of `mrtasim sweep`."""
+    sweep = Sweep(args.directory)
+    layout = SweepLayout(sweep, args.x)
+    for option in ("bin", "smooth"):
+        if getattr(args, option) is not None:
+            warn(f"--{option} is ignored for a sweep directory")
+    if layout.left_out:
+        warn(f"{sweep.toml_path}: {MAX_PANELS + layout.left_out} panels (one per "
+             f"combination of {', '.join(layout.panel_keys)}); drawing the first "
+             f"{MAX_PANELS}, {layout.left_out} left out (choose another --x, or vary fewer "
+             "keys)")
+    for p, q in layout.duplicates:
+        warn(f"{sweep.toml_path}: point {p} has the same values as point {q} "
+             f"({sweep.point_text(p)}); drawing point {q} only")
+    scenario_path, scenario_text = read_scenario_text(args)
+    out_dir = make_out_dir(args)
+
+    figures = Figures(out_dir, plt)
+    for name in sweep.allocators:
+        figures.colour(name)
+    metrics = list(SWEEP_METRICS) + [(m, label) for m, label in SWEEP_OPTIONAL_METRICS
+                                     if sweep.has_values(m)]
+    for metric, label in metrics:
+        figures.sweep_metric(sweep, layout, metric, label)
+    page = sweep_index_html(sweep, layout, figures.written, scenario_text,
+                            os.path.basename(scenario_path) if scenario_path else None)
+    return write_index(out_dir, page), figures.written
 
 
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
         index, written = run(args)
+    except UsageError as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
     except ReportError as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 1
