@@ -7,6 +7,18 @@ foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace
                       determinism plugins replications jobs_invariance replications_bad)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
+# `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
+set(sweep_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:mrtasim>)
+foreach(case IN ITEMS help dry_run grammar_errors jobs_invariance resume interrupt changed shards
+                      mpi)
+  add_test(NAME cli.sweep.${case} COMMAND ${sweep_driver} ${case})
+  set_tests_properties(cli.sweep.${case} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()
+if(MRTASIM_MPI)
+  set_tests_properties(cli.sweep.mpi PROPERTIES
+                       ENVIRONMENT "MRTASIM_REQUIRE_MPI=1;MRTASIM_MPIRUN=${MRTASIM_MPIEXEC}")
+endif()
+
 # Needs python3-matplotlib; skipped (77) without it.
 add_test(NAME cli.report COMMAND ${cli_driver} report)
 set_tests_properties(cli.report PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
@@ -24,6 +36,8 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${cli_driver} run_failed $<TARGET_FILE:mrtasim_fixture_failing>)
   add_test(NAME cli.invalid_actions
            COMMAND ${cli_driver} invalid_actions $<TARGET_FILE:mrtasim_fixture_impossible>)
+  add_test(NAME cli.sweep.failed_run
+           COMMAND ${sweep_driver} failed_run $<TARGET_FILE:mrtasim_fixture_failing>)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})

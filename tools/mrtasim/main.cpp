@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
 #include "progress.hpp"
@@ -31,11 +32,19 @@
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
-namespace {
+using mrtasim::add_jobs_option;
+using mrtasim::add_replications_option;
+using mrtasim::add_scenario_options;
+using mrtasim::jobs_option;
+using mrtasim::kExitBadInput;
+using mrtasim::kExitOk;
+using mrtasim::kExitRunFailed;
+using mrtasim::load;
+using mrtasim::parse;
+using mrtasim::replications_option;
+using mrtasim::ScenarioArgs;
 
-constexpr int kExitOk = 0;
-constexpr int kExitRunFailed = 1;
-constexpr int kExitBadInput = 2;
+namespace {
 
 constexpr const char* kUsage = R"(usage: mrtasim <command> [options]
 
@@ -44,76 +53,18 @@ Discrete-event simulator for multi-robot processing task allocation.
 commands:
   run SCENARIO      run the scenario's allocators side by side on one trace
                     (per replication, with --replications N)
+  sweep SCENARIO    a resumable parameter campaign: --vary KEY=VALUES ... (threads,
+                    --shard K/N slices, or the ranks of mpirun)
   check SCENARIO    validate a scenario and its plugins without running it
   trace SCENARIO    write the scenario's environment trace (CSV)
   plugins           list the allocator plugins found, with their parameters
-  report DIR        figures (PNG, SVG) and index.html from a result directory
+  report DIR        figures (PNG, SVG) and index.html from a run or sweep directory
 
 Run 'mrtasim <command> --help' for the options of a command.
 global options:
   -h [ --help ]     this text
   --version         print the version
 )";
-
-struct ScenarioArgs {
-  std::string file;
-  std::vector<std::string> sets;
-  std::string allocators;
-  std::optional<std::uint64_t> seed;
-};
-
-void add_scenario_options(po::options_description& options, ScenarioArgs& args) {
-  options.add_options()(
-      "set", po::value(&args.sets)->composing(),
-      "override a scenario key: --set key.path=value (repeatable; the value is TOML, or a bare "
-      "string)")("seed", po::value<std::uint64_t>(),
-                 "the run's seed (overrides the scenario's `seed`)")(
-      "allocators", po::value(&args.allocators),
-      "comma-separated allocators to run (overrides the scenario's `allocators`)");
-}
-
-mrta::Scenario load(const ScenarioArgs& args) {
-  mrta::ScenarioOptions options;
-  options.overrides = args.sets;
-  if (args.seed) {
-    options.overrides.push_back(fmt::format("seed={}", *args.seed));
-  }
-  if (!args.allocators.empty()) {
-    std::string list;
-    std::stringstream stream(args.allocators);
-    std::string name;
-    while (std::getline(stream, name, ',')) {
-      if (name.empty()) {
-        throw mrta::ScenarioError(fmt::format("--allocators {}: empty name", args.allocators));
-      }
-      list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", name);
-    }
-    options.overrides.push_back(fmt::format("allocators=[{}]", list));
-  }
-  options.is_allocator = [](std::string_view name) {
-    try {
-      mrta::find_plugin(std::string(name));
-      return true;
-    } catch (const mrta::PluginError&) {
-      return false;
-    }
-  };
-  return mrta::load_scenario(args.file, options);
-}
-
-// Parses a subcommand's options; returns false after printing help.
-bool parse(const std::vector<std::string>& argv, const char* synopsis,
-           po::options_description& options, po::positional_options_description& positional,
-           po::variables_map& vm) {
-  options.add_options()("help,h", "this text");
-  po::store(po::command_line_parser(argv).options(options).positional(positional).run(), vm);
-  if (vm.count("help") != 0) {
-    std::cout << synopsis << "\n\n" << options << "\n";
-    return false;
-  }
-  po::notify(vm);
-  return true;
-}
 
 // Runs every (replication, allocator) simulation on `jobs` threads. Results
 // land in pre-sized slots, so they depend neither on the number of threads
@@ -177,7 +128,7 @@ RunSlots run_all(const mrta::Scenario& scenario,
         if (remaining[r].fetch_sub(1) == 1) {
           traces[r].reset();
         }
-        progress.done(allocators[a].spec.name, r);
+        progress.done(fmt::format("{} replication {}", allocators[a].spec.name, r));
       } catch (...) {
         // Anything but a failed run (out of memory, ...) ends the whole run.
         const std::lock_guard lock(failure_mutex);
@@ -214,18 +165,16 @@ int command_run(const std::vector<std::string>& argv) {
   po::options_description options("run options");
   options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)")(
       "out,o", po::value(&out), "result directory (default: results/<scenario name>)")(
-      "replications,r", po::value<std::int64_t>(),
-      "independent replications, each on its own trace (overrides the scenario's "
-      "`replications`, default 1)")(
-      "jobs,j", po::value<std::int64_t>(),
-      "simulations run in parallel (default: the number of hardware threads); the results do "
-      "not depend on it")(
       "no-timing", po::bool_switch(&no_timing),
       "do not measure wall-clock decision times (decision_time_us is null); every output is "
       "then byte-identical for the same scenario and seed")(
       "check-invariants", po::bool_switch(&check_invariants),
       "check the model's invariants after every cycle (always on in debug builds)")(
       "quiet,q", po::bool_switch(&quiet), "print nothing but errors (and no progress)");
+  add_replications_option(options);
+  add_jobs_option(options,
+                  "simulations run in parallel (default: the number of hardware threads); the "
+                  "results do not depend on it");
   add_scenario_options(options, args);
   po::positional_options_description positional;
   positional.add("scenario", 1);
@@ -236,26 +185,9 @@ int command_run(const std::vector<std::string>& argv) {
              options, positional, vm)) {
     return kExitOk;
   }
-  if (vm.count("seed") != 0) {
-    args.seed = vm["seed"].as<std::uint64_t>();
-  }
-  std::size_t jobs = std::max(1U, std::thread::hardware_concurrency());
-  if (vm.count("jobs") != 0) {
-    const auto value = vm["jobs"].as<std::int64_t>();
-    if (value < 1) {
-      throw mrta::ScenarioError(fmt::format("--jobs: {} is out of range (must be >= 1)", value));
-    }
-    jobs = static_cast<std::size_t>(value);
-  }
+  const std::size_t jobs = jobs_option(vm);
   const mrta::Scenario scenario = load(args);
-  std::int64_t n_replications = scenario.replications;
-  if (vm.count("replications") != 0) {
-    n_replications = vm["replications"].as<std::int64_t>();
-    if (n_replications < 1) {
-      throw mrta::ScenarioError(
-          fmt::format("--replications: {} is out of range (must be >= 1)", n_replications));
-    }
-  }
+  const std::int64_t n_replications = replications_option(vm).value_or(scenario.replications);
   // Every plugin is loaded and checked before anything runs or is written.
   std::vector<mrta::PreparedAllocator> allocators;
   for (const mrta::AllocatorSpec& spec : scenario.allocators) {
@@ -292,7 +224,8 @@ int command_run(const std::vector<std::string>& argv) {
   run_options.timing = !no_timing;
   run_options.check_invariants = run_options.check_invariants || check_invariants;
   // RunOptions.event_log stays null: runs share nothing mutable.
-  mrtasim::Progress progress(seeds.size() * allocators.size(), scenario.cycles, !quiet);
+  mrtasim::Progress progress(seeds.size() * allocators.size(), !quiet,
+                             {static_cast<double>(scenario.cycles), "cycles"});
   RunSlots slots = run_all(scenario, allocators, seeds, file_trace, run_options, jobs, progress);
 
   const bool replicated = seeds.size() > 1;
@@ -394,9 +327,6 @@ int command_check(const std::vector<std::string>& argv) {
              positional, vm)) {
     return kExitOk;
   }
-  if (vm.count("seed") != 0) {
-    args.seed = vm["seed"].as<std::uint64_t>();
-  }
   const mrta::Scenario scenario = load(args);
   for (const mrta::AllocatorSpec& spec : scenario.allocators) {
     mrta::prepare_allocator(spec);
@@ -426,9 +356,6 @@ int command_trace(const std::vector<std::string>& argv) {
   if (!parse(argv, "usage: mrtasim trace SCENARIO [--set K=V]... [--seed N] [--out FILE]", options,
              positional, vm)) {
     return kExitOk;
-  }
-  if (vm.count("seed") != 0) {
-    args.seed = vm["seed"].as<std::uint64_t>();
   }
   const mrta::Scenario scenario = load(args);
   const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
@@ -472,8 +399,12 @@ int command_report(const std::vector<std::string>& argv) {
   std::string dir;
   std::string compare;
   std::string out;
+  std::string x_key;
   po::options_description options("report options");
-  options.add_options()("dir", po::value(&dir)->required(), "result directory of `mrtasim run`")(
+  options.add_options()("dir", po::value(&dir)->required(),
+                        "result directory of `mrtasim run` or `mrtasim sweep`")(
+      "x", po::value(&x_key),
+      "for a sweep: the varied key on the x axis (default: the first with two values or more)")(
       "compare", po::value(&compare),
       "a second result directory (e.g. range next to baseline): adds the comparison of "
       "transfers by range")("out,o", po::value(&out),
@@ -482,7 +413,7 @@ int command_report(const std::vector<std::string>& argv) {
   positional.add("dir", 1);
   po::variables_map vm;
   if (!parse(argv,
-             "usage: mrtasim report DIR [--compare OTHER_DIR] [--out OUT_DIR]\n\n"
+             "usage: mrtasim report DIR [--compare OTHER_DIR] [--x KEY] [--out OUT_DIR]\n\n"
              "Runs tools/plot/report.py with $MRTASIM_PYTHON (default /usr/bin/python3, which "
              "needs python3-matplotlib).",
              options, positional, vm)) {
@@ -498,6 +429,9 @@ int command_report(const std::vector<std::string>& argv) {
   std::vector<std::string> command = {python, script.string(), dir};
   if (!compare.empty()) {
     command.insert(command.end(), {"--compare", compare});
+  }
+  if (!x_key.empty()) {
+    command.insert(command.end(), {"--x", x_key});
   }
   if (!out.empty()) {
     command.insert(command.end(), {"--out", out});
@@ -580,6 +514,9 @@ int main(int argc, char** argv) {
   try {
     if (command == "run") {
       return command_run(args);
+    }
+    if (command == "sweep") {
+      return mrtasim::command_sweep(args);
     }
     if (command == "check") {
       return command_check(args);

@@ -1,4 +1,4 @@
-// Progress of a long `mrtasim run` on standard error. Nothing is shown for
+// Progress of a long `mrtasim run` or `mrtasim sweep` on standard error. Nothing is shown for
 // the first second; then, on a terminal, one line rewritten in place (\r),
 // else a plain line at every 10% or every 5 seconds. Never written into a
 // result file.
@@ -18,12 +18,19 @@
 
 namespace mrtasim {
 
+// The rate shown: `per_run` units of `unit` per finished run (e.g. the
+// cycles of a run), or runs when `unit` is "runs".
+struct Rate {
+  double per_run = 1;
+  const char* unit = "runs";
+};
+
 class Progress {
  public:
-  // `total` runs of `cycles_per_run` cycles each; `enabled` false shows nothing.
-  Progress(std::size_t total, std::int64_t cycles_per_run, bool enabled)
+  // `total` runs; `enabled` false shows nothing.
+  Progress(std::size_t total, bool enabled, Rate rate = {})
       : total_(total),
-        cycles_per_run_(cycles_per_run),
+        rate_(rate),
         enabled_(enabled && total > 0),
         terminal_(::isatty(STDERR_FILENO) == 1),
         start_(Clock::now()),
@@ -32,8 +39,8 @@ class Progress {
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 
-  // One run finished (called from any thread).
-  void done(std::string_view allocator, std::size_t replication) {
+  // One run finished (called from any thread); `what` names it, or is empty.
+  void done(std::string_view what = {}) {
     if (!enabled_) {
       return;
     }
@@ -51,8 +58,8 @@ class Progress {
     }
     last_shown_ = now;
     last_decile_ = decile;
-    show(fmt::format("{}/{} runs, {} replication {} done, {}", done_, total_, allocator,
-                     replication, rates(now)));
+    show(fmt::format("{}/{} runs{}, {}", done_, total_,
+                     what.empty() ? std::string() : fmt::format(", {} done", what), rates(now)));
   }
 
   // After the last run: the closing line, if anything was shown at all.
@@ -80,11 +87,14 @@ class Progress {
 
   [[nodiscard]] std::string rates(Clock::time_point now) const {
     const double seconds = std::chrono::duration<double>(now - start_).count();
-    const double cycles = static_cast<double>(done_) * static_cast<double>(cycles_per_run_);
+    const double units = static_cast<double>(done_) * rate_.per_run;
     const double left = seconds / static_cast<double>(done_) * static_cast<double>(total_ - done_);
-    return fmt::format("{:.0f} cycles/s, {} left", cycles / seconds, duration(left));
+    return fmt::format("{:.{}f} {}/s, {} left", units / seconds, units / seconds < 10 ? 1 : 0,
+                       rate_.unit, duration(left));
   }
 
+  // m:ss, or h:mm:ss from an hour on.
+ public:
   static std::string duration(double seconds) {
     const auto s = std::llround(seconds);
     if (s >= 3600) {
@@ -93,11 +103,15 @@ class Progress {
     return fmt::format("{}:{:02}", s / 60, s % 60);
   }
 
+ private:
   void show(const std::string& line) {
     if (terminal_) {
-      // Back to the line start, the text, then erase what is left of the
-      // previous, longer line.
-      std::fprintf(stderr, "\rmrtasim: %s\x1b[K", line.c_str());
+      // Back to the line start, a bar of the share done, the text, then
+      // erase what is left of the previous, longer line.
+      constexpr std::size_t kWidth = 24;
+      const std::size_t filled = done_ * kWidth / total_;
+      const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
+      std::fprintf(stderr, "\rmrtasim: [%s] %s\x1b[K", bar.c_str(), line.c_str());
     } else {
       std::fprintf(stderr, "mrtasim: %s\n", line.c_str());
     }
@@ -107,7 +121,7 @@ class Progress {
 
   std::mutex mutex_;
   std::size_t total_;
-  std::int64_t cycles_per_run_;
+  Rate rate_;
   bool enabled_;
   bool terminal_;
   Clock::time_point start_;

@@ -1,0 +1,326 @@
+#!/usr/bin/env bash
+# Tests of `mrtasim sweep`, one case per CTest test:
+#
+#   sweep_test.sh TOOL CASE [ARGS...]
+#
+# Campaigns are small (short runs of local and auction on the baseline) so
+# the cases stay quick under the sanitizers. Each case checks exit codes,
+# messages and files, and fails (exit 1) on the first mismatch; mpi is
+# skipped (77) when the tool has no MPI or mpirun is missing. Work happens
+# in a fresh temporary directory that is removed afterwards.
+set -u
+
+tool=$1
+case_name=$2
+shift 2
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+baseline=$root/scenarios/baseline.toml
+work=$(mktemp -d "${TMPDIR:-/tmp}/mrtasim_sweep.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+
+fail() {
+  echo "FAIL [$case_name]: $*" >&2
+  for stream in out err; do
+    if [[ -s $work/$stream ]]; then
+      echo "--- std$stream:" >&2
+      head -n 40 "$work/$stream" >&2
+    fi
+  done
+  exit 1
+}
+
+run() {
+  local want=$1
+  shift
+  "$@" >"$work/out" 2>"$work/err"
+  local got=$?
+  if [[ $got -ne $want ]]; then
+    fail "'$*' exited $got, expected $want"
+  fi
+}
+
+has() {
+  grep -qF -- "$2" "$work/$1" || fail "std$1 does not contain: $2"
+}
+
+# same_tables A B: the two sweep directories hold byte-identical tables,
+# manifests and run files.
+same_tables() {
+  local f
+  for f in runs.csv aggregate.csv sweep.toml; do
+    cmp -s "$1/$f" "$2/$f" || fail "$f differs between $1 and $2"
+  done
+  diff -r -q "$1/runs" "$2/runs" >/dev/null || fail "run files differ between $1 and $2"
+}
+
+# A 12-run campaign: 3 x 2 points, 2 replications, short runs.
+campaign=("$baseline" --set cycles=120 --set warmup=40 --allocators local,auction
+          --vary robots=4,7,10 --vary tasks.max_per_cycle=8..12:4 --replications 2 --quiet)
+
+case $case_name in
+  help)
+    run 0 "$tool" sweep --help
+    has out "usage: mrtasim sweep SCENARIO --vary KEY=VALUES"
+    has out "--collect"
+    has out "--shard"
+    has out "--dry-run"
+    run 0 "$tool" --help
+    has out "sweep SCENARIO"
+    ;;
+
+  dry_run)
+    # The points in order (first key outermost), the run count, nothing written.
+    run 0 "$tool" sweep "${campaign[@]}" --where 'tasks.max_per_cycle >= robots' --dry-run \
+      --out "$work/d"
+    has out "5 points x 2 replications = 10 runs, each of 2 allocators (local, auction)"
+    [[ $(sed -n 2p "$work/out") =~ ^\ +0\ +4\ +8$ ]] || fail "first point is not robots=4 max=8"
+    grep -qE '^ +4 +10 +12$' "$work/out" || fail "point 4 is not robots=10 max=12"
+    grep -qE ' 10 +8$' "$work/out" && fail "the --where filter kept robots=10 max=8"
+    has out "0 of these runs are done, 10 to run"
+    [[ -e $work/d ]] && fail "--dry-run wrote $work/d"
+    true
+    ;;
+
+  grammar_errors)
+    # Every bad expression is refused (exit 2) before anything runs, with a
+    # message that names the argument and the problem.
+    check() {
+      local message=$1
+      shift
+      run 2 "$tool" sweep "$baseline" --out "$work/g" "$@"
+      has err "$message"
+      [[ -e $work/g ]] && fail "a refused sweep wrote $work/g"
+      true
+    }
+    check "expected KEY=VALUES" --vary robots
+    check "the step must be > 0" --vary tasks.max_per_cycle=8..20:0
+    check "not a varied key" --vary robots=4,7 --where 'robot > 3'
+    check "column" --vary robots=4,7 --where 'robots >= '
+    check "leaves no point" --vary robots=4,7 --where 'robots > 100'
+    check "give at least one --vary" --set cycles=10
+    check "robots,nosuch" --vary robots=4,7 --zip robots,nosuch
+    check "sweep point 1 (robots=0)" --vary robots=4,0
+    check "robots" --vary robots=4,x7
+    check "--shard '3/2'" --vary robots=4,7 --shard 3/2
+    check "is out of range" --vary robots=4 --jobs 0
+    ;;
+
+  jobs_invariance)
+    # --jobs 1 and --jobs 3 give byte-identical files.
+    run 0 "$tool" sweep "${campaign[@]}" --jobs 1 --out "$work/j1"
+    run 0 "$tool" sweep "${campaign[@]}" --jobs 3 --out "$work/j3"
+    same_tables "$work/j1" "$work/j3"
+    [[ $(ls "$work/j1/runs" | wc -l) -eq 12 ]] || fail "expected 12 run files"
+    [[ $(wc -l <"$work/j1/runs.csv") -eq 25 ]] || fail "runs.csv should have 24 rows"
+    # 6 points x 2 allocators x 24 metrics, plus the header.
+    [[ $(wc -l <"$work/j1/aggregate.csv") -eq 289 ]] || fail "aggregate.csv has the wrong size"
+    head -1 "$work/j1/aggregate.csv" | grep -qF \
+      "scenario,point,robots,tasks.max_per_cycle,allocator,metric,n,mean,sd,ci95_low,ci95_high" ||
+      fail "aggregate.csv header"
+    ;;
+
+  resume)
+    # A campaign killed mid-way keeps every finished run intact; the same
+    # command then runs only what is missing, and the tables equal those of
+    # an uninterrupted campaign. A damaged run file is run again.
+    long=("$baseline" --set cycles=400 --set warmup=100 --allocators local,auction
+          --vary robots=4..12:1 --vary tasks.max_per_cycle=8,12 --jobs 1)
+    run 0 "$tool" sweep "${long[@]}" -r 2 --quiet --out "$work/whole"
+    total=$(ls "$work/whole/runs" | wc -l)
+    [[ $total -eq 36 ]] || fail "expected 36 runs, got $total"
+    "$tool" sweep "${long[@]}" -r 2 --quiet --out "$work/cut" >/dev/null 2>&1 &
+    pid=$!
+    for _ in $(seq 1 2000); do
+      n=$(ls "$work/cut/runs" 2>/dev/null | grep -c '\.run$')
+      ((n >= 3)) && break
+      sleep 0.01
+    done
+    kill -KILL "$pid"
+    wait "$pid" 2>/dev/null
+    kept=$(ls "$work/cut/runs" | grep -c '\.run$')
+    ((kept >= 3 && kept < total)) || fail "the kill did not land mid-campaign ($kept of $total)"
+    # Every file that exists is complete and equal to the uninterrupted one.
+    for f in "$work/cut/runs"/*.run; do
+      cmp -s "$f" "$work/whole/runs/$(basename "$f")" || fail "$(basename "$f") differs after kill"
+    done
+    # Damage one finished run and leave a stray temporary file behind.
+    victim=$(ls "$work/cut/runs" | grep '\.run$' | head -1)
+    head -c 100 "$work/whole/runs/$victim" >"$work/cut/runs/$victim"
+    echo partial >"$work/cut/runs/.$victim.tmp.1.2.3"
+    run 0 "$tool" sweep "${long[@]}" -r 2 --out "$work/cut"
+    has err "is damaged"
+    has out "runs done now, $((kept - 1)) were already done"
+    same_tables "$work/whole" "$work/cut"
+    ls -a "$work/cut/runs" | grep -q '\.tmp\.' && fail "a temporary file was left in runs/"
+    # Done: running it again runs nothing.
+    run 0 "$tool" sweep "${long[@]}" -r 2 --out "$work/cut"
+    has out "0 runs done now, 36 were already done"
+    # More replications reuse the finished ones.
+    run 0 "$tool" sweep "${long[@]}" -r 3 --out "$work/cut"
+    has out "18 runs done now, 36 were already done"
+    ;;
+
+  interrupt)
+    # SIGINT: no new run starts, those in progress finish, exit 130; the
+    # same command then completes the campaign.
+    long=("$baseline" --set cycles=400 --set warmup=100 --allocators local,auction
+          --vary robots=4..12:1 --vary tasks.max_per_cycle=8,12 --replications 2 --jobs 1)
+    "$tool" sweep "${long[@]}" --out "$work/i" >"$work/out" 2>"$work/err" &
+    pid=$!
+    for _ in $(seq 1 2000); do
+      n=$(ls "$work/i/runs" 2>/dev/null | grep -c '\.run$')
+      ((n >= 2)) && break
+      sleep 0.01
+    done
+    kill -INT "$pid"
+    wait "$pid"
+    got=$?
+    [[ $got -eq 130 ]] || fail "SIGINT: exit $got, expected 130"
+    has err "stopping after the runs in progress"
+    has out "interrupted"
+    run 0 "$tool" sweep "${long[@]}" --out "$work/i"
+    run 0 "$tool" sweep "${long[@]}" --out "$work/ref"
+    same_tables "$work/ref" "$work/i"
+    ;;
+
+  changed)
+    # A changed scenario or other --set values are refused unless --force;
+    # --force redoes the runs.
+    cp "$baseline" "$work/s.toml"
+    args=("$work/s.toml" --set cycles=120 --set warmup=40 --allocators local
+          --vary robots=4,7 --replications 2)
+    run 0 "$tool" sweep "${args[@]}" --out "$work/c"
+    sed -i 's/^laxity = 5/laxity = 4/' "$work/s.toml"
+    run 2 "$tool" sweep "${args[@]}" --out "$work/c"
+    has err "sweep.toml: this campaign was made from other scenario inputs"
+    has err "--force"
+    run 2 "$tool" sweep "${args[@]}" --set tasks.laxity=3 --out "$work/c"
+    has err "other scenario inputs"
+    run 0 "$tool" sweep "${args[@]}" --force --out "$work/c"
+    run 0 "$tool" sweep "${args[@]}" --out "$work/fresh"
+    same_tables "$work/fresh" "$work/c"
+    # A run file of another version is stale too.
+    f=$(ls "$work/c/runs" | head -1)
+    sed -i 's/^version .*/version 0.0.0-old/' "$work/c/runs/$f"
+    # (the checksum no longer matches: it is damaged, and run again)
+    run 0 "$tool" sweep "${args[@]/--quiet/}" --out "$work/c"
+    has err "is damaged (checksum mismatch)"
+    same_tables "$work/fresh" "$work/c"
+    ;;
+
+  shards)
+    # N shards cover every run exactly once; shards into one directory and
+    # --collect give the threaded campaign's tables; Slurm's array variables
+    # pick the shard.
+    run 0 "$tool" sweep "${campaign[@]}" --out "$work/ref"
+    : >"$work/all"
+    for k in 1 2 3 4 5; do
+      run 0 "$tool" sweep "${campaign[@]}" --shard $k/5 --dry-run --out "$work/s"
+      sed -n '/^runs of this shard/,$p' "$work/out" | tail -n +2 >>"$work/all"
+    done
+    [[ $(wc -l <"$work/all") -eq 12 ]] || fail "the shards list $(wc -l <"$work/all") runs, not 12"
+    [[ $(sort -u "$work/all" | wc -l) -eq 12 ]] || fail "a run is in two shards"
+    for p in 0 1 2 3 4 5; do
+      for r in 0 1; do
+        grep -qx "$p $r" "$work/all" || fail "run ($p, $r) is in no shard"
+      done
+    done
+    for k in 1 2 3; do
+      run 0 "$tool" sweep "${campaign[@]}" --shard $k/3 --out "$work/s"
+    done
+    # Collect before the last shard: exit 1, tables of what is there.
+    run 0 "$tool" sweep "${campaign[@]}" --shard 1/3 --out "$work/partial"
+    run 1 "$tool" sweep --collect "$work/partial"
+    has err "8 of 12 runs are not finished"
+    run 0 "$tool" sweep --collect "$work/s"
+    same_tables "$work/ref" "$work/s"
+    # Slurm job array --array=3-9:3 (tasks 3, 6, 9): SLURM_ARRAY_TASK_ID=6 is
+    # shard 2 of 3.
+    run 0 env SLURM_ARRAY_TASK_ID=6 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=3 \
+      SLURM_ARRAY_TASK_STEP=3 "$tool" sweep "${campaign[@]}" --dry-run --out "$work/s2"
+    has out "shard 2/3, from SLURM_ARRAY_TASK_ID=6"
+    run 0 "$tool" sweep "${campaign[@]}" --dry-run --shard 2/3 --out "$work/s3"
+    diff <(sed -n '/^runs of this shard/,$p' "$work/out") \
+      <(env SLURM_ARRAY_TASK_ID=6 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=3 \
+        SLURM_ARRAY_TASK_STEP=3 "$tool" sweep "${campaign[@]}" --dry-run --out "$work/s2" |
+        sed -n '/^runs of this shard/,$p') >/dev/null || fail "Slurm task 6 is not shard 2/3"
+    run 2 env SLURM_ARRAY_TASK_ID=7 SLURM_ARRAY_TASK_COUNT=3 SLURM_ARRAY_TASK_MIN=3 \
+      SLURM_ARRAY_TASK_STEP=3 "$tool" sweep "${campaign[@]}" --dry-run --out "$work/s2"
+    has err "pass --shard K/N"
+    run 2 "$tool" sweep --collect "$work/nowhere"
+    has err "sweep.toml: no such file"
+    ;;
+
+  mpi)
+    # Under mpirun -np 3, rank 0 deals the runs to two workers; the output is
+    # the threaded one, byte for byte.
+    # MRTASIM_REQUIRE_MPI=1 (set by CMake when the tool is built with MPI)
+    # turns a missing mpirun into a failure instead of a skip.
+    mpirun=${MRTASIM_MPIRUN:-$(command -v mpirun)}
+    if [[ -z $mpirun ]]; then
+      [[ ${MRTASIM_REQUIRE_MPI:-0} == 1 ]] && fail "the tool has MPI but mpirun is missing"
+      echo "SKIP: no mpirun"
+      exit 77
+    fi
+    run 0 "$tool" sweep "${campaign[@]}" --out "$work/threads"
+    flags=(--oversubscribe)
+    [[ $(id -u) -eq 0 ]] && flags+=(--allow-run-as-root)
+    # Open MPI in a container may lack cross-memory attach; shared memory
+    # without it is as correct.
+    export OMPI_MCA_btl_vader_single_copy_mechanism=none
+    # Open MPI's plugins leak at MPI_Finalize (and are unloaded, so the
+    # frames cannot be suppressed by library); under AddressSanitizer the
+    # ranks skip leak detection. The threaded cases check mrtasim's own code.
+    export ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0
+    "$mpirun" -np 3 "${flags[@]}" "$tool" sweep "${campaign[@]}" --out "$work/mpi" \
+      >"$work/out" 2>"$work/err"
+    got=$?
+    if grep -q "built without MPI" "$work/err"; then
+      [[ ${MRTASIM_REQUIRE_MPI:-0} == 1 ]] && fail "the tool was meant to be built with MPI"
+      echo "SKIP: this mrtasim was built without MPI"
+      exit 77
+    fi
+    [[ $got -eq 0 ]] || fail "mpirun -np 3 exited $got"
+    same_tables "$work/threads" "$work/mpi"
+    # Bad input under MPI: every rank stops, rank 0 says why.
+    "$mpirun" -np 3 "${flags[@]}" "$tool" sweep "$baseline" --vary robots=4,0 --out "$work/bad" \
+      >"$work/out" 2>"$work/err"
+    got=$?
+    [[ $got -ne 0 ]] || fail "a bad campaign under mpirun exited 0"
+    has err "sweep point 1 (robots=0)"
+    [[ -e $work/bad ]] && fail "a refused MPI sweep wrote $work/bad"
+    true
+    ;;
+
+  failed_run)
+    # A failing allocator is recorded, reported and counted out of the
+    # statistics; the others' results are kept; exit 1.
+    plugin=$1
+    cat >"$work/failing.toml" <<EOF
+cycles = 10
+warmup = 0
+robots = 2
+allocators = ["local", "failing"]
+[failing]
+plugin = "$plugin"
+EOF
+    run 1 "$tool" sweep "$work/failing.toml" --vary robots=2,3 --out "$work/f"
+    has err "failed: point 0 (robots=2) replication 0: failing:"
+    has err "deliberate error at cycle 3"
+    [[ $(grep -c ',local,' "$work/f/runs.csv") -eq 2 ]] || fail "local's rows are missing"
+    grep -q ',failing,' "$work/f/runs.csv" && fail "a failed run has a row in runs.csv"
+    grep -q '^scenario,0,2,failing,completed,0,,,,$' "$work/f/aggregate.csv" ||
+      grep -q ',failing,completed,0,,,,$' "$work/f/aggregate.csv" ||
+      fail "aggregate.csv should have n = 0 for the failed allocator"
+    # A failed run is a finished result: it is not run again.
+    run 1 "$tool" sweep "$work/failing.toml" --vary robots=2,3 --out "$work/f"
+    has out "0 runs done now, 2 were already done"
+    ;;
+
+  *)
+    echo "unknown case $case_name" >&2
+    exit 2
+    ;;
+esac
+echo "ok [$case_name]"

@@ -1,0 +1,111 @@
+#include "cli.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <iostream>
+#include <sstream>
+#include <string_view>
+#include <thread>
+
+#include "plugin.hpp"
+
+namespace mrtasim {
+
+void add_scenario_options(po::options_description& options, ScenarioArgs& args) {
+  options.add_options()(
+      "set", po::value(&args.sets)->composing(),
+      "override a scenario key: --set key.path=value (repeatable; the value is TOML, or a bare "
+      "string)")("seed", po::value<std::uint64_t>()->notifier([&args](std::uint64_t seed) {
+    args.seed = seed;
+  }),
+                 "the run's seed (overrides the scenario's `seed`)")(
+      "allocators", po::value(&args.allocators),
+      "comma-separated allocators to run (overrides the scenario's `allocators`)");
+}
+
+std::vector<std::string> scenario_overrides(const ScenarioArgs& args) {
+  std::vector<std::string> overrides = args.sets;
+  if (args.seed) {
+    overrides.push_back(fmt::format("seed={}", *args.seed));
+  }
+  if (!args.allocators.empty()) {
+    std::string list;
+    std::stringstream stream(args.allocators);
+    std::string name;
+    while (std::getline(stream, name, ',')) {
+      if (name.empty()) {
+        throw mrta::ScenarioError(fmt::format("--allocators {}: empty name", args.allocators));
+      }
+      list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", name);
+    }
+    overrides.push_back(fmt::format("allocators=[{}]", list));
+  }
+  return overrides;
+}
+
+mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides) {
+  mrta::ScenarioOptions options;
+  options.overrides = std::move(overrides);
+  options.is_allocator = [](std::string_view name) {
+    try {
+      mrta::find_plugin(std::string(name));
+      return true;
+    } catch (const mrta::PluginError&) {
+      return false;
+    }
+  };
+  return options;
+}
+
+mrta::Scenario load(const ScenarioArgs& args) {
+  return mrta::load_scenario(args.file, scenario_options(scenario_overrides(args)));
+}
+
+bool parse(const std::vector<std::string>& argv, const char* synopsis,
+           po::options_description& options, po::positional_options_description& positional,
+           po::variables_map& vm) {
+  options.add_options()("help,h", "this text");
+  po::store(po::command_line_parser(argv).options(options).positional(positional).run(), vm);
+  if (vm.count("help") != 0) {
+    std::cout << synopsis << "\n\n" << options << "\n";
+    return false;
+  }
+  po::notify(vm);
+  return true;
+}
+
+void add_jobs_option(po::options_description& options, const char* what) {
+  options.add_options()("jobs,j", po::value<std::int64_t>(), what);
+}
+
+std::size_t jobs_option(const po::variables_map& vm) {
+  if (vm.count("jobs") == 0) {
+    return std::max(1U, std::thread::hardware_concurrency());
+  }
+  const auto value = vm["jobs"].as<std::int64_t>();
+  if (value < 1) {
+    throw mrta::ScenarioError(fmt::format("--jobs: {} is out of range (must be >= 1)", value));
+  }
+  return static_cast<std::size_t>(value);
+}
+
+void add_replications_option(po::options_description& options) {
+  options.add_options()("replications,r", po::value<std::int64_t>(),
+                        "independent replications, each on its own trace (overrides the scenario's "
+                        "`replications`, default 1)");
+}
+
+std::optional<std::int64_t> replications_option(const po::variables_map& vm) {
+  if (vm.count("replications") == 0) {
+    return std::nullopt;
+  }
+  const auto value = vm["replications"].as<std::int64_t>();
+  if (value < 1) {
+    throw mrta::ScenarioError(
+        fmt::format("--replications: {} is out of range (must be >= 1)", value));
+  }
+  return value;
+}
+
+}  // namespace mrtasim

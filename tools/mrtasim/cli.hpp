@@ -1,0 +1,57 @@
+// What the subcommands of the mrtasim tool share: exit codes, the scenario
+// options (--set, --seed, --allocators) and option parsing.
+#ifndef MRTASIM_CLI_HPP
+#define MRTASIM_CLI_HPP
+
+#include <boost/program_options.hpp>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scenario.hpp"
+
+namespace mrtasim {
+
+namespace po = boost::program_options;
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRunFailed = 1;
+inline constexpr int kExitBadInput = 2;
+
+struct ScenarioArgs {
+  std::string file;
+  std::vector<std::string> sets;
+  std::string allocators;
+  std::optional<std::uint64_t> seed;
+};
+
+// --set, --seed and --allocators, stored into `args` when parsed.
+void add_scenario_options(po::options_description& options, ScenarioArgs& args);
+
+// The scenario options as overrides, in the order they apply: --set, then
+// --seed, then --allocators. Throws ScenarioError on a bad --allocators.
+std::vector<std::string> scenario_overrides(const ScenarioArgs& args);
+// Loader options: `overrides`, and plugin lookup for allocator tables.
+mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides);
+mrta::Scenario load(const ScenarioArgs& args);
+
+// Parses a subcommand's options; returns false after printing help.
+bool parse(const std::vector<std::string>& argv, const char* synopsis,
+           po::options_description& options, po::positional_options_description& positional,
+           po::variables_map& vm);
+
+// --jobs J (default: the hardware threads) and --replications N, each
+// checked to be >= 1.
+void add_jobs_option(po::options_description& options, const char* what);
+std::size_t jobs_option(const po::variables_map& vm);
+void add_replications_option(po::options_description& options);
+std::optional<std::int64_t> replications_option(const po::variables_map& vm);
+
+// `mrtasim sweep` (sweep_command.cpp).
+int command_sweep(const std::vector<std::string>& argv);
+
+}  // namespace mrtasim
+
+#endif  // MRTASIM_CLI_HPP

@@ -1,0 +1,53 @@
+// Running a sweep's runs on the ranks of an MPI job (Boost.MPI): rank 0
+// deals out one run at a time to the other ranks and stores the results
+// they send back, so fast and slow runs balance (docs/cluster.md).
+#ifndef MRTASIM_MPI_JOB_HPP
+#define MRTASIM_MPI_JOB_HPP
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace mrtasim {
+
+// Whether a launcher (mpirun, mpiexec, srun) started this process as one
+// rank of a job of several, read from the environment it sets.
+bool started_as_mpi_rank();
+
+// Whether this mrtasim was built with MPI (CMake option MRTASIM_MPI).
+bool built_with_mpi();
+
+class MpiJob {
+ public:
+  // Initializes MPI. Throws std::runtime_error when built without it.
+  MpiJob();
+  ~MpiJob();
+  MpiJob(const MpiJob&) = delete;
+  MpiJob& operator=(const MpiJob&) = delete;
+
+  [[nodiscard]] int rank() const;
+  [[nodiscard]] int size() const;
+
+  // Every rank calls it: true when every rank passed `ok`.
+  [[nodiscard]] bool all(bool ok) const;
+
+  // Rank 0: sends each of `jobs` to a free worker and calls `store(job,
+  // result)` (on this thread) as results come back; then releases the
+  // workers. A worker's failure, or an exception from `store`, stops the
+  // dealing; it is rethrown once every worker is released.
+  void deal(const std::vector<std::size_t>& jobs,
+            const std::function<void(std::size_t, const std::string&)>& store) const;
+
+  // The other ranks: compute each job dealt out until released.
+  void work(const std::function<std::string(std::size_t)>& compute) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mrtasim
+
+#endif  // MRTASIM_MPI_JOB_HPP
