@@ -2,6 +2,6 @@
 add_executable(mrtasim_bench bench_main.cpp bench_dqn.cpp)
 target_link_libraries(mrtasim_bench PRIVATE mrtasim_core benchmark::benchmark)
 target_compile_definitions(mrtasim_bench PRIVATE MRTASIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(mrtasim_bench mrta_local)
+add_dependencies(mrtasim_bench mrta_local mrta_auction mrta_pauction mrta_central)
 target_link_libraries(mrtasim_bench PRIVATE mrtasim_nn)
 add_dependencies(mrtasim_bench mrta_dqn)

@@ -6,6 +6,7 @@
 #include "kernel.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
+#include "sweep.hpp"
 #include "trace.hpp"
 
 namespace {
@@ -32,6 +33,44 @@ void BM_BaselineRun(benchmark::State& state, const char* allocator) {
 }
 BENCHMARK_CAPTURE(BM_BaselineRun, local, "local")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
+
+// One run of a sweep of the baseline as a worker does it (docs/sweeps.md):
+// draw the replication's trace, run the allocator(s), serialize the run
+// file (not written: the disk is not what is measured). Its rate is the
+// campaign throughput in runs per second per core; "all" is a run of the
+// baseline's five allocators, the unit of a sweep of the baseline.
+void BM_SweepRun(benchmark::State& state, const char* allocator) {
+  const std::string all = "all";
+  mrta::ScenarioOptions options;
+  if (allocator != all) {
+    options.overrides.push_back(std::string("allocators=[\"") + allocator + "\"]");
+  }
+  mrta::sweep::PointSetup setup;
+  setup.scenario = mrta::load_scenario(kBaseline, options);
+  for (const mrta::AllocatorSpec& spec : setup.scenario.allocators) {
+    setup.allocators.push_back(mrta::prepare_allocator(spec));
+  }
+  mrta::sweep::Manifest manifest;
+  manifest.replications = 1'000'000;
+  manifest.points.push_back({"0000000000000000", {}, {}, setup.scenario.seed});
+  mrta::RunOptions run_options;
+  run_options.timing = false;
+  run_options.check_invariants = false;
+  std::size_t replication = 0;
+  for (auto _ : state) {
+    // A new replication each time: each run draws its own trace.
+    const std::string text = mrta::sweep::serialize(
+        mrta::sweep::execute(setup, manifest, 0, replication++, run_options));
+    benchmark::DoNotOptimize(text.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK_CAPTURE(BM_SweepRun, local, "local")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SweepRun, auction, "auction")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SweepRun, pauction, "pauction")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SweepRun, central, "central")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SweepRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SweepRun, all, "all")->Unit(benchmark::kMillisecond);
 
 // Drawing the environment trace of the baseline.
 void BM_BaselineTrace(benchmark::State& state) {

@@ -504,7 +504,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
             : std::string("from other scenario inputs (the scenario file, a trace it reads, or "
                           "--set, --seed, --allocators differ)")));
   }
-  // What is left to do (in this o.shard).
+  // What is left to do (in this shard).
   std::vector<std::size_t> todo;
   std::size_t in_slice = 0;
   std::size_t broken = 0;
@@ -584,12 +584,15 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
     std::cerr << "mrtasim: warning: a sweep saves no allocator state (`save` is ignored)\n";
   }
   if (!o.quiet) {
-    std::cerr << fmt::format(
-        "mrtasim: sweep of {} points x {} replications = {} runs{}: {} to "
-        "run{}\n",
-        manifest.points.size(), replications, n_runs, shard_note, todo.size(),
-        mpi ? fmt::format(" on {} MPI ranks", mpi->size() - 1)
-            : fmt::format(" on {} threads", std::min(o.jobs, todo.size())));
+    std::string plan = "all done";
+    if (!todo.empty()) {
+      plan = fmt::format("{} to run{} on {}", todo.size(),
+                         broken > 0 ? fmt::format(" ({} damaged)", broken) : std::string(),
+                         mpi ? fmt::format("{} MPI ranks", mpi->size() - 1)
+                             : fmt::format("{} threads", std::min(o.jobs, todo.size())));
+    }
+    std::cerr << fmt::format("mrtasim: sweep of {} points x {} replications = {} runs{}: {}\n",
+                             manifest.points.size(), replications, n_runs, shard_note, plan);
   }
 
   Progress progress(todo.size(), !o.quiet);
