@@ -11,42 +11,8 @@ set -u
 tool=$1
 case_name=$2
 shift 2
-here=$(cd "$(dirname "$0")" && pwd)
-root=$(cd "$here/../.." && pwd)
-baseline=$root/scenarios/baseline.toml
-work=$(mktemp -d "${TMPDIR:-/tmp}/mrtasim_cli.XXXXXX")
-trap 'rm -rf "$work"' EXIT
-
-fail() {
-  echo "FAIL [$case_name]: $*" >&2
-  for stream in out err; do
-    if [[ -s $work/$stream ]]; then
-      echo "--- std$stream:" >&2
-      head -n 40 "$work/$stream" >&2
-    fi
-  done
-  exit 1
-}
-
-# run EXPECTED_EXIT CMD...: runs CMD, output in $work/out and $work/err.
-run() {
-  local want=$1
-  shift
-  "$@" >"$work/out" 2>"$work/err"
-  local got=$?
-  if [[ $got -ne $want ]]; then
-    fail "'$*' exited $got, expected $want"
-  fi
-}
-
-# has STREAM TEXT: the stream (out|err) contains TEXT literally.
-has() {
-  grep -qF -- "$2" "$work/$1" || fail "std$1 does not contain: $2"
-}
-# matches STREAM ERE: some line of the stream matches the extended regex.
-matches() {
-  grep -qE -- "$2" "$work/$1" || fail "std$1 has no line matching: $2"
-}
+# shellcheck source=harness.sh
+source "$(dirname "$0")/harness.sh"
 
 case $case_name in
   help)

@@ -13,36 +13,8 @@ set -u
 tool=$1
 case_name=$2
 shift 2
-here=$(cd "$(dirname "$0")" && pwd)
-root=$(cd "$here/../.." && pwd)
-baseline=$root/scenarios/baseline.toml
-work=$(mktemp -d "${TMPDIR:-/tmp}/mrtasim_sweep.XXXXXX")
-trap 'rm -rf "$work"' EXIT
-
-fail() {
-  echo "FAIL [$case_name]: $*" >&2
-  for stream in out err; do
-    if [[ -s $work/$stream ]]; then
-      echo "--- std$stream:" >&2
-      head -n 40 "$work/$stream" >&2
-    fi
-  done
-  exit 1
-}
-
-run() {
-  local want=$1
-  shift
-  "$@" >"$work/out" 2>"$work/err"
-  local got=$?
-  if [[ $got -ne $want ]]; then
-    fail "'$*' exited $got, expected $want"
-  fi
-}
-
-has() {
-  grep -qF -- "$2" "$work/$1" || fail "std$1 does not contain: $2"
-}
+# shellcheck source=harness.sh
+source "$(dirname "$0")/harness.sh"
 
 # same_tables A B: the two sweep directories hold byte-identical tables,
 # manifests and run files.
@@ -52,6 +24,16 @@ same_tables() {
     cmp -s "$1/$f" "$2/$f" || fail "$f differs between $1 and $2"
   done
   diff -r -q "$1/runs" "$2/runs" >/dev/null || fail "run files differ between $1 and $2"
+}
+
+# wait_for_runs DIR N: until DIR/runs holds N finished run files (at most 20 s).
+wait_for_runs() {
+  local _
+  for _ in $(seq 1 2000); do
+    (($(ls "$1/runs" 2>/dev/null | grep -c '\.run$') >= $2)) && return 0
+    sleep 0.01
+  done
+  return 0
 }
 
 # A 12-run campaign: 3 x 2 points, 2 replications, short runs.
@@ -131,11 +113,7 @@ case $case_name in
     [[ $total -eq 36 ]] || fail "expected 36 runs, got $total"
     "$tool" sweep "${long[@]}" -r 2 --quiet --out "$work/cut" >/dev/null 2>&1 &
     pid=$!
-    for _ in $(seq 1 2000); do
-      n=$(ls "$work/cut/runs" 2>/dev/null | grep -c '\.run$')
-      ((n >= 3)) && break
-      sleep 0.01
-    done
+    wait_for_runs "$work/cut" 3
     kill -KILL "$pid"
     wait "$pid" 2>/dev/null
     kept=$(ls "$work/cut/runs" | grep -c '\.run$')
@@ -168,11 +146,7 @@ case $case_name in
           --vary robots=4..12:1 --vary tasks.max_per_cycle=8,12 --replications 2 --jobs 1)
     "$tool" sweep "${long[@]}" --out "$work/i" >"$work/out" 2>"$work/err" &
     pid=$!
-    for _ in $(seq 1 2000); do
-      n=$(ls "$work/i/runs" 2>/dev/null | grep -c '\.run$')
-      ((n >= 2)) && break
-      sleep 0.01
-    done
+    wait_for_runs "$work/i" 2
     kill -INT "$pid"
     wait "$pid"
     got=$?
