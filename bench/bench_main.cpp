@@ -52,7 +52,7 @@ void BM_SweepRun(benchmark::State& state, const char* allocator) {
   }
   mrta::sweep::Manifest manifest;
   manifest.replications = 1'000'000;
-  manifest.points.push_back({"0000000000000000", {}, {}, setup.scenario.seed});
+  manifest.points.push_back({"0000000000000000", {}, {}, setup.scenario.seed, "0"});
   mrta::RunOptions run_options;
   run_options.timing = false;
   run_options.check_invariants = false;

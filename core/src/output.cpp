@@ -219,6 +219,17 @@ std::string estimate_fields(const std::vector<double>& sample) {
                      stat_number(e.ci95_low), stat_number(e.ci95_high));
 }
 
+std::string paired_fields(const std::vector<double>& a, const std::vector<double>& b) {
+  const auto p = paired_of({a, b});
+  if (!p) {
+    return "0,,,,,,";
+  }
+  return fmt::format("{},{},{},{},{},{},{}", p->difference.n, stat_number(p->difference.mean),
+                     stat_number(p->difference.sd), stat_number(p->difference.ci95_low),
+                     stat_number(p->difference.ci95_high), stat_number(p->welch.low),
+                     stat_number(p->welch.high));
+}
+
 std::uint64_t replication_seed(std::uint64_t seed, std::size_t replication) {
   return replication == 0 ? seed : derive_seed(seed, fmt::format("replication:{}", replication));
 }
@@ -487,17 +498,10 @@ std::string paired_csv(const Replications& reps) {
   for (std::size_t a = 0; a < reps.allocators.size(); ++a) {
     for (std::size_t b = a + 1; b < reps.allocators.size(); ++b) {
       for (std::size_t k = 0; k < metrics.size(); ++k) {
-        out += fmt::format("{},{},{},{},", scenario, csv_field(reps.allocators[a]),
-                           csv_field(reps.allocators[b]), metrics[k].name);
-        if (const auto p = paired_of(table.pair(a, b, k))) {
-          out +=
-              fmt::format("{},{},{},{},{},{},{}\n", p->difference.n,
-                          stat_number(p->difference.mean), stat_number(p->difference.sd),
-                          stat_number(p->difference.ci95_low), stat_number(p->difference.ci95_high),
-                          stat_number(p->welch.low), stat_number(p->welch.high));
-        } else {
-          out += "0,,,,,,\n";
-        }
+        const auto [values_a, values_b] = table.pair(a, b, k);
+        out += fmt::format("{},{},{},{},{}\n", scenario, csv_field(reps.allocators[a]),
+                           csv_field(reps.allocators[b]), metrics[k].name,
+                           paired_fields(values_a, values_b));
       }
     }
   }

@@ -61,6 +61,10 @@ std::string metric_fields(const std::vector<double>& values, bool timed);
 // "n,mean,sd,ci95_low,ci95_high" of a sample (Student t), "0,,,," when empty:
 // the statistics columns of aggregate.csv.
 std::string estimate_fields(const std::vector<double>& sample);
+// "n,mean_diff,sd_diff,ci95_low,ci95_high,welch_ci95_low,welch_ci95_high" of
+// the paired differences a[i] - b[i] (same replications), "0,,,,,," when
+// empty: the statistics columns of paired.csv.
+std::string paired_fields(const std::vector<double>& a, const std::vector<double>& b);
 // A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a newline.
 std::string csv_field(std::string_view text);
 

@@ -4,7 +4,9 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <charconv>
+#include <deque>
 #include <fstream>
 #include <sstream>
 #include <system_error>
@@ -145,6 +147,7 @@ std::string manifest_toml(const Manifest& m) {
   for (const Manifest::PointEntry& p : m.points) {
     toml::table entry;
     entry.insert("id", p.id);
+    entry.insert("fingerprint", p.fingerprint);
     // TOML integers are signed 64-bit: the seed is kept as text.
     entry.insert("seed", fmt::format("{}", p.seed));
     toml::array display;
@@ -194,6 +197,7 @@ Manifest read_manifest(const std::filesystem::path& file) {
     const toml::table& table = *node.as_table();
     Manifest::PointEntry entry;
     entry.id = manifest_string(file, table, "id");
+    entry.fingerprint = manifest_string(file, table, "fingerprint");
     const std::string seed = manifest_string(file, table, "seed");
     if (!parse_number(seed, entry.seed)) {
       bad_manifest(file, table.get("seed"), "points.seed", "expected an unsigned integer");
@@ -210,11 +214,46 @@ Manifest read_manifest(const std::filesystem::path& file) {
 }
 
 std::string point_id(const Point& point) {
-  std::string lines;
+  std::vector<std::string> lines;
+  lines.reserve(point.assignments.size());
   for (const auto& [key, value] : point.assignments) {
-    lines += fmt::format("{}={}\n", key, value.toml);
+    lines.push_back(fmt::format("{}={}\n", key, value.toml));
   }
-  return hex(fnv1a(lines));
+  std::sort(lines.begin(), lines.end());
+  std::string text;
+  for (const std::string& line : lines) {
+    text += line;
+  }
+  return hex(fnv1a(text));
+}
+
+std::string point_fingerprint(const std::string& campaign, const PointSetup& setup,
+                              FileDigests& digests) {
+  const auto digest = [&](const std::filesystem::path& file) -> const std::string& {
+    auto found = digests.find(file);
+    if (found == digests.end()) {
+      std::error_code error;
+      const std::string bytes = read_file(file);
+      found = digests
+                  .emplace(file, std::filesystem::exists(file, error)
+                                     ? fmt::format("{} {}", bytes.size(), hex(fnv1a(bytes)))
+                                     : std::string("missing"))
+                  .first;
+    }
+    return found->second;
+  };
+  std::string inputs = fmt::format("campaign {}\n", campaign);
+  if (setup.scenario.trace_file) {
+    inputs += fmt::format("trace {}\n", digest(*setup.scenario.trace_file));
+  }
+  for (const PreparedAllocator& allocator : setup.allocators) {
+    inputs += fmt::format("plugin {} {}\n", allocator.spec.name, digest(allocator.library->path()));
+    if (allocator.spec.load_state) {
+      inputs +=
+          fmt::format("load {} {}\n", allocator.spec.name, digest(*allocator.spec.load_state));
+    }
+  }
+  return hex(fnv1a(inputs));
 }
 
 std::string campaign_fingerprint(const std::filesystem::path& scenario_file,
@@ -224,20 +263,6 @@ std::string campaign_fingerprint(const std::filesystem::path& scenario_file,
   inputs += fmt::format("scenario {}\n{}\n", scenario_text.size(), scenario_text);
   for (const std::string& assignment : overrides) {
     inputs += fmt::format("set {}\n", assignment);
-  }
-  // A trace file read by every point is part of the environment: a changed
-  // trace must not be mixed with runs on the old one.
-  try {
-    ScenarioOptions options;
-    options.overrides = overrides;
-    options.is_allocator = [](std::string_view) { return true; };
-    const Scenario base = load_scenario(scenario_file, options);
-    if (base.trace_file) {
-      const std::string trace = read_file(*base.trace_file);
-      inputs += fmt::format("trace {}\n{}\n", trace.size(), trace);
-    }
-  } catch (const ScenarioError&) {
-    // The base need not be valid on its own (a point may complete it).
   }
   return hex(fnv1a(inputs));
 }
@@ -360,7 +385,7 @@ RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t
                   std::size_t replication, const RunOptions& options) {
   RunRecord record;
   record.version = kVersion;
-  record.fingerprint = manifest.fingerprint;
+  record.fingerprint = manifest.points.at(point).fingerprint;
   record.point = manifest.points.at(point).id;
   record.replication = replication;
   record.seed = replication_seed(setup.scenario.seed, replication);
@@ -409,8 +434,10 @@ std::pair<RunStatus, std::optional<RunRecord>> inspect_run(const std::filesystem
   if (record->version != manifest.version) {
     return {{RunState::Stale, fmt::format("made by mrtasim {}", record->version)}, {}};
   }
-  if (record->fingerprint != manifest.fingerprint) {
-    return {{RunState::Stale, "made from other scenario inputs"}, {}};
+  if (record->fingerprint != manifest.points[point].fingerprint) {
+    return {{RunState::Stale,
+             "made from other inputs (scenario, --set values, or a trace, state or plugin file)"},
+            {}};
   }
   if (record->outcomes.size() != manifest.allocators.size()) {
     return {{RunState::Stale, "made with other allocators"}, {}};
@@ -457,6 +484,9 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
   tables.runs_csv += "\n";
   tables.aggregate_csv =
       "scenario,point" + key_header + ",allocator,metric,n,mean,sd,ci95_low,ci95_high\n";
+  tables.paired_csv = "scenario,point" + key_header +
+                      ",allocator_a,allocator_b,metric,n,mean_diff,sd_diff,ci95_low,ci95_high,"
+                      "welch_ci95_low,welch_ci95_high\n";
 
   const std::size_t n_allocators = manifest.allocators.size();
   for (std::size_t p = 0; p < manifest.points.size(); ++p) {
@@ -465,18 +495,24 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
     for (const std::string& value : entry.display) {
       point_fields += "," + csv_field(value);
     }
-    // samples[a][k]: allocator a's values of metric k over the replications.
+    // samples[a][k]: allocator a's values of metric k over the replications;
+    // finished[r][a]: its outcome in replication r, for the pairs.
     std::vector<std::vector<std::vector<double>>> samples(
         n_allocators, std::vector<std::vector<double>>(metrics.size()));
+    std::vector<std::vector<const Outcome*>> finished;
+    std::deque<RunRecord> records;  // stable addresses for `finished`
     for (std::size_t r = 0; r < manifest.replications; ++r) {
-      const auto [status, record] = inspect_run(dir, manifest, p, r);
+      auto [status, loaded] = inspect_run(dir, manifest, p, r);
       if (status.state != RunState::Done) {
         ++tables.missing;
         continue;
       }
       ++tables.done;
+      const RunRecord* record = &records.emplace_back(std::move(*loaded));
+      auto& row = finished.emplace_back(n_allocators, nullptr);
       for (std::size_t a = 0; a < n_allocators; ++a) {
         const Outcome& o = record->outcomes[a];
+        row[a] = o.ok ? &o : nullptr;
         if (!o.ok) {
           tables.failures.push_back(fmt::format("point {} ({}) replication {}: {}: {}", p,
                                                 describe_point(manifest, p), r, o.allocator,
@@ -491,6 +527,27 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
           if (!metrics[k].timing || o.timed) {
             samples[a][k].push_back(o.values[k]);
           }
+        }
+      }
+    }
+    for (std::size_t a = 0; a < n_allocators; ++a) {
+      for (std::size_t b = a + 1; b < n_allocators; ++b) {
+        for (std::size_t k = 0; k < metrics.size(); ++k) {
+          std::vector<double> values_a;
+          std::vector<double> values_b;
+          for (const auto& outcomes : finished) {
+            const Outcome* oa = outcomes[a];
+            const Outcome* ob = outcomes[b];
+            if (oa != nullptr && ob != nullptr &&
+                (!metrics[k].timing || (oa->timed && ob->timed))) {
+              values_a.push_back(oa->values[k]);
+              values_b.push_back(ob->values[k]);
+            }
+          }
+          tables.paired_csv +=
+              fmt::format("{},{},{},{},{},{}\n", scenario, point_fields,
+                          csv_field(manifest.allocators[a]), csv_field(manifest.allocators[b]),
+                          metrics[k].name, paired_fields(values_a, values_b));
         }
       }
     }

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -35,25 +36,47 @@ struct Manifest {
     std::vector<std::string> display;  // one per key
     std::vector<std::string> toml;     // one per key
     std::uint64_t seed = 0;            // the point's scenario seed (replication 0)
+    std::string fingerprint;           // point_fingerprint: what its runs are made from
   };
   std::vector<PointEntry> points;
 
   [[nodiscard]] std::size_t runs() const { return points.size() * replications; }
 };
 
+// The most runs a campaign may have (points x replications).
+inline constexpr std::size_t kMaxRuns = 100'000'000;
+
 std::string manifest_toml(const Manifest& manifest);
 // Throws ScenarioError naming the file (and line) when it is not a manifest.
 Manifest read_manifest(const std::filesystem::path& file);
 
-// A 16-hex-digit FNV-1a digest of the point's "key=toml" lines: the name of
-// its run files, stable whatever else the campaign holds.
+// A 16-hex-digit FNV-1a digest of the point's "key=toml" lines, sorted by
+// key: the name of its run files, stable whatever else the campaign holds
+// and whatever the order of the --vary options.
 std::string point_id(const Point& point);
 
 // A 16-hex-digit digest of what every point shares: the project version,
-// the scenario file's bytes, the --set/--seed/--allocators overrides, and
-// the bytes of a trace file the scenario names.
+// the scenario file's bytes and the --set/--seed/--allocators overrides.
+// (The files a point reads go into its point_fingerprint.)
 std::string campaign_fingerprint(const std::filesystem::path& scenario_file,
                                  const std::vector<std::string>& overrides);
+
+// A point ready to run: its scenario and checked allocators.
+struct PointSetup {
+  Scenario scenario;
+  std::vector<PreparedAllocator> allocators;
+  std::optional<Trace> file_trace;  // when the scenario reads its trace from a file
+};
+
+// Digests of files by path, so a campaign reads each plugin library once.
+using FileDigests = std::map<std::filesystem::path, std::string>;
+
+// What one point's runs are made from: the campaign fingerprint and the
+// bytes of the files the point reads — its trace file, its allocators'
+// `load` files and plugin libraries. A run file records it; a run made from
+// other files is stale.
+std::string point_fingerprint(const std::string& campaign, const PointSetup& setup,
+                              FileDigests& digests);
 
 // One allocator's part of a run: the metrics of runs.csv (summary_metrics
 // order) or the message of a run that failed.
@@ -68,7 +91,7 @@ struct Outcome {
 // The result of one (point, replication): DIR/runs/<point id>-r<replication>.run.
 struct RunRecord {
   std::string version;
-  std::string fingerprint;
+  std::string fingerprint;  // the point's fingerprint
   std::string point;
   std::size_t replication = 0;
   std::uint64_t seed = 0;
@@ -85,13 +108,6 @@ std::optional<RunRecord> parse_run(std::string_view text, std::string* why = nul
 std::filesystem::path run_file(const std::filesystem::path& dir, const std::string& point,
                                std::size_t replication);
 
-// A point ready to run: its scenario and checked allocators.
-struct PointSetup {
-  Scenario scenario;
-  std::vector<PreparedAllocator> allocators;
-  std::optional<Trace> file_trace;  // when the scenario reads its trace from a file
-};
-
 // Runs every allocator of the point on replication r's trace. Failed runs
 // (SimulationError) become failed outcomes; anything else propagates.
 RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t point,
@@ -106,11 +122,15 @@ struct RunStatus {
 RunStatus run_status(const std::filesystem::path& dir, const Manifest& manifest, std::size_t point,
                      std::size_t replication);
 
-// runs.csv and aggregate.csv of the campaign from DIR/runs/, in campaign
+// runs.csv, aggregate.csv and paired.csv of the campaign from DIR/runs/, in campaign
 // order; runs whose file is not Done are left out and counted.
 struct Tables {
   std::string runs_csv;
   std::string aggregate_csv;
+  // Per point, pair of allocators (list order) and metric: the paired
+  // difference a - b over the replications both finished (common random
+  // numbers), with Welch's unpaired interval beside it.
+  std::string paired_csv;
   std::size_t done = 0;
   std::size_t missing = 0;            // not Done (missing, stale or broken)
   std::vector<std::string> failures;  // "point P (k=v, ...) replication R: allocator: message"

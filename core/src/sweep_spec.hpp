@@ -25,8 +25,8 @@ class SpecError : public ScenarioError {
 
 // One value of a varied key.
 struct Value {
-  std::string toml;     // the TOML text handed to the scenario as `--set key=<toml>`
-  std::string display;  // how it is shown in tables: numbers as written, strings unquoted
+  std::string toml;              // the TOML text handed to the scenario as `--set key=<toml>`
+  std::string display;           // how it is shown in tables: numbers as written, strings unquoted
   std::optional<double> number;  // when the value is a TOML integer or float
   std::optional<bool> boolean;   // when it is `true` or `false`
   // Otherwise it is a string (display holds its content).

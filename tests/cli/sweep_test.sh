@@ -20,7 +20,7 @@ source "$(dirname "$0")/harness.sh"
 # manifests and run files.
 same_tables() {
   local f
-  for f in runs.csv aggregate.csv sweep.toml; do
+  for f in runs.csv aggregate.csv paired.csv sweep.toml; do
     cmp -s "$1/$f" "$2/$f" || fail "$f differs between $1 and $2"
   done
   diff -r -q "$1/runs" "$2/runs" >/dev/null || fail "run files differ between $1 and $2"
@@ -86,6 +86,7 @@ case $case_name in
     check "robots" --vary robots=4,x7
     check "--shard '3/2'" --vary robots=4,7 --shard 3/2
     check "is out of range" --vary robots=4 --jobs 0
+    check "more than the limit of 100000000 runs" --vary robots=4,5,6 -r 6148914691236517206
     ;;
 
   jobs_invariance)
@@ -126,11 +127,16 @@ case $case_name in
     victim=$(ls "$work/cut/runs" | grep '\.run$' | head -1)
     head -c 100 "$work/whole/runs/$victim" >"$work/cut/runs/$victim"
     echo partial >"$work/cut/runs/.$victim.tmp.1.2.3"
+    touch -d '2 hours ago' "$work/cut/runs/.$victim.tmp.1.2.3"
+    # A young one may be another shard's write in progress: it stays.
+    echo partial >"$work/cut/runs/.other.run.tmp.4.5.6"
     run 0 "$tool" sweep "${long[@]}" -r 2 --out "$work/cut"
     has err "is damaged"
     has out "runs done now, $((kept - 1)) were already done"
+    [[ -e $work/cut/runs/.$victim.tmp.1.2.3 ]] && fail "an abandoned temporary file was left"
+    [[ -e $work/cut/runs/.other.run.tmp.4.5.6 ]] || fail "a fresh temporary file was removed"
+    rm "$work/cut/runs/.other.run.tmp.4.5.6"
     same_tables "$work/whole" "$work/cut"
-    ls -a "$work/cut/runs" | grep -q '\.tmp\.' && fail "a temporary file was left in runs/"
     # Done: running it again runs nothing.
     run 0 "$tool" sweep "${long[@]}" -r 2 --out "$work/cut"
     has out "0 runs done now, 36 were already done"
@@ -150,9 +156,18 @@ case $case_name in
     kill -INT "$pid"
     wait "$pid"
     got=$?
+    n=$(ls "$work/i/runs" | grep -c '\.run$')
     [[ $got -eq 130 ]] || fail "SIGINT: exit $got, expected 130"
     has err "stopping after the runs in progress"
     has out "interrupted"
+    # SIGTERM (a batch scheduler's stop) does the same.
+    "$tool" sweep "${long[@]}" --out "$work/i" >"$work/out" 2>"$work/err" &
+    pid=$!
+    wait_for_runs "$work/i" $((n + 2))
+    kill -TERM "$pid"
+    wait "$pid"
+    got=$?
+    [[ $got -eq 130 ]] || fail "SIGTERM: exit $got, expected 130"
     run 0 "$tool" sweep "${long[@]}" --out "$work/i"
     run 0 "$tool" sweep "${long[@]}" --out "$work/ref"
     same_tables "$work/ref" "$work/i"
@@ -174,13 +189,29 @@ case $case_name in
     run 0 "$tool" sweep "${args[@]}" --force --out "$work/c"
     run 0 "$tool" sweep "${args[@]}" --out "$work/fresh"
     same_tables "$work/fresh" "$work/c"
-    # A run file of another version is stale too.
+    # An edited run file no longer matches its checksum: it is damaged, and
+    # run again. (Intact files of another version are stale: a unit test.)
     f=$(ls "$work/c/runs" | head -1)
     sed -i 's/^version .*/version 0.0.0-old/' "$work/c/runs/$f"
-    # (the checksum no longer matches: it is damaged, and run again)
-    run 0 "$tool" sweep "${args[@]/--quiet/}" --out "$work/c"
+    run 0 "$tool" sweep "${args[@]}" --out "$work/c"
     has err "is damaged (checksum mismatch)"
     same_tables "$work/fresh" "$work/c"
+    # A trace file a point reads is part of its runs' inputs: after it
+    # changes, those runs are refused (stale), and --force redoes them only.
+    "$tool" trace "$work/s.toml" --set robots=3 --set cycles=120 --set warmup=40 --seed 5 --out "$work/a.csv" || fail "trace a"
+    "$tool" trace "$work/s.toml" --set robots=3 --set cycles=120 --set warmup=40 --seed 6 --out "$work/b.csv" || fail "trace b"
+    targs=("$work/s.toml" --set cycles=120 --set warmup=40 --set robots=3 --allocators local
+           --vary "trace=a.csv,b.csv" --replications 2)
+    run 0 "$tool" sweep "${targs[@]}" --out "$work/t"
+    "$tool" trace "$work/s.toml" --set robots=3 --set cycles=120 --set warmup=40 --seed 7 --out "$work/b.csv" || fail "trace b again"
+    run 0 "$tool" sweep "${targs[@]}" --dry-run --out "$work/t"
+    has out "2 to run (2 of them made from other inputs"
+    run 2 "$tool" sweep "${targs[@]}" --out "$work/t"
+    has err "2 finished runs of this campaign were made from other inputs"
+    run 0 "$tool" sweep "${targs[@]}" --force --out "$work/t"
+    has out "2 runs done now, 2 were already done"
+    run 0 "$tool" sweep "${targs[@]}" --out "$work/t-fresh"
+    same_tables "$work/t-fresh" "$work/t"
     ;;
 
   shards)
@@ -200,8 +231,14 @@ case $case_name in
         grep -qx "$p $r" "$work/all" || fail "run ($p, $r) is in no shard"
       done
     done
+    # Three shards at once into one directory.
+    pids=()
     for k in 1 2 3; do
-      run 0 "$tool" sweep "${campaign[@]}" --shard $k/3 --out "$work/s"
+      "$tool" sweep "${campaign[@]}" --shard $k/3 --out "$work/s" >"$work/shard$k" 2>&1 &
+      pids+=($!)
+    done
+    for pid in "${pids[@]}"; do
+      wait "$pid" || fail "a concurrent shard failed: $(cat "$work"/shard*)"
     done
     # Collect before the last shard: exit 1, tables of what is there.
     run 0 "$tool" sweep "${campaign[@]}" --shard 1/3 --out "$work/partial"
@@ -257,6 +294,13 @@ case $case_name in
     fi
     [[ $got -eq 0 ]] || fail "mpirun -np 3 exited $got"
     same_tables "$work/threads" "$work/mpi"
+    # Rank 0 leaving early (a dry run, a refusal) releases the workers.
+    run 0 timeout 120 "$mpirun" -np 3 "${flags[@]}" "$tool" sweep "${campaign[@]}" --dry-run \
+      --out "$work/mpi"
+    has out "12 of these runs are done, 0 to run"
+    run 2 timeout 120 "$mpirun" -np 3 "${flags[@]}" "$tool" sweep "${campaign[@]}" \
+      --set tasks.laxity=3 --out "$work/mpi"
+    has err "other scenario inputs"
     # Bad input under MPI: every rank stops, rank 0 says why.
     "$mpirun" -np 3 "${flags[@]}" "$tool" sweep "$baseline" --vary robots=4,0 --out "$work/bad" \
       >"$work/out" 2>"$work/err"

@@ -71,8 +71,12 @@ sw::Manifest sample_manifest() {
   m.replications = 2;
   m.keys = {"robots", "transfer.range"};
   m.where = "robots > 1";
-  m.points = {{"aaaaaaaaaaaaaaaa", {"4", "area"}, {"4", "\"area\""}, 1},
-              {"bbbbbbbbbbbbbbbb", {"7", "all"}, {"7", "\"all\""}, 18446744073709551615ULL}};
+  m.points = {{"aaaaaaaaaaaaaaaa", {"4", "area"}, {"4", "\"area\""}, 1, "1111111111111111"},
+              {"bbbbbbbbbbbbbbbb",
+               {"7", "all"},
+               {"7", "\"all\""},
+               18446744073709551615ULL,
+               "2222222222222222"}};
   return m;
 }
 
@@ -80,7 +84,7 @@ sw::RunRecord record_for(const sw::Manifest& m, std::size_t point, std::size_t r
                          double completed) {
   sw::RunRecord record;
   record.version = m.version;
-  record.fingerprint = m.fingerprint;
+  record.fingerprint = m.points[point].fingerprint;
   record.point = m.points[point].id;
   record.replication = replication;
   record.seed = 40 + replication;
@@ -157,6 +161,7 @@ TEST_CASE("sweep: the manifest round-trips through sweep.toml") {
   CHECK(back.points[1].display == m.points[1].display);
   CHECK(back.points[1].toml == m.points[1].toml);
   CHECK(back.points[1].seed == m.points[1].seed);
+  CHECK(back.points[1].fingerprint == m.points[1].fingerprint);
   CHECK(sw::manifest_toml(back) == sw::manifest_toml(m));
 }
 
@@ -243,8 +248,17 @@ TEST_CASE("sweep: tables come from the run files, in campaign order") {
   // Untimed runs leave the timing metrics empty (n = 0).
   CHECK(tables.aggregate_csv.find("baseline,0,4,area,local,decision_mean_us,0,,,,") !=
         std::string::npos);
+  // Paired differences over the replications both allocators finished.
+  CHECK(tables.paired_csv.starts_with(
+      "scenario,point,robots,transfer.range,allocator_a,allocator_b,metric,n,mean_diff,sd_diff,"
+      "ci95_low,ci95_high,welch_ci95_low,welch_ci95_high\n"));
+  CHECK(tables.paired_csv.find("baseline,0,4,area,local,auction,completed,2,0.000000,0.000000,"
+                               "0.000000,0.000000,") != std::string::npos);
+  CHECK(tables.paired_csv.find("baseline,1,7,all,local,auction,completed,1,") !=
+        std::string::npos);
   // The same files give the same bytes.
   CHECK(sw::build_tables(dir.path, m).aggregate_csv == tables.aggregate_csv);
+  CHECK(sw::build_tables(dir.path, m).paired_csv == tables.paired_csv);
 }
 
 TEST_CASE("sweep: a failed allocator is reported and left out of the statistics") {
@@ -264,6 +278,8 @@ TEST_CASE("sweep: a failed allocator is reported and left out of the statistics"
   CHECK(tables.aggregate_csv.find("baseline,0,4,area,auction,completed,0,,,,") !=
         std::string::npos);
   CHECK(tables.runs_csv.find(",auction,") != std::string::npos);  // point 1's row
+  CHECK(tables.paired_csv.find("baseline,0,4,area,local,auction,completed,0,,,,,,") !=
+        std::string::npos);
 }
 
 TEST_CASE("sweep: point ids depend on the assignments only") {
@@ -277,6 +293,30 @@ TEST_CASE("sweep: point ids depend on the assignments only") {
   sw::Point c = a;
   c.assignments[0].first = "tasks.laxity";
   CHECK(sw::point_id(a) != sw::point_id(c));
+  // Not on the order of the --vary options.
+  sw::Point ab;
+  ab.assignments = {{"robots", {"7", "7", 7.0, std::nullopt}},
+                    {"tasks.laxity", {"3", "3", 3.0, std::nullopt}}};
+  sw::Point ba;
+  ba.assignments = {ab.assignments[1], ab.assignments[0]};
+  CHECK(sw::point_id(ab) == sw::point_id(ba));
+}
+
+TEST_CASE("sweep: a point's fingerprint follows the files it reads") {
+  const ScratchDir dir;
+  const fs::path trace = dir.path / "t.csv";
+  std::ofstream(trace) << "one\n";
+  sw::PointSetup setup;
+  setup.scenario.trace_file = trace;
+  sw::FileDigests digests;
+  const std::string first = sw::point_fingerprint("campaign", setup, digests);
+  CHECK(first == sw::point_fingerprint("campaign", setup, digests));
+  CHECK(first != sw::point_fingerprint("other campaign", setup, digests));
+  std::ofstream(trace) << "two\n";
+  sw::FileDigests fresh;
+  CHECK(first != sw::point_fingerprint("campaign", setup, fresh));
+  setup.scenario.trace_file.reset();
+  CHECK(first != sw::point_fingerprint("campaign", setup, fresh));
 }
 
 TEST_CASE("sweep: the fingerprint follows the scenario file and the overrides") {

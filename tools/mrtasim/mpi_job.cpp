@@ -5,6 +5,7 @@
 
 #ifdef MRTASIM_WITH_MPI
 #include <boost/mpi/collectives.hpp>
+#include <boost/mpi/collectives/broadcast.hpp>
 #include <boost/mpi/communicator.hpp>
 #include <boost/mpi/environment.hpp>
 #include <boost/serialization/string.hpp>
@@ -15,13 +16,17 @@
 namespace mrtasim {
 
 bool started_as_mpi_rank() {
-  // Open MPI, then the PMI and PMIx conventions of MPICH/Hydra and Slurm.
-  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"}) {
+  // Open MPI's mpirun, then the PMI convention of MPICH/Hydra.
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
     if (const char* value = std::getenv(name)) {
       return std::atoi(value) > 1;
     }
   }
-  return false;
+  // srun's direct launch (PMIx or PMI2) gives the size through its API, not
+  // the environment; a step of several tasks with a PMI rank is one.
+  const char* tasks = std::getenv("SLURM_STEP_NUM_TASKS");
+  const bool has_rank = std::getenv("PMIX_RANK") != nullptr || std::getenv("PMI_RANK") != nullptr;
+  return tasks != nullptr && has_rank && std::atoi(tasks) > 1;
 }
 
 #ifdef MRTASIM_WITH_MPI
@@ -38,10 +43,18 @@ bool built_with_mpi() {
 struct MpiJob::Impl {
   mpi::environment environment;
   mpi::communicator world;
+  bool agreed = false;    // the workers went on to work()
+  bool released = false;  // and were sent their stop
 };
 
 MpiJob::MpiJob() : impl_(std::make_unique<Impl>()) {}
-MpiJob::~MpiJob() = default;
+
+MpiJob::~MpiJob() {
+  try {
+    release();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): MPI is going down anyway
+  }
+}
 
 int MpiJob::rank() const {
   return impl_->world.rank();
@@ -52,7 +65,24 @@ int MpiJob::size() const {
 }
 
 bool MpiJob::all(bool ok) const {
-  return mpi::all_reduce(impl_->world, ok, std::logical_and<>());
+  impl_->agreed = mpi::all_reduce(impl_->world, ok, std::logical_and<>());
+  return impl_->agreed;
+}
+
+bool MpiJob::same_everywhere(const std::string& text) const {
+  std::string first = text;
+  mpi::broadcast(impl_->world, first, 0);
+  return all(first == text);
+}
+
+void MpiJob::release() const {
+  if (impl_->world.rank() != 0 || !impl_->agreed || impl_->released) {
+    return;
+  }
+  impl_->released = true;
+  for (int worker = 1; worker < impl_->world.size(); ++worker) {
+    impl_->world.send(worker, kStop, 0);
+  }
 }
 
 void MpiJob::deal(const std::vector<std::size_t>& jobs,
@@ -60,6 +90,7 @@ void MpiJob::deal(const std::vector<std::size_t>& jobs,
   const mpi::communicator& world = impl_->world;
   std::size_t next = 0;
   std::exception_ptr failure;
+  bool store_failed = false;
   // Gives `worker` the next job, or releases it; true when it got a job.
   const auto feed = [&](int worker) {
     if (!failure && next < jobs.size()) {
@@ -69,6 +100,7 @@ void MpiJob::deal(const std::vector<std::size_t>& jobs,
     world.send(worker, kStop, 0);
     return false;
   };
+  impl_->released = true;  // every worker gets its stop from feed()
   int busy = 0;
   for (int worker = 1; worker < world.size(); ++worker) {
     busy += feed(worker) ? 1 : 0;
@@ -86,11 +118,15 @@ void MpiJob::deal(const std::vector<std::size_t>& jobs,
             std::runtime_error("rank " + std::to_string(status.source()) + ", run " +
                                std::to_string(job) + ": " + body));
       }
-    } else if (!failure) {
+    } else if (!store_failed) {
+      // A finished run is kept even after another rank failed.
       try {
         store(job, body);
       } catch (...) {
-        failure = std::current_exception();
+        store_failed = true;
+        if (!failure) {
+          failure = std::current_exception();
+        }
       }
     }
     if (!feed(status.source())) {
@@ -145,6 +181,10 @@ int MpiJob::size() const {
 bool MpiJob::all(bool ok) const {
   return ok;
 }
+bool MpiJob::same_everywhere(const std::string& /*text*/) const {
+  return true;
+}
+void MpiJob::release() const {}
 void MpiJob::deal(const std::vector<std::size_t>& /*jobs*/,
                   const std::function<void(std::size_t, const std::string&)>& /*store*/) const {}
 void MpiJob::work(const std::function<std::string(std::size_t)>& /*compute*/) const {}

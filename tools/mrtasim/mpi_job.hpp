@@ -23,6 +23,7 @@ class MpiJob {
  public:
   // Initializes MPI. Throws std::runtime_error when built without it.
   MpiJob();
+  // Releases the workers (rank 0), then finalizes MPI.
   ~MpiJob();
   MpiJob(const MpiJob&) = delete;
   MpiJob& operator=(const MpiJob&) = delete;
@@ -32,13 +33,22 @@ class MpiJob {
 
   // Every rank calls it: true when every rank passed `ok`.
   [[nodiscard]] bool all(bool ok) const;
+  // Every rank calls it: true when every rank passed rank 0's `text`.
+  [[nodiscard]] bool same_everywhere(const std::string& text) const;
 
   // Rank 0: sends each of `jobs` to a free worker and calls `store(job,
   // result)` (on this thread) as results come back; then releases the
   // workers. A worker's failure, or an exception from `store`, stops the
-  // dealing; it is rethrown once every worker is released.
+  // dealing (results of runs already dealt out are still stored, unless
+  // `store` failed); it is rethrown once every worker is released.
   void deal(const std::vector<std::size_t>& jobs,
             const std::function<void(std::size_t, const std::string&)>& store) const;
+
+  // Rank 0: releases the workers waiting in work() without a job, once; the
+  // destructor does it too, however rank 0 leaves. Only after every rank
+  // agreed (all() or same_everywhere() returned true), when the workers are
+  // in work().
+  void release() const;
 
   // The other ranks: compute each job dealt out until released.
   void work(const std::function<std::string(std::size_t)>& compute) const;

@@ -43,6 +43,10 @@ struct Campaign {
   bool dropped_save = false;  // some allocator had `save`, which a sweep ignores
 };
 
+struct CampaignTooLarge : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::string>& varies,
                           const std::vector<std::string>& zips, const std::string& where,
                           std::optional<std::int64_t> replications) {
@@ -71,6 +75,7 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
   m.keys = keys;
   m.where = where;
   mrta::PluginCache plugins;
+  sw::FileDigests digests;
   for (std::size_t p = 0; p < points.size(); ++p) {
     const sw::Point& point = points[p];
     sw::Manifest::PointEntry entry;
@@ -99,8 +104,14 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
       if (p == 0) {
         m.allocators = names;
         m.scenario = setup.scenario.name;
-        m.replications =
-            static_cast<std::size_t>(replications.value_or(setup.scenario.replications));
+        const std::int64_t n = replications.value_or(setup.scenario.replications);
+        // Checked before anything is sized by it (points x replications).
+        if (static_cast<std::uint64_t>(n) > sw::kMaxRuns / points.size()) {
+          throw CampaignTooLarge(
+              fmt::format("{} points x {} replications is more than the limit of {} runs",
+                          points.size(), n, sw::kMaxRuns));
+        }
+        m.replications = static_cast<std::size_t>(n);
       } else if (names != m.allocators) {
         throw mrta::ScenarioError(
             "its allocators differ from point 0's: every point must run the same allocators "
@@ -109,11 +120,14 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
       if (setup.scenario.trace_file) {
         setup.file_trace = mrta::read_trace(*setup.scenario.trace_file, setup.scenario);
       }
+    } catch (const CampaignTooLarge& error) {
+      throw mrta::ScenarioError(error.what());  // about the campaign, not the point
     } catch (const std::exception& error) {
       throw mrta::ScenarioError(
           fmt::format("sweep point {} ({}): {}", p, sw::describe_point(m, p), error.what()));
     }
     m.points.back().seed = setup.scenario.seed;
+    m.points.back().fingerprint = sw::point_fingerprint(m.fingerprint, setup, digests);
     campaign.setups.push_back(std::move(setup));
   }
   return campaign;
@@ -173,6 +187,14 @@ std::optional<Shard> shard_option(const std::string& text) {
     shard.source = fmt::format("SLURM_ARRAY_TASK_ID={}", id);
   }
   if (shard.count == 1) {
+    if (text.empty()) {
+      // `sbatch --array=13` (one task resubmitted) says COUNT=1: the task
+      // cannot know its slice of the original array.
+      std::cerr << fmt::format(
+          "mrtasim: warning: a job array of one task ({}): running the whole campaign (pass "
+          "--shard K/N to run one slice)\n",
+          shard.source);
+    }
     return std::nullopt;
   }
   return shard;
@@ -182,6 +204,9 @@ bool in_shard(const std::optional<Shard>& shard, std::size_t run) {
   // Interleaved, so every shard gets a mix of points (fast and slow).
   return !shard || run % shard->count == shard->index;
 }
+
+// 128 + SIGINT, as a shell reports a program stopped by Ctrl-C.
+constexpr int kExitInterrupted = 130;
 
 // Ctrl-C (or SIGTERM) once: start no new run, finish those in progress.
 // Twice: the default action, at once.
@@ -267,10 +292,17 @@ std::string points_listing(const sw::Manifest& m) {
   return out;
 }
 
+// Removes what killed writers left behind. A temporary file lives only for
+// the moment of one write, so one older than an hour is nobody's, while a
+// younger one may belong to a shard writing beside us.
 void remove_temporaries(const fs::path& dir) {
+  constexpr auto kAbandoned = std::chrono::hours(1);
+  const auto now = fs::file_time_type::clock::now();
   std::error_code error;
   for (const auto& entry : fs::directory_iterator(dir, error)) {
-    if (mrta::is_temporary_file(entry.path())) {
+    std::error_code time_error;
+    const auto written = fs::last_write_time(entry.path(), time_error);
+    if (mrta::is_temporary_file(entry.path()) && !time_error && now - written > kAbandoned) {
       fs::remove(entry.path(), error);
     }
   }
@@ -281,6 +313,7 @@ int write_tables(const fs::path& dir, const sw::Manifest& manifest, bool quiet) 
   const sw::Tables tables = sw::build_tables(dir, manifest);
   mrta::write_atomically(dir / "runs.csv", tables.runs_csv);
   mrta::write_atomically(dir / "aggregate.csv", tables.aggregate_csv);
+  mrta::write_atomically(dir / "paired.csv", tables.paired_csv);
   constexpr std::size_t kShown = 10;
   for (std::size_t i = 0; i < std::min(kShown, tables.failures.size()); ++i) {
     std::cerr << "mrtasim: failed: " << tables.failures[i] << "\n";
@@ -295,8 +328,9 @@ int write_tables(const fs::path& dir, const sw::Manifest& manifest, bool quiet) 
         manifest.runs(), tables.done);
   }
   if (!quiet) {
-    std::cout << fmt::format("wrote runs.csv and aggregate.csv ({} of {} runs) into {}\n",
-                             tables.done, manifest.runs(), dir.string());
+    std::cout << fmt::format(
+        "wrote runs.csv, aggregate.csv and paired.csv ({} of {} runs) into {}\n", tables.done,
+        manifest.runs(), dir.string());
   }
   return tables.missing == 0 && tables.failures.empty() ? kExitOk : kExitRunFailed;
 }
@@ -416,7 +450,8 @@ int command_sweep(const std::vector<std::string>& argv) {
   // (Boost.MPI would abort the job), so errors are reported here.
   const MpiJob mpi;
   try {
-    return run_campaign(o, &mpi);
+    // A launcher's job of one rank has no worker to deal to.
+    return run_campaign(o, mpi.size() > 1 ? &mpi : nullptr);
   } catch (const std::exception& error) {
     if (mpi.rank() == 0) {
       std::cerr << "mrtasim: " << error.what() << "\n";
@@ -448,6 +483,16 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   if (prepare_error) {
     std::rethrow_exception(prepare_error);
   }
+  // Every rank must run the same campaign from the same files (a host with
+  // another copy of the scenario or a plugin would mix two campaigns).
+  if (mpi && !mpi->same_everywhere(sw::manifest_toml(campaign.manifest))) {
+    if (!leader) {
+      return kExitBadInput;
+    }
+    throw mrta::ScenarioError(
+        "the ranks of the MPI job prepared different campaigns: every host needs the same "
+        "scenario, trace, state and plugin files");
+  }
   const sw::Manifest& manifest = campaign.manifest;
   const std::size_t n_runs = manifest.runs();
   const std::size_t replications = manifest.replications;
@@ -464,23 +509,6 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
     mpi->work(compute);
     return kExitOk;
   }
-  // However rank 0 leaves (refusal, dry run, error), the workers waiting
-  // in work() are released.
-  struct ReleaseWorkers {
-    const MpiJob* mpi;
-    explicit ReleaseWorkers(const MpiJob* job) : mpi(job) {}
-    ReleaseWorkers(const ReleaseWorkers&) = delete;
-    ReleaseWorkers& operator=(const ReleaseWorkers&) = delete;
-    ~ReleaseWorkers() {
-      if (mpi != nullptr) {
-        try {
-          mpi->deal({}, {});
-        } catch (...) {  // NOLINT(bugprone-empty-catch): nothing left to tell them
-        }
-      }
-    }
-  } release{mpi};
-
   const fs::path dir =
       o.out.empty() ? fs::path("results") / (manifest.scenario + "-sweep") : fs::path(o.out);
   const fs::path manifest_file = dir / "sweep.toml";
@@ -546,8 +574,13 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
         "{} points x {} replications = {} runs, each of {} allocators ({}){}\n",
         manifest.points.size(), replications, n_runs, manifest.allocators.size(),
         fmt::join(manifest.allocators, ", "), shard_note);
-    std::cout << fmt::format("{}: {} of these runs are done, {} to run\n", dir.string(),
-                             in_slice - todo.size(), todo.size());
+    std::cout << fmt::format("{}: {} of these runs are done, {} to run{}\n", dir.string(),
+                             in_slice - todo.size(), todo.size(),
+                             stale > 0 && !o.force
+                                 ? fmt::format(" ({} of them made from other inputs: the sweep "
+                                               "refuses them without --force)",
+                                               stale)
+                                 : std::string());
     if (o.shard) {
       std::cout << "runs of this shard (point replication):\n";
       for (std::size_t run = 0; run < n_runs; ++run) {
@@ -575,11 +608,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
     text << in.rdbuf();
     mrta::write_atomically(dir / "scenario.toml", text.str());
   }
-  if (!o.shard) {
-    // Shards running beside this one may be writing; a whole campaign owns
-    // the directory.
-    remove_temporaries(dir / "runs");
-  }
+  remove_temporaries(dir / "runs");
   if (!o.quiet && campaign.dropped_save) {
     std::cerr << "mrtasim: warning: a sweep saves no allocator state (`save` is ignored)\n";
   }
@@ -601,8 +630,15 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   const auto store = [&](std::size_t run, const std::string& text) {
     const std::size_t point = run / replications;
     const auto record = sw::parse_run(text);
-    if (!record) {
-      throw std::runtime_error(fmt::format("run {} came back damaged", run));
+    // Under MPI the text comes from another process, perhaps another host:
+    // it is written only if it is this run of this campaign.
+    if (!record || record->point != manifest.points[point].id ||
+        record->replication != run % replications ||
+        record->fingerprint != manifest.points[point].fingerprint ||
+        record->version != manifest.version) {
+      throw std::runtime_error(fmt::format(
+          "run {} (point {}, replication {}) came back {}", run, point, run % replications,
+          record ? "from another campaign (a rank with other inputs?)" : "damaged"));
     }
     for (const sw::Outcome& outcome : record->outcomes) {
       failed_here += outcome.ok ? 0 : 1;
@@ -613,11 +649,21 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   };
   const auto start = std::chrono::steady_clock::now();
   bool completed = true;
-  if (mpi) {
-    mpi->deal(todo, store);
-    release.mpi = nullptr;
-  } else {
-    completed = run_threaded(todo, o.jobs, compute, store);
+  try {
+    if (mpi) {
+      mpi->deal(todo, store);
+    } else {
+      completed = run_threaded(todo, o.jobs, compute, store);
+    }
+  } catch (const std::exception& error) {
+    // Not bad input: the campaign could not go on (a full disk, a rank that
+    // failed). What finished is on disk.
+    progress.finish();
+    std::cerr << fmt::format(
+        "mrtasim: {}\nmrtasim: stopped after {} runs; they are kept: run the same command again "
+        "to resume\n",
+        error.what(), stored.load());
+    return kExitRunFailed;
   }
   progress.finish();
   const double seconds =
@@ -635,10 +681,13 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
       std::cout << fmt::format("when every shard has finished: mrtasim sweep --collect {}\n",
                                dir.string());
     }
+    if (!completed) {
+      return kExitInterrupted;
+    }
     return failed_here == 0 ? kExitOk : kExitRunFailed;
   }
   const int status = write_tables(dir, manifest, o.quiet);
-  return completed ? status : 130;
+  return completed ? status : kExitInterrupted;
 }
 
 }  // namespace
