@@ -17,13 +17,18 @@ shift 2
 source "$(dirname "$0")/harness.sh"
 
 # same_tables A B: the two sweep directories hold byte-identical tables,
-# manifests and run files.
+# manifests and run files. (Temporary files a killed writer left are not
+# results; they are removed only once an hour old.)
 same_tables() {
   local f
   for f in runs.csv aggregate.csv paired.csv sweep.toml; do
     cmp -s "$1/$f" "$2/$f" || fail "$f differs between $1 and $2"
   done
-  diff -r -q "$1/runs" "$2/runs" >/dev/null || fail "run files differ between $1 and $2"
+  diff <(cd "$1/runs" && ls -- *.run) <(cd "$2/runs" && ls -- *.run) >/dev/null ||
+    fail "the run files of $1 and $2 are not the same set"
+  for f in "$1/runs"/*.run; do
+    cmp -s "$f" "$2/runs/${f##*/}" || fail "run file ${f##*/} differs between $1 and $2"
+  done
 }
 
 # wait_for_runs DIR N: until DIR/runs holds N finished run files (at most 20 s).

@@ -350,8 +350,9 @@ constexpr const char* kSynopsis =
     "Runs every point of the campaign (the product of the --vary values, filtered by --where)\n"
     "for each replication; each (point, replication) runs every allocator on one trace and is\n"
     "kept as one file in DIR/runs/. Running the same command again resumes: finished runs are\n"
-    "kept, missing or damaged ones run. runs.csv and aggregate.csv are rebuilt from the run\n"
-    "files. Under mpirun, rank 0 deals the runs out to the other ranks. See docs/sweeps.md.\n"
+    "kept, missing or damaged ones run. runs.csv, aggregate.csv and paired.csv are rebuilt\n"
+    "from the run files. Under mpirun, rank 0 deals the runs out to the other ranks.\n"
+    "See docs/sweeps.md and docs/cluster.md.\n"
     "\n"
     "VALUES: a list 7,14,20 | a range 8..20:4 (step; 8..20 is step 1) | 1e-4..1e-1:*10\n"
     "(geometric) | 1e-4..1e-1:log4 (4 log-spaced points). Values are TOML (a bare word is a\n"
@@ -396,13 +397,14 @@ int command_sweep(const std::vector<std::string>& argv) {
       "dry-run,n", po::bool_switch(&o.dry_run),
       "list the points and the number of runs (and how many are already done); run nothing")(
       "force", po::bool_switch(&o.force),
-      "redo the runs of DIR made by another mrtasim version or from other scenario inputs "
-      "(otherwise refused)")(
+      "redo the runs of DIR made by another mrtasim version or from other inputs (scenario, "
+      "--set values, trace, state or plugin files); otherwise they are refused")(
       "shard", po::value(&o.shard_text),
       "run only the K-th of N disjoint slices of the campaign (default from "
       "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT when set); then --collect DIR")(
       "collect", po::value(&o.collect_dir),
-      "build runs.csv and aggregate.csv of the sweep in DIR from its run files (after shards)")(
+      "build runs.csv, aggregate.csv and paired.csv of the sweep in DIR from its run files "
+      "(after shards)")(
       "timing", po::bool_switch(&o.timing),
       "measure wall-clock decision times (off by default: they depend on the load of the "
       "machine, and every other output is byte-identical)")(
@@ -529,8 +531,8 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
         manifest_file.string(),
         previous->version != manifest.version
             ? fmt::format("by mrtasim {} (this is {})", previous->version, manifest.version)
-            : std::string("from other scenario inputs (the scenario file, a trace it reads, or "
-                          "--set, --seed, --allocators differ)")));
+            : std::string("from other scenario inputs (the scenario file, or --set, --seed, "
+                          "--allocators differ)")));
   }
   // What is left to do (in this shard).
   std::vector<std::size_t> todo;
