@@ -232,14 +232,7 @@ case $case_name in
     # A plugin that reports an error: exit 1 with its message on stderr; the
     # other allocators' results are still written.
     plugin=$1
-    cat >"$work/failing.toml" <<EOF
-cycles = 10
-warmup = 0
-robots = 2
-allocators = ["local", "failing"]
-[failing]
-plugin = "$plugin"
-EOF
+    failing_scenario "$plugin" "$work/failing.toml"
     run 1 "$tool" run "$work/failing.toml" --no-timing --out "$work/results"
     has err "mrtasim: allocator 'failing' at cycle 3: robot_turn failed: failing fixture: deliberate error at cycle 3"
     [[ -s $work/results/summary.json ]] || fail "no summary.json after a failed allocator"

@@ -1,5 +1,5 @@
 # The shared part of the command-line test scripts (cli_test.sh,
-# sweep_test.sh), sourced after they set $case_name: a fresh work directory
+# sweep_test.sh, ../plot/plot_test.sh), sourced after they set $case_name: a fresh work directory
 # removed on exit, and the checks. Each check prints what it saw and exits 1
 # on a mismatch.
 here=$(cd "$(dirname "${BASH_SOURCE[1]}")" && pwd)
@@ -37,4 +37,17 @@ has() {
 # matches STREAM ERE: some line of the stream matches the extended regex.
 matches() {
   grep -qE -- "$2" "$work/$1" || fail "std$1 has no line matching: $2"
+}
+
+# failing_scenario PLUGIN FILE: a short scenario running local beside the
+# failing fixture plugin (tests/fixtures/failing.c, an error at cycle 3).
+failing_scenario() {
+  cat >"$2" <<EOF
+cycles = 10
+warmup = 0
+robots = 2
+allocators = ["local", "failing"]
+[failing]
+plugin = "$1"
+EOF
 }

@@ -320,14 +320,7 @@ case $case_name in
     # A failing allocator is recorded, reported and counted out of the
     # statistics; the others' results are kept; exit 1.
     plugin=$1
-    cat >"$work/failing.toml" <<EOF
-cycles = 10
-warmup = 0
-robots = 2
-allocators = ["local", "failing"]
-[failing]
-plugin = "$plugin"
-EOF
+    failing_scenario "$plugin" "$work/failing.toml"
     run 1 "$tool" sweep "$work/failing.toml" --vary robots=2,3 --out "$work/f"
     has err "failed: point 0 (robots=2) replication 0: failing:"
     has err "deliberate error at cycle 3"

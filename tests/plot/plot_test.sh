@@ -16,15 +16,14 @@
 set -u
 
 case_name=${1:?usage: plot_test.sh CASE}
-here=$(cd "$(dirname "$0")" && pwd)
-root=$(cd "$here/../.." && pwd)
+# The work directory, fail, has and matches (run is redefined below).
+# shellcheck source=../cli/harness.sh
+source "$(dirname "$0")/../cli/harness.sh"
 tool=$root/tools/plot/report.py
 python=${MRTASIM_PYTHON:-/usr/bin/python3}
 single=$here/fixture
 replicated=$here/fixture_replicated
 sweep=$here/fixture_sweep
-work=$(mktemp -d "${TMPDIR:-/tmp}/mrtasim_plot.XXXXXX")
-trap 'rm -rf "$work"' EXIT
 # matplotlib keeps a font cache; keep it out of $HOME.
 export MPLCONFIGDIR=$work/mplconfig
 
@@ -32,17 +31,6 @@ figures=(completed failed load transfers_time learning)
 sweep_figures=(sweep_completed_window sweep_failed_window sweep_failed_1 sweep_cpu_payload
                sweep_cpu_overhead sweep_transfers_succeeded sweep_transfers_failed
                sweep_messages sweep_preemptions)
-
-fail() {
-  echo "FAIL [$case_name]: $*" >&2
-  for stream in out err; do
-    if [[ -s $work/$stream ]]; then
-      echo "--- std$stream:" >&2
-      head -n 40 "$work/$stream" >&2
-    fi
-  done
-  exit 1
-}
 
 skip() {
   echo "SKIP [$case_name]: $*"
@@ -68,10 +56,6 @@ run() {
   fi
 }
 
-# has STREAM TEXT: the stream (out|err) contains TEXT literally.
-has() {
-  grep -qF -- "$2" "$work/$1" || fail "std$1 does not contain: $2"
-}
 
 # check DIR STEM...: every figure is a valid PNG and SVG, index.html is
 # well-formed and references them all.
