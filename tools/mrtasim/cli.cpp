@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string_view>
@@ -60,6 +62,18 @@ mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides) {
 
 mrta::Scenario load(const ScenarioArgs& args) {
   return mrta::load_scenario(args.file, scenario_options(scenario_overrides(args)));
+}
+
+std::string scenario_copy(const ScenarioArgs& args, const char* command) {
+  std::ifstream in(args.file, std::ios::binary);
+  std::ostringstream text;
+  text << "# copied by mrtasim " << command << " from "
+       << std::filesystem::path(args.file).filename().string() << "\n";
+  for (const std::string& assignment : args.sets) {
+    text << "# --set " << assignment << "\n";
+  }
+  text << in.rdbuf();
+  return text.str();
 }
 
 bool parse(const std::vector<std::string>& argv, const char* synopsis,

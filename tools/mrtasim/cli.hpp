@@ -37,6 +37,11 @@ std::vector<std::string> scenario_overrides(const ScenarioArgs& args);
 mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides);
 mrta::Scenario load(const ScenarioArgs& args);
 
+// The scenario file as given (before --set), with a leading comment naming
+// `command` and listing the --set overrides: the scenario.toml a result
+// directory keeps, so it says what produced it.
+std::string scenario_copy(const ScenarioArgs& args, const char* command);
+
 // Parses a subcommand's options; returns false after printing help.
 bool parse(const std::vector<std::string>& argv, const char* synopsis,
            po::options_description& options, po::positional_options_description& positional,

@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <optional>
@@ -267,14 +266,7 @@ int command_run(const std::vector<std::string>& argv) {
   // The scenario as given (before --set), so a result directory says what
   // produced it; overrides are listed in a leading comment.
   if (!scenario.file.empty()) {
-    std::ifstream in(scenario.file, std::ios::binary);
-    std::ostringstream text;
-    text << "# copied by mrtasim run from " << scenario.file.filename().string() << "\n";
-    for (const std::string& assignment : args.sets) {
-      text << "# --set " << assignment << "\n";
-    }
-    text << in.rdbuf();
-    files.emplace_back(dir / "scenario.toml", text.str());
+    files.emplace_back(dir / "scenario.toml", mrtasim::scenario_copy(args, "run"));
   }
   if (replicated) {
     files.emplace_back(dir / "cycles_all.csv", mrta::cycles_all_csv(replications));

@@ -36,10 +36,6 @@ namespace mpi = boost::mpi;
 enum Tag : int { kJob = 1, kStop = 2, kResult = 3, kFailed = 4 };
 }  // namespace
 
-bool built_with_mpi() {
-  return true;
-}
-
 struct MpiJob::Impl {
   mpi::environment environment;
   mpi::communicator world;
@@ -159,10 +155,6 @@ void MpiJob::work(const std::function<std::string(std::size_t)>& compute) const 
 }
 
 #else  // built without MPI
-
-bool built_with_mpi() {
-  return false;
-}
 
 struct MpiJob::Impl {};
 

@@ -16,9 +16,6 @@ namespace mrtasim {
 // rank of a job of several, read from the environment it sets.
 bool started_as_mpi_rank();
 
-// Whether this mrtasim was built with MPI (CMake option MRTASIM_MPI).
-bool built_with_mpi();
-
 class MpiJob {
  public:
   // Initializes MPI. Throws std::runtime_error when built without it.

@@ -9,12 +9,10 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -600,16 +598,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   }
   fs::create_directories(dir / "runs");
   mrta::write_atomically(manifest_file, sw::manifest_toml(manifest));
-  {
-    std::ifstream in(args.file, std::ios::binary);
-    std::ostringstream text;
-    text << "# copied by mrtasim sweep from " << fs::path(args.file).filename().string() << "\n";
-    for (const std::string& assignment : args.sets) {
-      text << "# --set " << assignment << "\n";
-    }
-    text << in.rdbuf();
-    mrta::write_atomically(dir / "scenario.toml", text.str());
-  }
+  mrta::write_atomically(dir / "scenario.toml", scenario_copy(args, "sweep"));
   remove_temporaries(dir / "runs");
   if (!o.quiet && campaign.dropped_save) {
     std::cerr << "mrtasim: warning: a sweep saves no allocator state (`save` is ignored)\n";
