@@ -37,6 +37,13 @@ endif()
 # next to itself (the first entry of the plugin search path).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# One RUNPATH for the build and the install: only the absolute folders of
+# the libraries linked from outside the system's (e.g. Open MPI's). Without
+# this, CMake pads the build tree's RUNPATH with an empty entry (room for the
+# install step to rewrite it), and an empty entry makes the loader search the
+# current directory. tests/cli (case `runpath`) reads every RUNPATH.
+set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(fmt REQUIRED)

@@ -31,7 +31,8 @@ add_library(mrtasim_core STATIC
   src/output.cpp
   src/stats.cpp
   src/sweep_spec.cpp
-  src/sweep.cpp)
+  src/sweep.cpp
+  src/file_lock.cpp)
 target_include_directories(mrtasim_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt tomlplusplus::tomlplusplus
                       Boost::headers ${CMAKE_DL_LIBS})

@@ -27,6 +27,8 @@ struct CycleRecord {
   std::uint64_t preemptions = 0;
   std::uint64_t messages = 0;
   std::uint64_t invalid_actions = 0;  // refused requests of the allocator
+
+  bool operator==(const CycleRecord&) const = default;
 };
 
 struct Summary {

@@ -306,7 +306,7 @@ void write_atomically(const std::filesystem::path& path, const std::string& cont
     const int code = errno;
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
-    throw std::runtime_error(fmt::format("{}: {}: {}", path.string(), what, std::strerror(code)));
+    throw IoError(fmt::format("{}: {}: {}", path.string(), what, std::strerror(code)));
   };
   // POSIX calls rather than a stream: the data must be on the disk (fsync)
   // before the rename makes it visible, or a power loss could leave a

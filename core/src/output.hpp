@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,11 +16,19 @@
 
 namespace mrta {
 
+// A file could not be read or written for reasons outside the input (a
+// full disk, permissions, a vanished directory): the tool's exit status 3,
+// distinct from bad input (2) and a failed run (1).
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 // Writes `content` to a temporary file beside `path`, flushes it, then
 // renames it over `path`: a reader sees the old file or the new one, never
 // half of one. The data and the rename are flushed to disk (fsync) first, so
 // a power loss cannot leave the name over an incomplete file. Throws
-// std::runtime_error naming the path.
+// IoError naming the path.
 void write_atomically(const std::filesystem::path& path, const std::string& content);
 // Whether `path` is one of write_atomically's temporary files (".NAME.tmp.*"),
 // left behind when a process was killed while writing.

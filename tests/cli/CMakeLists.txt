@@ -4,13 +4,14 @@ find_program(BASH_EXECUTABLE bash REQUIRED)
 set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
 
 foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace_roundtrip
-                      determinism plugins replications jobs_invariance replications_bad)
+                      determinism plugins replications jobs_invariance replications_bad
+                      exit_codes)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
 set(sweep_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:mrtasim>)
 foreach(case IN ITEMS help dry_run grammar_errors jobs_invariance resume interrupt changed shards
-                      mpi)
+                      two_campaigns mpi)
   add_test(NAME cli.sweep.${case} COMMAND ${sweep_driver} ${case})
   set_tests_properties(cli.sweep.${case} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
@@ -38,10 +39,16 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${cli_driver} invalid_actions $<TARGET_FILE:mrtasim_fixture_impossible>)
   add_test(NAME cli.sweep.failed_run
            COMMAND ${sweep_driver} failed_run $<TARGET_FILE:mrtasim_fixture_failing>)
+  add_test(NAME cli.determinism_check
+           COMMAND ${cli_driver} determinism_check $<TARGET_FILE:mrtasim_fixture_global_state>)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})
 endif()
+
+# Every RUNPATH of the build and of an install is absolute (no empty entry).
+add_test(NAME cli.runpath COMMAND ${cli_driver} runpath ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND})
+set_tests_properties(cli.runpath PROPERTIES TIMEOUT 300)
 
 # Install into a temporary prefix, build tests/external_plugin against it and
 # run the installed tool with that plugin.

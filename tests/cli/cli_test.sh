@@ -316,6 +316,9 @@ EOF
     # The installed tool finds `local` in <prefix>/lib/mrtasim/plugins.
     run 0 "$installed" check "$work/external.toml"
     has out "ok (4 robots, 3 areas, 40 cycles, allocators: local, ext)"
+    # A new plugin author's first check: no mutable global state.
+    run 0 "$installed" check --determinism "$work/external.toml"
+    has out "determinism: ext ok"
     run 0 "$installed" run "$work/external.toml" --no-timing --out "$work/results"
     has out "ext"
     grep -q '"ext"' "$work/results/summary.json" || fail "summary.json lacks the ext results"
@@ -326,6 +329,74 @@ EOF
     MRTASIM_PLUGIN_PATH=$work/ext run 0 "$installed" plugins
     matches out "^local "
     matches out "^external 0\\.1 \\(ABI [0-9]+\\) — smallest tasks first$"
+    ;;
+
+  determinism_check)
+    # `check --determinism` passes the published plugins and catches a plugin
+    # whose instances share a global counter (tests/fixtures/global_state.cpp).
+    plugin=$1
+    run 0 "$tool" check "$baseline" --allocators local,auction --determinism \
+      --determinism-cycles 60
+    has out "determinism: local ok (4 runs of 60 cycles"
+    has out "determinism: auction ok"
+    cat >"$work/global.toml" <<EOF
+cycles = 40
+warmup = 0
+allocators = ["local", "global_state"]
+[global_state]
+plugin = "$plugin"
+EOF
+    run 0 "$tool" check "$work/global.toml"
+    run 1 "$tool" check "$work/global.toml" --determinism
+    has out "determinism: local ok"
+    has out "determinism: global_state FAILED: a second run in the same process differs from the first at event"
+    run 2 "$tool" check "$work/global.toml" --determinism --determinism-cycles 0
+    has err "--determinism-cycles: 0 is out of range"
+    ;;
+
+  exit_codes)
+    # One mapping for every command (README, "Exit status"): an output that
+    # cannot be written is 3 from `run`, `sweep` and `trace` alike.
+    touch "$work/file"
+    run 3 "$tool" run "$baseline" --allocators local -r 1 --set cycles=20 --set warmup=0 \
+      --quiet --out "$work/file/results"
+    has err "mrtasim: "
+    has err "$work/file/results"
+    run 3 "$tool" sweep "$baseline" --allocators local --vary robots=3,4 -r 1 --set cycles=20 \
+      --set warmup=0 --quiet --out "$work/file/sweep"
+    has err "$work/file/sweep"
+    run 3 "$tool" trace "$baseline" --set cycles=20 --set warmup=0 --out "$work/file/trace.csv"
+    has err "$work/file/trace.csv"
+    # Bad input stays 2, with nothing written.
+    run 2 "$tool" run "$baseline" --set cycles=0 --out "$work/none"
+    [[ ! -e $work/none ]] || fail "bad input wrote $work/none"
+    ;;
+
+  runpath)
+    # No built or installed program or library searches an empty or relative
+    # RUNPATH entry (an empty one means the current directory): the loader
+    # would try, and could load, a library planted in the working directory.
+    build_dir=$1
+    cmake=$2
+    command -v readelf >/dev/null || fail "readelf (binutils) is needed"
+    run 0 "$cmake" --install "$build_dir" --prefix "$work/prefix"
+    checked=0
+    while IFS= read -r -d '' file; do
+      [[ $(head -c 4 "$file" | od -An -c | tr -d ' ') == 177ELF ]] || continue
+      checked=$((checked + 1))
+      paths=$(readelf -d "$file" | sed -n 's/.*(\(RUNPATH\|RPATH\)).*\[\(.*\)\]$/\2/p')
+      [[ -z $paths ]] && continue
+      # A trailing ':' or '::' is an empty entry.
+      [[ $paths == *: || $paths == :* || $paths == *::* ]] &&
+        fail "$file: RUNPATH '$paths' has an empty entry"
+      IFS=: read -r -a entries <<<"$paths"
+      for entry in "${entries[@]}"; do
+        [[ $entry == /* || $entry == '$ORIGIN'* ]] ||
+          fail "$file: RUNPATH entry '$entry' is relative to the working directory"
+      done
+    done < <(find "$build_dir/bin" "$build_dir/tests" "$work/prefix" -type f -print0)
+    [[ $checked -gt 5 ]] || fail "found only $checked ELF files to check"
+    echo "checked $checked ELF files"
     ;;
 
   report)

@@ -219,6 +219,48 @@ case $case_name in
     same_tables "$work/t-fresh" "$work/t"
     ;;
 
+  two_campaigns)
+    # Two different campaigns never share a directory: while one runs (it
+    # holds DIR/sweep.running shared), another is refused even with --force;
+    # a shard of the same campaign may join it.
+    other=("$baseline" --set cycles=120 --set warmup=40 --allocators local,auction
+           --vary robots=4,7,10 --vary tasks.max_per_cycle=8..12:4 --replications 2 --quiet
+           --set seed=5)
+    run 0 "$tool" sweep "${campaign[@]}" --out "$work/ref"
+    run 0 "$tool" sweep "${campaign[@]}" --out "$work/d"
+    flock -s "$work/d/sweep.running" sleep 30 &
+    holder=$!
+    sleep 0.3
+    run 2 "$tool" sweep "${other[@]}" --force --out "$work/d"
+    has err "another sweep of a different campaign is running into this directory"
+    run 0 "$tool" sweep "${campaign[@]}" --shard 2/3 --out "$work/d"
+    kill "$holder"
+    wait "$holder" 2>/dev/null
+    same_tables "$work/ref" "$work/d"
+    # Raced for real, three times: exactly one of two different campaigns
+    # started at once runs (the other is refused: it is running, or it was
+    # made from other inputs), and the directory holds the winner's tables.
+    run 0 "$tool" sweep "${other[@]}" --out "$work/other_ref"
+    for attempt in 1 2 3; do
+      dir=$work/race$attempt
+      "$tool" sweep "${campaign[@]}" --out "$dir" >"$work/a.out" 2>"$work/a.err" &
+      a=$!
+      "$tool" sweep "${other[@]}" --out "$dir" >"$work/b.out" 2>"$work/b.err" &
+      b=$!
+      wait "$a"
+      a_status=$?
+      wait "$b"
+      b_status=$?
+      if [[ $a_status -eq 0 && $b_status -eq 2 ]]; then
+        same_tables "$work/ref" "$dir"
+      elif [[ $a_status -eq 2 && $b_status -eq 0 ]]; then
+        same_tables "$work/other_ref" "$dir"
+      else
+        fail "attempt $attempt: the two campaigns exited $a_status and $b_status: $(cat "$work/a.err" "$work/b.err")"
+      fi
+    done
+    ;;
+
   shards)
     # N shards cover every run exactly once; shards into one directory and
     # --collect give the threaded campaign's tables; Slurm's array variables

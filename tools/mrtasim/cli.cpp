@@ -6,10 +6,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <new>
 #include <sstream>
 #include <string_view>
 #include <thread>
 
+#include "output.hpp"
 #include "plugin.hpp"
 
 namespace mrtasim {
@@ -120,6 +122,35 @@ std::optional<std::int64_t> replications_option(const po::variables_map& vm) {
         fmt::format("--replications: {} is out of range (must be >= 1)", value));
   }
   return value;
+}
+
+Failure describe_failure(const std::string& command, std::exception_ptr failure) {
+  try {
+    std::rethrow_exception(failure);
+  } catch (const po::error& error) {
+    return {kExitBadInput, fmt::format("mrtasim {}: {} (see 'mrtasim {} --help')", command,
+                                       error.what(), command)};
+  } catch (const mrta::ScenarioError& error) {
+    return {kExitBadInput, fmt::format("mrtasim: {}", error.what())};
+  } catch (const mrta::PluginError& error) {
+    return {kExitBadInput, fmt::format("mrtasim: {}", error.what())};
+  } catch (const mrta::IoError& error) {
+    return {kExitIoError, fmt::format("mrtasim: {}", error.what())};
+  } catch (const std::filesystem::filesystem_error& error) {
+    return {kExitIoError, fmt::format("mrtasim: {}", error.what())};
+  } catch (const std::bad_alloc&) {
+    return {kExitIoError, "mrtasim: out of memory"};
+  } catch (const std::exception& error) {
+    return {kExitIoError, fmt::format("mrtasim: internal error: {}", error.what())};
+  } catch (...) {
+    return {kExitIoError, "mrtasim: internal error"};
+  }
+}
+
+int report_failure(const std::string& command, std::exception_ptr failure) {
+  const Failure described = describe_failure(command, failure);
+  std::cerr << described.message << "\n";
+  return described.status;
 }
 
 }  // namespace mrtasim

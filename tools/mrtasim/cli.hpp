@@ -6,6 +6,7 @@
 #include <boost/program_options.hpp>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,9 +17,29 @@ namespace mrtasim {
 
 namespace po = boost::program_options;
 
+// The tool's exit statuses, the same for every command (README, "Exit
+// status"): what went wrong decides the status, not which command it was.
+//   1: an allocator's run failed; the others' results are written.
+//   2: bad input; nothing ran and nothing was written.
+//   3: a file could not be written or read, or an internal error.
+//   130: stopped by SIGINT or SIGTERM (128 + SIGINT, as a shell reports it).
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRunFailed = 1;
 inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitIoError = 3;
+inline constexpr int kExitInterrupted = 130;
+
+// The exit status for an exception that left a command, after printing
+// its message: ScenarioError, PluginError and option errors are bad input;
+// IoError, file system errors, exhausted memory and anything else are
+// kExitIoError.
+struct Failure {
+  int status = kExitIoError;
+  std::string message;  // one line, "mrtasim: ..."
+};
+Failure describe_failure(const std::string& command, std::exception_ptr failure);
+// describe_failure, printed to stderr; returns the status.
+int report_failure(const std::string& command, std::exception_ptr failure);
 
 struct ScenarioArgs {
   std::string file;

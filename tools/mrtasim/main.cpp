@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <algorithm>
+#include <array>
 #include <atomic>
 
 #include <boost/program_options.hpp>
@@ -307,21 +308,138 @@ int command_run(const std::vector<std::string>& argv) {
   return failed_runs == 0 ? kExitOk : kExitRunFailed;
 }
 
+// Where two runs of one allocator on one trace first differ, or "" when
+// they do not: the event log (every task event, in order), then the
+// per-cycle records, then the summary.
+std::string first_difference(const mrta::AllocatorResult& a, const std::vector<std::string>& a_log,
+                             const mrta::AllocatorResult& b,
+                             const std::vector<std::string>& b_log) {
+  for (std::size_t i = 0; i < std::max(a_log.size(), b_log.size()); ++i) {
+    if (i >= a_log.size() || i >= b_log.size() || a_log[i] != b_log[i]) {
+      return fmt::format("event {}: '{}' against '{}'", i, i < a_log.size() ? a_log[i] : "(none)",
+                         i < b_log.size() ? b_log[i] : "(none)");
+    }
+  }
+  for (std::size_t c = 0; c < std::min(a.cycles.size(), b.cycles.size()); ++c) {
+    if (!(a.cycles[c] == b.cycles[c])) {
+      return fmt::format("the records of cycle {}", a.cycles[c].cycle);
+    }
+  }
+  if (a.cycles.size() != b.cycles.size() ||
+      mrta::metric_values(a.summary) != mrta::metric_values(b.summary)) {
+    return "the summary";
+  }
+  return {};
+}
+
+// `check --determinism`: each allocator on a short copy of the scenario,
+// run three ways in this process — once, again after it, and twice at once
+// on two threads. A plugin that keeps mutable global state (which the ABI
+// forbids, mrta/policy.h) gives a run that differs from the first.
+int check_determinism(const mrta::Scenario& scenario,
+                      const std::vector<mrta::PreparedAllocator>& allocators,
+                      std::int64_t max_cycles) {
+  mrta::Scenario shortened = scenario;
+  if (!scenario.trace_file && scenario.cycles > max_cycles) {
+    shortened.cycles = max_cycles;
+    shortened.warmup = std::min(scenario.warmup, max_cycles / 2);
+  }
+  const mrta::Trace trace = mrta::scenario_trace(shortened, shortened.seed);
+  mrta::RunOptions options;
+  options.timing = false;
+  options.check_invariants = true;
+  struct Run {
+    std::optional<mrta::AllocatorResult> result;
+    std::vector<std::string> log;
+    std::string error;
+  };
+  const auto simulate = [&](const mrta::PreparedAllocator& allocator, Run& run) {
+    mrta::RunOptions logged = options;
+    logged.event_log = &run.log;
+    try {
+      run.result = mrta::simulate(shortened, trace, allocator, shortened.seed, logged);
+    } catch (const mrta::SimulationError& error) {
+      run.error = error.what();
+    }
+  };
+  int status = kExitOk;
+  for (const mrta::PreparedAllocator& allocator : allocators) {
+    const std::string& name = allocator.spec.name;
+    Run first;
+    Run again;
+    std::array<Run, 2> parallel;
+    simulate(allocator, first);
+    simulate(allocator, again);
+    {
+      std::thread other([&] { simulate(allocator, parallel[1]); });
+      simulate(allocator, parallel[0]);
+      other.join();
+    }
+    std::string verdict;
+    const std::array<std::pair<const char*, const Run*>, 3> others = {
+        {{"a second run in the same process", &again},
+         {"a run on one of two threads at once", &parallel[0]},
+         {"a run on the other of two threads at once", &parallel[1]}}};
+    if (!first.error.empty()) {
+      verdict = fmt::format("the run failed: {}", first.error);
+    }
+    for (const auto& [what, run] : others) {
+      if (!verdict.empty()) {
+        break;
+      }
+      if (!run->error.empty()) {
+        verdict = fmt::format("{} failed where the first did not: {}", what, run->error);
+      } else if (const std::string where =
+                     first_difference(*first.result, first.log, *run->result, run->log);
+                 !where.empty()) {
+        verdict = fmt::format("{} differs from the first at {}", what, where);
+      }
+    }
+    if (verdict.empty()) {
+      std::cout << fmt::format(
+          "determinism: {} ok (4 runs of {} cycles: again in this process, and on 2 threads at "
+          "once)\n",
+          name, shortened.cycles);
+    } else {
+      std::cout << fmt::format(
+          "determinism: {} FAILED: {} (does the plugin keep mutable global or static state? "
+          "see docs/plugin-guide.md)\n",
+          name, verdict);
+      status = kExitRunFailed;
+    }
+  }
+  return status;
+}
+
 int command_check(const std::vector<std::string>& argv) {
   ScenarioArgs args;
+  bool determinism = false;
+  std::int64_t determinism_cycles = 200;
   po::options_description options("check options");
-  options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)");
+  options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)")(
+      "determinism", po::bool_switch(&determinism),
+      "also run each allocator four times in this process (twice in a row, then twice at once "
+      "on two threads) on a short copy of the scenario and compare the runs event by event; a "
+      "difference (exit 1) means the plugin keeps mutable global state")(
+      "determinism-cycles", po::value(&determinism_cycles)->default_value(200),
+      "cycles of the short copy used by --determinism");
   add_scenario_options(options, args);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!parse(argv, "usage: mrtasim check SCENARIO [--set K=V]... [--allocators a,b]", options,
-             positional, vm)) {
+  if (!parse(argv,
+             "usage: mrtasim check SCENARIO [--set K=V]... [--allocators a,b] [--determinism]",
+             options, positional, vm)) {
     return kExitOk;
   }
+  if (determinism_cycles < 1) {
+    throw mrta::ScenarioError(
+        fmt::format("--determinism-cycles: {} is out of range (must be >= 1)", determinism_cycles));
+  }
   const mrta::Scenario scenario = load(args);
+  std::vector<mrta::PreparedAllocator> allocators;
   for (const mrta::AllocatorSpec& spec : scenario.allocators) {
-    mrta::prepare_allocator(spec);
+    allocators.push_back(mrta::prepare_allocator(spec));
   }
   if (scenario.trace_file) {
     mrta::read_trace(*scenario.trace_file, scenario);
@@ -332,7 +450,7 @@ int command_check(const std::vector<std::string>& argv) {
     std::cout << (i == 0 ? "" : ", ") << scenario.allocators[i].name;
   }
   std::cout << ")\n";
-  return kExitOk;
+  return determinism ? check_determinism(scenario, allocators, determinism_cycles) : kExitOk;
 }
 
 int command_trace(const std::vector<std::string>& argv) {
@@ -524,15 +642,7 @@ int main(int argc, char** argv) {
     }
     std::cerr << fmt::format("mrtasim: unknown command '{}'\n\n{}", command, kUsage);
     return kExitBadInput;
-  } catch (const po::error& error) {
-    std::cerr << fmt::format("mrtasim {}: {} (see 'mrtasim {} --help')\n", command, error.what(),
-                             command);
-  } catch (const mrta::ScenarioError& error) {
-    std::cerr << "mrtasim: " << error.what() << "\n";
-  } catch (const mrta::PluginError& error) {
-    std::cerr << "mrtasim: " << error.what() << "\n";
-  } catch (const std::exception& error) {
-    std::cerr << "mrtasim: " << error.what() << "\n";
+  } catch (...) {
+    return mrtasim::report_failure(command, std::current_exception());
   }
-  return kExitBadInput;
 }

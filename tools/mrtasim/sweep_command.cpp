@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "cli.hpp"
+#include "file_lock.hpp"
 #include "mpi_job.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
@@ -120,7 +121,10 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
       }
     } catch (const CampaignTooLarge& error) {
       throw mrta::ScenarioError(error.what());  // about the campaign, not the point
-    } catch (const std::exception& error) {
+    } catch (const mrta::ScenarioError& error) {
+      throw mrta::ScenarioError(
+          fmt::format("sweep point {} ({}): {}", p, sw::describe_point(m, p), error.what()));
+    } catch (const mrta::PluginError& error) {
       throw mrta::ScenarioError(
           fmt::format("sweep point {} ({}): {}", p, sw::describe_point(m, p), error.what()));
     }
@@ -202,9 +206,6 @@ bool in_shard(const std::optional<Shard>& shard, std::size_t run) {
   // Interleaved, so every shard gets a mix of points (fast and slow).
   return !shard || run % shard->count == shard->index;
 }
-
-// 128 + SIGINT, as a shell reports a program stopped by Ctrl-C.
-constexpr int kExitInterrupted = 130;
 
 // Ctrl-C (or SIGTERM) once: start no new run, finish those in progress.
 // Twice: the default action, at once.
@@ -452,11 +453,12 @@ int command_sweep(const std::vector<std::string>& argv) {
   try {
     // A launcher's job of one rank has no worker to deal to.
     return run_campaign(o, mpi.size() > 1 ? &mpi : nullptr);
-  } catch (const std::exception& error) {
+  } catch (...) {
+    const Failure failure = describe_failure("sweep", std::current_exception());
     if (mpi.rank() == 0) {
-      std::cerr << "mrtasim: " << error.what() << "\n";
+      std::cerr << failure.message << "\n";
     }
-    return kExitBadInput;
+    return failure.status;
   }
 }
 
@@ -512,6 +514,18 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   const fs::path dir =
       o.out.empty() ? fs::path("results") / (manifest.scenario + "-sweep") : fs::path(o.out);
   const fs::path manifest_file = dir / "sweep.toml";
+  // Two sweeps into one directory (docs/sweeps.md): a short exclusive lock
+  // while the manifest is compared and written, and for the whole campaign a
+  // shared lock on sweep.running, which processes of one campaign (shards)
+  // hold together and which keeps any other campaign out.
+  std::optional<mrta::FileLock> manifest_lock;
+  std::optional<mrta::FileLock> running_lock;
+  if (!o.dry_run) {
+    fs::create_directories(dir);
+    manifest_lock.emplace(dir / "sweep.lock");
+    manifest_lock->acquire(mrta::FileLock::Mode::Exclusive);
+    running_lock.emplace(dir / "sweep.running");
+  }
   std::optional<sw::Manifest> previous;
   if (fs::exists(manifest_file)) {
     try {
@@ -596,10 +610,25 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
         fmt::format("{}: {} finished runs of this campaign were {}; --force redoes them",
                     (dir / "runs").string(), stale, stale_detail));
   }
+  const bool same_campaign = previous && previous->version == manifest.version &&
+                             previous->fingerprint == manifest.fingerprint;
+  // Under the manifest lock nobody else is between these two steps, so the
+  // exclusive probe and the shared lock cannot let a rival in.
+  if (!same_campaign && !running_lock->try_acquire(mrta::FileLock::Mode::Exclusive)) {
+    throw mrta::ScenarioError(fmt::format(
+        "{}: another sweep of a different campaign is running into this directory (it holds "
+        "{}); wait for it to finish or choose another --out",
+        dir.string(), running_lock->file().string()));
+  }
+  if (!running_lock->try_acquire(mrta::FileLock::Mode::Shared)) {
+    throw mrta::ScenarioError(
+        fmt::format("{}: another sweep is taking this directory over; try again", dir.string()));
+  }
   fs::create_directories(dir / "runs");
   mrta::write_atomically(manifest_file, sw::manifest_toml(manifest));
   mrta::write_atomically(dir / "scenario.toml", scenario_copy(args, "sweep"));
   remove_temporaries(dir / "runs");
+  manifest_lock->release();
   if (!o.quiet && campaign.dropped_save) {
     std::cerr << "mrtasim: warning: a sweep saves no allocator state (`save` is ignored)\n";
   }
@@ -654,7 +683,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
         "mrtasim: {}\nmrtasim: stopped after {} runs; they are kept: run the same command again "
         "to resume\n",
         error.what(), stored.load());
-    return kExitRunFailed;
+    return kExitIoError;
   }
   progress.finish();
   const double seconds =
