@@ -124,7 +124,7 @@ std::optional<std::int64_t> replications_option(const po::variables_map& vm) {
   return value;
 }
 
-Failure describe_failure(const std::string& command, std::exception_ptr failure) {
+Failure describe_failure(const std::string& command, const std::exception_ptr& failure) {
   try {
     std::rethrow_exception(failure);
   } catch (const po::error& error) {
@@ -147,7 +147,7 @@ Failure describe_failure(const std::string& command, std::exception_ptr failure)
   }
 }
 
-int report_failure(const std::string& command, std::exception_ptr failure) {
+int report_failure(const std::string& command, const std::exception_ptr& failure) {
   const Failure described = describe_failure(command, failure);
   std::cerr << described.message << "\n";
   return described.status;

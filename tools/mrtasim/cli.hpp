@@ -37,9 +37,9 @@ struct Failure {
   int status = kExitIoError;
   std::string message;  // one line, "mrtasim: ..."
 };
-Failure describe_failure(const std::string& command, std::exception_ptr failure);
+Failure describe_failure(const std::string& command, const std::exception_ptr& failure);
 // describe_failure, printed to stderr; returns the status.
-int report_failure(const std::string& command, std::exception_ptr failure);
+int report_failure(const std::string& command, const std::exception_ptr& failure);
 
 struct ScenarioArgs {
   std::string file;
