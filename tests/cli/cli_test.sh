@@ -293,8 +293,23 @@ EOF
     [[ -x $installed ]] || fail "no installed mrtasim at $installed"
     [[ -f $prefix/include/mrta/policy.h && -f $prefix/include/mrta/policy.hpp ]] ||
       fail "policy headers not installed"
+    # Configured as docs/plugin-guide.md says, without a build type: the
+    # plugin is still built optimised (the Release flags of the compiler).
     run 0 "$cmake" -S "$root/tests/external_plugin" -B "$work/ext" -G "$generator" \
-      -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix"
+      -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
+    has out "building it optimised"
+    release_flags=$(sed -n 's/^CMAKE_CXX_FLAGS_RELEASE:[A-Z]*=//p' "$work/ext/CMakeCache.txt")
+    [[ $release_flags == *-O* ]] || fail "no optimisation in the Release flags: '$release_flags'"
+    grep -F -- '"command"' "$work/ext/compile_commands.json" | grep -qF -- " $release_flags " ||
+      fail "external.cpp is not compiled with '$release_flags': $(grep -F '"command"' "$work/ext/compile_commands.json")"
+    # A build type the user chose is kept.
+    run 0 "$cmake" -S "$root/tests/external_plugin" -B "$work/ext_debug" -G "$generator" \
+      -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix" \
+      -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
+    if grep -qF -- "building it optimised" "$work/out" ||
+      grep -F -- '"command"' "$work/ext_debug/compile_commands.json" | grep -qF -- " $release_flags "; then
+      fail "a Debug build of the plugin got the Release flags"
+    fi
     run 0 "$cmake" --build "$work/ext"
     plugin=$work/ext/mrta_external.so
     [[ -f $plugin ]] || fail "the external build made no $plugin"
