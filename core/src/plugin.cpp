@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <boost/dll/shared_library.hpp>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <set>
@@ -20,7 +22,122 @@ namespace {
 // last required pointer (robot_turn). Optional ones after it may be missing.
 constexpr std::size_t kMinimumTableSize = offsetof(mrta_policy, robot_turn) + sizeof(void*);
 
+// Why the limits of a parameter cannot be used, or "" when they can. A
+// malformed entry would make the host refuse good values or let bad ones
+// through, so the whole table is refused.
+std::string limits_problem(const mrta_param_spec& spec, const mrta_param_limits& l) {
+  constexpr std::uint32_t kKnown = MRTA_LIMIT_MIN | MRTA_LIMIT_MAX | MRTA_LIMIT_MIN_EXCLUSIVE |
+                                   MRTA_LIMIT_MAX_EXCLUSIVE | MRTA_LIMIT_NONFINITE;
+  const std::uint32_t flags = l.flags;
+  const bool has_min = (flags & MRTA_LIMIT_MIN) != 0;
+  const bool has_max = (flags & MRTA_LIMIT_MAX) != 0;
+  const bool open_min = (flags & MRTA_LIMIT_MIN_EXCLUSIVE) != 0;
+  const bool open_max = (flags & MRTA_LIMIT_MAX_EXCLUSIVE) != 0;
+  if ((flags & ~kKnown) != 0) {
+    return fmt::format("unknown flags 0x{:x}", flags & ~kKnown);
+  }
+  if ((open_min && !has_min) || (open_max && !has_max)) {
+    return "an exclusive bound without the bound itself";
+  }
+  if (spec.type == MRTA_PARAM_BOOL) {
+    return flags != 0 || l.n_choices != 0 ? "a boolean takes no limits" : "";
+  }
+  if (spec.type == MRTA_PARAM_STRING) {
+    if (flags != 0) {
+      return "a string takes no bounds";
+    }
+    if (l.n_choices > 0 && l.choices == nullptr) {
+      return "n_choices without choices";
+    }
+    for (std::size_t c = 0; c < l.n_choices; ++c) {
+      if (l.choices[c] == nullptr) {
+        return fmt::format("choice {} is null", c);
+      }
+    }
+    return "";
+  }
+  if (l.n_choices != 0) {
+    return "a number takes no choices";
+  }
+  if (spec.type == MRTA_PARAM_INT && has_min && has_max) {
+    // The inclusive range [lo, hi] must not be empty.
+    const bool empty =
+        l.int_min > l.int_max || (l.int_min == l.int_max && (open_min || open_max)) ||
+        (open_min && open_max &&
+         static_cast<std::uint64_t>(l.int_max) - static_cast<std::uint64_t>(l.int_min) == 1);
+    return empty ? "the range is empty" : "";
+  }
+  if (spec.type == MRTA_PARAM_DOUBLE) {
+    if ((has_min && std::isnan(l.min)) || (has_max && std::isnan(l.max))) {
+      return "a bound is nan";
+    }
+    if (has_min && has_max && (l.min > l.max || (l.min == l.max && (open_min || open_max)))) {
+      return "the range is empty";
+    }
+  }
+  return "";
+}
+
 }  // namespace
+
+std::string quoted(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+          out += fmt::format("\\x{:02x}", static_cast<unsigned char>(c));
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string limits_text(int type, const mrta_param_limits* limits) {
+  if (limits == nullptr || type == MRTA_PARAM_BOOL) {
+    return "";
+  }
+  if (type == MRTA_PARAM_STRING) {
+    std::string text;
+    for (std::size_t c = 0; c < limits->n_choices; ++c) {
+      text += c == 0                       ? ""
+              : c + 1 == limits->n_choices ? (limits->n_choices == 2 ? " or " : ", or ")
+                                           : ", ";
+      text += quoted(limits->choices[c]);
+    }
+    return limits->n_choices > 2 ? "one of " + text : text;
+  }
+  const std::uint32_t flags = limits->flags;
+  const bool has_min = (flags & MRTA_LIMIT_MIN) != 0;
+  const bool has_max = (flags & MRTA_LIMIT_MAX) != 0;
+  const bool open_min = (flags & MRTA_LIMIT_MIN_EXCLUSIVE) != 0;
+  const bool open_max = (flags & MRTA_LIMIT_MAX_EXCLUSIVE) != 0;
+  const bool integer = type == MRTA_PARAM_INT;
+  const std::string lo =
+      integer ? fmt::format("{}", limits->int_min) : fmt::format("{}", limits->min);
+  const std::string hi =
+      integer ? fmt::format("{}", limits->int_max) : fmt::format("{}", limits->max);
+  if (has_min && has_max) {
+    if (integer && !open_min && !open_max) {
+      return fmt::format("{}..{}", lo, hi);  // as the scenario's own integer keys say it
+    }
+    return fmt::format("in {}{}, {}{}", open_min ? "(" : "[", lo, hi, open_max ? ")" : "]");
+  }
+  if (has_min) {
+    return fmt::format("{} {}", open_min ? ">" : ">=", lo);
+  }
+  if (has_max) {
+    return fmt::format("{} {}", open_max ? "<" : "<=", hi);
+  }
+  return "";
+}
 
 PluginLibrary::~PluginLibrary() = default;
 
@@ -76,6 +193,12 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::
     const mrta_param_spec& spec = copy.params[i];
     if (spec.name == nullptr || spec.type < MRTA_PARAM_BOOL || spec.type > MRTA_PARAM_STRING) {
       throw PluginError(fmt::format("{}: parameter {} of the table is malformed", name, i));
+    }
+    if (const mrta_param_limits* limits = plugin->limits(i)) {
+      if (const std::string problem = limits_problem(spec, *limits); !problem.empty()) {
+        throw PluginError(fmt::format("{}: the limits of parameter {} ('{}') are malformed: {}",
+                                      name, i, spec.name, problem));
+      }
     }
   }
   return plugin;

@@ -4,6 +4,7 @@
 
 #include <mrta/policy.h>
 
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -30,6 +31,11 @@ class PluginLibrary {
   static std::shared_ptr<const PluginLibrary> load(const std::filesystem::path& file);
 
   [[nodiscard]] const mrta_policy& table() const { return table_; }
+  // The declared limits of params[i]; null when the plugin declares none.
+  [[nodiscard]] const mrta_param_limits* limits(std::size_t i) const {
+    return table_.param_limits != nullptr && i < table_.n_params ? &table_.param_limits[i]
+                                                                 : nullptr;
+  }
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
 
   PluginLibrary(const PluginLibrary&) = delete;
@@ -45,6 +51,13 @@ class PluginLibrary {
   mrta_policy table_{};
   std::filesystem::path path_;
 };
+
+// What a parameter of `type` with `limits` (may be null) accepts, as the
+// text after "must be" in messages and listings: ">= 1", "1..65536",
+// "in [0, 1)", "\"mse\" or \"huber\"". Empty when anything goes.
+std::string limits_text(int type, const mrta_param_limits* limits);
+// A string value as it is quoted in messages: "x", with escapes.
+std::string quoted(const std::string& text);
 
 // Directories searched for plugins, in order: next to the running binary,
 // the installed plugin folder relative to it (<libdir>/mrtasim/plugins),

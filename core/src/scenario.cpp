@@ -513,8 +513,10 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
           spec.where = reader.where(&value);
         } else if (key_text == "load") {
           spec.load_state = base / reader.string(&value, full);
+          spec.load_where = reader.where(&value);
         } else if (key_text == "save") {
           spec.save_state = base / reader.string(&value, full);
+          spec.save_where = reader.where(&value);
         } else {
           spec.params.push_back(read_param(reader, value, key_text, name));
         }

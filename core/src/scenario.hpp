@@ -51,6 +51,8 @@ struct AllocatorSpec {
   std::optional<std::filesystem::path> load_state;  // key `load`
   std::optional<std::filesystem::path> save_state;  // key `save`
   std::string where;
+  std::string load_where;  // file:line:col of `load` and `save`, for messages
+  std::string save_where;
 };
 
 inline constexpr int kUnboundedRange = -1;

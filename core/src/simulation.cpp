@@ -5,7 +5,11 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <memory>
 #include <optional>
 #include <tuple>
 
@@ -75,6 +79,62 @@ bool type_matches(const Param& param, int type) {
   }
 }
 
+// Why `param` is outside the limits declared for it, or "" when it is
+// within them. A number must be finite unless the plugin says otherwise,
+// also when it declares no limits (a plugin built before limits existed).
+std::string limits_violation(const Param& param, int type, const mrta_param_limits* limits) {
+  const std::uint32_t flags = limits != nullptr ? limits->flags : 0u;
+  const bool has_min = (flags & MRTA_LIMIT_MIN) != 0;
+  const bool has_max = (flags & MRTA_LIMIT_MAX) != 0;
+  const bool open_min = (flags & MRTA_LIMIT_MIN_EXCLUSIVE) != 0;
+  const bool open_max = (flags & MRTA_LIMIT_MAX_EXCLUSIVE) != 0;
+  bool inside = true;
+  std::string value;
+  if (type == MRTA_PARAM_DOUBLE) {
+    const double v =
+        param.type == Param::Type::Int ? static_cast<double>(param.as_int) : param.as_double;
+    value = param.type == Param::Type::Int ? fmt::format("{}", param.as_int) : fmt::format("{}", v);
+    if (!std::isfinite(v)) {
+      return (flags & MRTA_LIMIT_NONFINITE) != 0 ? "" : fmt::format("{} is not a finite number", v);
+    }
+    inside = (!has_min || (open_min ? v > limits->min : v >= limits->min)) &&
+             (!has_max || (open_max ? v < limits->max : v <= limits->max));
+  } else if (type == MRTA_PARAM_INT) {
+    const std::int64_t v = param.as_int;
+    value = fmt::format("{}", v);
+    inside = (!has_min || (open_min ? v > limits->int_min : v >= limits->int_min)) &&
+             (!has_max || (open_max ? v < limits->int_max : v <= limits->int_max));
+  } else if (type == MRTA_PARAM_STRING && limits != nullptr && limits->n_choices > 0) {
+    for (std::size_t c = 0; c < limits->n_choices; ++c) {
+      if (param.as_string == limits->choices[c]) {
+        return "";
+      }
+    }
+    return fmt::format("{} is not a choice (must be {})", quoted(param.as_string),
+                       limits_text(type, limits));
+  }
+  return inside ? ""
+                : fmt::format("{} is out of range (must be {})", value, limits_text(type, limits));
+}
+
+// The facts an instance is created with: the same for a run and a probe.
+mrta_run_info run_info(const Scenario& scenario, std::uint64_t stream_seed) {
+  mrta_run_info info{};
+  info.n_robots = static_cast<std::int32_t>(scenario.robots.size());
+  info.n_areas = scenario.n_areas;
+  info.cycles = scenario.cycles;
+  info.warmup = scenario.warmup;
+  info.laxity = scenario.laxity;
+  info.transfer_at_deadline = scenario.transfer_at_deadline ? 1 : 0;
+  info.seed = stream_seed;
+  return info;
+}
+
+// The seed of an allocator's instance (mrta_run_info.seed) in a run of `seed`.
+std::uint64_t stream_seed_of(std::uint64_t seed, const std::string& name) {
+  return derive_seed(seed, "allocator-plugin:" + name);
+}
+
 // The host side of one run. Every mrta_host callback is noexcept: a failure
 // inside one is stored in `fatal_` and turned into MRTA_ERROR for the plugin;
 // the host raises it once the plugin call has returned.
@@ -90,7 +150,7 @@ class Simulation final : public WorldObserver {
         world_(scenario, kernel_),
         metrics_(scenario.cycles),
         random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
-        stream_seed_(derive_seed(seed, "allocator-plugin:" + allocator.spec.name)) {
+        stream_seed_(stream_seed_of(seed, allocator.spec.name)) {
     world_.add_observer(&metrics_);
     world_.add_observer(this);
   }
@@ -329,6 +389,9 @@ class Simulation final : public WorldObserver {
     }
   }
 
+  // The host services of every instance (runs and probe_allocator's).
+  static const mrta_host& host_table();
+
   // ---- WorldObserver: forwards outcomes to the plugin ------------------
   void on_arrival(const Task& task) override { log("arrive", task); }
   void on_start(const Task& task) override { report("start", MRTA_EVENT_STARTED, task); }
@@ -359,14 +422,7 @@ class Simulation final : public WorldObserver {
 
   void create_instance() {
     const mrta_params params{&allocator_.spec.params};
-    mrta_run_info info{};
-    info.n_robots = world_.robot_count();
-    info.n_areas = world_.area_count();
-    info.cycles = scenario_.cycles;
-    info.warmup = scenario_.warmup;
-    info.laxity = scenario_.laxity;
-    info.transfer_at_deadline = scenario_.transfer_at_deadline ? 1 : 0;
-    info.seed = stream_seed_;
+    const mrta_run_info info = run_info(scenario_, stream_seed_);
     std::array<char, 1024> error{};
     self_ = table_.create(&host_table(), &params, &info, error.data(), error.size());
     if (self_ == nullptr) {
@@ -566,8 +622,6 @@ class Simulation final : public WorldObserver {
     }
   }
 
-  static const mrta_host& host_table();
-
   const Scenario& scenario_;
   const Trace& trace_;
   const PreparedAllocator& allocator_;
@@ -761,8 +815,121 @@ PreparedAllocator prepare_allocator(const AllocatorSpec& spec, PluginCache* cach
       throw ScenarioError(fmt::format("{}: {}.{}: expected {}", param.where, spec.name, param.key,
                                       type_text(declared->type)));
     }
+    const auto index = static_cast<std::size_t>(declared - table.params);
+    if (const std::string violation =
+            limits_violation(param, declared->type, prepared.library->limits(index));
+        !violation.empty()) {
+      throw ScenarioError(
+          fmt::format("{}: {}.{}: {}", param.where, spec.name, param.key, violation));
+    }
   }
   return prepared;
+}
+
+void check_allocator_state(const PreparedAllocator& allocator, std::int64_t replications) {
+  namespace fs = std::filesystem;
+  const AllocatorSpec& spec = allocator.spec;
+  const mrta_policy& table = allocator.library->table();
+  const auto fail = [&](const std::string& where, const char* key, const std::string& what) {
+    throw ScenarioError(
+        fmt::format("{}{}.{}: {}", where.empty() ? "" : where + ": ", spec.name, key, what));
+  };
+  std::error_code error;
+  if (spec.load_state) {
+    const fs::path& file = *spec.load_state;
+    if (table.load_state == nullptr) {
+      fail(spec.load_where, "load",
+           fmt::format("the plugin of allocator '{}' cannot load state (it has no load_state)",
+                       spec.name));
+    }
+    const fs::file_status status = fs::status(file, error);
+    if (!fs::exists(status)) {
+      fail(spec.load_where, "load", fmt::format("{} does not exist", file.string()));
+    }
+    if (fs::is_directory(status)) {
+      fail(spec.load_where, "load", fmt::format("{} is a directory, not a file", file.string()));
+    }
+    if (!fs::is_regular_file(status)) {
+      fail(spec.load_where, "load", fmt::format("{} is not a regular file", file.string()));
+    }
+  }
+  if (spec.save_state) {
+    const fs::path& file = *spec.save_state;
+    if (table.save_state == nullptr) {
+      fail(spec.save_where, "save",
+           fmt::format("the plugin of allocator '{}' cannot save state (it has no save_state)",
+                       spec.name));
+    }
+    if (fs::is_directory(fs::status(file, error))) {
+      fail(spec.save_where, "save", fmt::format("{} is a directory, not a file", file.string()));
+    }
+    // The plugin writes the file at the end of the run: a missing directory
+    // would only show after the whole run.
+    if (const fs::path dir = file.parent_path(); !dir.empty()) {
+      const fs::file_status status = fs::status(dir, error);
+      if (!fs::exists(status)) {
+        fail(spec.save_where, "save", fmt::format("the directory {} does not exist", dir.string()));
+      }
+      if (!fs::is_directory(status)) {
+        fail(spec.save_where, "save", fmt::format("{} is not a directory", dir.string()));
+      }
+    }
+    if (replications > 1 && spec.load_state) {
+      // Both exist (load was checked): the same file under any spelling.
+      const bool same = fs::equivalent(*spec.load_state, file, error) ||
+                        fs::absolute(*spec.load_state, error).lexically_normal() ==
+                            fs::absolute(file, error).lexically_normal();
+      if (same) {
+        fail(spec.save_where, "save",
+             "`load` and `save` name the same file, which replication 0 would write while the "
+             "other replications read it");
+      }
+    }
+  }
+}
+
+void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
+                     ProbeCache* cache) {
+  const AllocatorSpec& spec = allocator.spec;
+  const mrta_policy& table = allocator.library->table();
+  // Replication 0's seed: the others differ only in it.
+  const mrta_run_info info = run_info(scenario, stream_seed_of(scenario.seed, spec.name));
+  std::string key;
+  if (cache != nullptr) {
+    key = fmt::format("{}\n{} {} {} {} {} {} {}\n{}\n", allocator.library->path().string(),
+                      info.n_robots, info.n_areas, info.cycles, info.warmup, info.laxity,
+                      info.transfer_at_deadline, info.seed,
+                      spec.load_state ? spec.load_state->string() : std::string());
+    for (const Param& p : spec.params) {
+      key +=
+          fmt::format("{} {} {} {} {} {:a} {} {}\n", p.key.size(), p.key, static_cast<int>(p.type),
+                      p.as_bool, p.as_int, p.as_double, p.as_string.size(), p.as_string);
+    }
+    if (cache->contains(key)) {
+      return;
+    }
+  }
+  const mrta_params params{&spec.params};
+  std::array<char, 1024> error{};
+  void* self = table.create(&Simulation::host_table(), &params, &info, error.data(), error.size());
+  if (self == nullptr) {
+    error.back() = '\0';
+    throw ScenarioError(fmt::format("{}{}: create failed: {}",
+                                    spec.where.empty() ? "" : spec.where + ": ", spec.name,
+                                    error[0] != '\0' ? error.data() : "no message"));
+  }
+  // Destroyed on every path out, a failed load included.
+  const std::unique_ptr<void, void (*)(void*)> instance(self, table.destroy);
+  if (spec.load_state && table.load_state != nullptr &&
+      table.load_state(self, spec.load_state->c_str()) != MRTA_OK) {
+    const char* message = table.last_error(self);
+    throw ScenarioError(fmt::format(
+        "{}{}.load: {}", spec.load_where.empty() ? "" : spec.load_where + ": ", spec.name,
+        message != nullptr && *message != '\0' ? message : "load_state failed"));
+  }
+  if (cache != nullptr) {
+    cache->insert(std::move(key));
+  }
 }
 
 AllocatorResult simulate(const Scenario& scenario, const Trace& trace,

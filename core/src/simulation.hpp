@@ -3,8 +3,10 @@
 #ifndef MRTA_SIMULATION_HPP
 #define MRTA_SIMULATION_HPP
 
+#include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -47,9 +49,33 @@ struct PreparedAllocator {
 using PluginCache = std::map<std::string, std::shared_ptr<const PluginLibrary>>;
 
 // Finds and loads the plugin (or takes it from `cache`, adding it there) and
-// checks the parameters (names and types). Throws PluginError or
-// ScenarioError (with the key's file:line:col).
+// checks the parameters: names, types, the ranges and choices the plugin
+// declares, and that numbers are finite (unless the plugin accepts
+// non-finite ones). Throws PluginError or ScenarioError (with the key's
+// file:line:col).
 PreparedAllocator prepare_allocator(const AllocatorSpec& spec, PluginCache* cache = nullptr);
+
+// Checks the allocator's `load` and `save` keys for a run of `replications`
+// replications, before anything runs: the plugin can load / save state, the
+// `load` file is a file, the `save` file's directory exists and the file is
+// no directory, and with replications > 1 `load` and `save` are different
+// files (replication 0 would write the file the others read). A sweep drops
+// `save` before calling this. Throws ScenarioError with the key's location.
+void check_allocator_state(const PreparedAllocator& allocator, std::int64_t replications);
+
+// The scenario-derived run info keys already probed (see probe_allocator).
+using ProbeCache = std::set<std::string>;
+
+// Creates one instance of the allocator with the run info of the
+// scenario's first replication, through the same host table as a run, loads
+// its `load` state if it has one, and destroys it: the plugin's own checks
+// (of its parameters, of the state file) fail here, before anything runs or
+// is written. With `cache`, an allocator already probed with the same
+// plugin, parameters, state file and run info is not created again. Throws
+// ScenarioError naming the allocator (and its table's file:line:col, or the
+// `load` key's).
+void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
+                     ProbeCache* cache = nullptr);
 
 struct AllocatorResult {
   std::string name;

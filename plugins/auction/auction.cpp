@@ -25,7 +25,7 @@ class Auction {
  public:
   static constexpr mrta::PluginInfo info{
       "auction", "Auction: run what fits, sell the rest by sequential single-item auctions", "1.0"};
-  static constexpr mrta_param_spec params[] = {mrta::bid::kValidBidsParam};
+  static constexpr mrta::Parameter params[] = {mrta::bid::kValidBidsParam};
 
   explicit Auction(const mrta::Config& config)
       : validity_(mrta::bid::parse_validity(config.get("valid_bids", "any_branch"))),

@@ -117,11 +117,14 @@ enum class Validity {
   above_sentinel,  // only bids strictly above the -2 sentinel
 };
 
-// The `valid_bids` parameter both auctions declare.
-inline constexpr mrta_param_spec kValidBidsParam = {
-    "valid_bids", MRTA_PARAM_STRING, "any_branch",
-    "which bids count (model 10): \"any_branch\" (every bid of a bid branch, even <= -2) or "
-    "\"above_sentinel\" (only bids above -2)"};
+// The `valid_bids` parameter both auctions declare; the host refuses any
+// other value before the auction is created (parse_validity still checks).
+inline constexpr const char* kValidBidsChoices[] = {"any_branch", "above_sentinel"};
+inline constexpr mrta::Parameter kValidBidsParam =
+    mrta::Parameter::text("valid_bids", "any_branch",
+                          "which bids count (model 10): \"any_branch\" (every bid of a bid "
+                          "branch, even <= -2) or \"above_sentinel\" (only bids above -2)")
+        .one_of(kValidBidsChoices);
 
 // Step 1 of both auctions (model 6.2, 6.3): run every queued task that fits,
 // in queue order.

@@ -70,31 +70,43 @@ class Dqn {
  public:
   static constexpr mrta::PluginInfo info{
       "dqn", "DQN: one Q-network per robot, learning online to run, transfer or postpone", "1.0"};
-  static constexpr mrta_param_spec params[] = {
-      {"learn", MRTA_PARAM_BOOL, "true",
-       "learn online (true) or evaluate frozen weights (false: no replay, no training)"},
-      {"gamma", MRTA_PARAM_DOUBLE, "0.5", "discount factor of the target, in [0, 1]"},
-      {"learning_rate", MRTA_PARAM_DOUBLE, "0.001", "Adam learning rate, > 0"},
-      {"adam_beta1", MRTA_PARAM_DOUBLE, "0.9", "Adam beta1, in [0, 1)"},
-      {"adam_beta2", MRTA_PARAM_DOUBLE, "0.999", "Adam beta2, in [0, 1)"},
-      {"adam_epsilon", MRTA_PARAM_DOUBLE, "1e-07", "Adam epsilon, > 0"},
-      {"loss", MRTA_PARAM_STRING, "mse", "\"mse\" (model 6.5) or \"huber\""},
-      {"huber_delta", MRTA_PARAM_DOUBLE, "1", "Huber loss threshold, > 0"},
-      {"epsilon_start", MRTA_PARAM_DOUBLE, "1", "initial exploration rate of each robot"},
-      {"epsilon_min", MRTA_PARAM_DOUBLE, "0.01", "floor of the exploration rate"},
-      {"epsilon_decay", MRTA_PARAM_DOUBLE, "0.995",
-       "factor applied to epsilon after each training step, in (0, 1]"},
-      {"epsilon_eval", MRTA_PARAM_DOUBLE, "0", "exploration rate when learn = false (0: greedy)"},
-      {"batch", MRTA_PARAM_INT, "24", "replay batch size, >= 1"},
-      {"replay_capacity", MRTA_PARAM_INT, "2000", "transitions kept per robot, >= batch"},
-      {"hidden", MRTA_PARAM_INT, "32", "width of each hidden layer"},
-      {"hidden_layers", MRTA_PARAM_INT, "2", "number of hidden ReLU layers"},
-      {"target_sync", MRTA_PARAM_INT, "1",
-       "training steps between target-network synchronisations (1: the previous weights)"},
-      {"alpha1", MRTA_PARAM_DOUBLE, "1", "reward V_1 of a performed priority-1 task"},
-      {"alpha2", MRTA_PARAM_DOUBLE, "0.3", "reward V_2 of a performed priority-2 task"},
-      {"alpha3", MRTA_PARAM_DOUBLE, "0.05", "reward V_3 of a performed priority-3 task"},
-      {"beta", MRTA_PARAM_DOUBLE, "-0.2", "added to the reward of a failed transfer"},
+  // The ranges are the ones the constructor enforces (it still does, for a
+  // host that does not check); the host refuses a value outside them first,
+  // naming the key. replay_capacity >= batch is checked by the constructor.
+  static constexpr const char* kLosses[] = {"mse", "huber"};
+  static constexpr double kMaxReward = 1e12;
+  using P = mrta::Parameter;
+  static constexpr mrta::Parameter params[] = {
+      P::boolean("learn", "true",
+                 "learn online (true) or evaluate frozen weights (false: no replay, no training)"),
+      P::real("gamma", "0.5", "discount factor of the target").in(0.0, 1.0),
+      P::real("learning_rate", "0.001", "Adam learning rate").in(1e-12, 1e6),
+      P::real("adam_beta1", "0.9", "Adam beta1").in(0.0, 0.999999999),
+      P::real("adam_beta2", "0.999", "Adam beta2").in(0.0, 0.999999999),
+      P::real("adam_epsilon", "1e-07", "Adam epsilon").in(1e-30, 1.0),
+      P::text("loss", "mse", "loss of the target (mse: model 6.5)").one_of(kLosses),
+      P::real("huber_delta", "1", "Huber loss threshold").in(1e-12, 1e12),
+      P::real("epsilon_start", "1", "initial exploration rate of each robot").in(0.0, 1.0),
+      P::real("epsilon_min", "0.01", "floor of the exploration rate").in(0.0, 1.0),
+      P::real("epsilon_decay", "0.995", "factor applied to epsilon after each training step")
+          .in(1e-12, 1.0),
+      P::real("epsilon_eval", "0", "exploration rate when learn = false (0: greedy)").in(0.0, 1.0),
+      P::integer("batch", "24", "replay batch size").in(1, 1 << 16),
+      P::integer("replay_capacity", "2000", "transitions kept per robot, >= batch").in(1, 1 << 24),
+      P::integer("hidden", "32", "width of each hidden layer").in(1, 4096),
+      P::integer("hidden_layers", "2", "number of hidden ReLU layers").in(1, 16),
+      P::integer("target_sync", "1",
+                 "training steps between target-network synchronisations (1: the previous "
+                 "weights)")
+          .in(1, INT32_MAX),
+      P::real("alpha1", "1", "reward V_1 of a performed priority-1 task")
+          .in(-kMaxReward, kMaxReward),
+      P::real("alpha2", "0.3", "reward V_2 of a performed priority-2 task")
+          .in(-kMaxReward, kMaxReward),
+      P::real("alpha3", "0.05", "reward V_3 of a performed priority-3 task")
+          .in(-kMaxReward, kMaxReward),
+      P::real("beta", "-0.2", "added to the reward of a failed transfer")
+          .in(-kMaxReward, kMaxReward),
   };
 
   explicit Dqn(const mrta::Config& config)

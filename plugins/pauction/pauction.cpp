@@ -37,7 +37,7 @@ class PAuction {
  public:
   static constexpr mrta::PluginInfo info{
       "pauction", "P-Auction: auctions with preemptive bids; the auctioneer bids too", "1.0"};
-  static constexpr mrta_param_spec params[] = {mrta::bid::kValidBidsParam};
+  static constexpr mrta::Parameter params[] = {mrta::bid::kValidBidsParam};
 
   explicit PAuction(const mrta::Config& config)
       : validity_(mrta::bid::parse_validity(config.get("valid_bids", "any_branch"))),

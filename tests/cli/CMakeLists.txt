@@ -4,7 +4,8 @@ find_program(BASH_EXECUTABLE bash REQUIRED)
 set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
 
 foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace_roundtrip
-                      determinism plugins replications jobs_invariance replications_bad)
+                      determinism plugins replications jobs_invariance replications_bad param_limits
+                      state_keys)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
@@ -38,6 +39,8 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${cli_driver} invalid_actions $<TARGET_FILE:mrtasim_fixture_impossible>)
   add_test(NAME cli.sweep.failed_run
            COMMAND ${sweep_driver} failed_run $<TARGET_FILE:mrtasim_fixture_failing>)
+  add_test(NAME cli.allocator_probe
+           COMMAND ${cli_driver} allocator_probe $<TARGET_FILE:mrtasim_fixture_create_fails>)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})

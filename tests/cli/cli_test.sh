@@ -228,6 +228,151 @@ case $case_name in
     [[ ! -e $work/results ]] || fail "a bad replication count wrote $work/results"
     ;;
 
+  param_limits)
+    # Every allocator parameter is checked against the range or choices its
+    # plugin declares, like a scenario key: check and run exit 2 naming the
+    # key with file:line:col, and run writes nothing. A number must be finite.
+    # (Each entry: allocator|key|value|message after "key: ".)
+    cases=(
+      'dqn|batch|0|0 is out of range (must be 1..65536)'
+      'dqn|batch|70000|70000 is out of range (must be 1..65536)'
+      'dqn|replay_capacity|0|0 is out of range (must be 1..16777216)'
+      'dqn|hidden|0|0 is out of range (must be 1..4096)'
+      'dqn|hidden_layers|17|17 is out of range (must be 1..16)'
+      'dqn|target_sync|0|0 is out of range (must be 1..2147483647)'
+      'dqn|learning_rate|nan|nan is not a finite number'
+      'dqn|learning_rate|0.0|0 is out of range (must be in [1e-12, 1000000])'
+      'dqn|learning_rate|-1|-1 is out of range (must be in [1e-12, 1000000])'
+      'dqn|gamma|1.5|1.5 is out of range (must be in [0, 1])'
+      'dqn|gamma|-inf|-inf is not a finite number'
+      'dqn|adam_beta1|1|1 is out of range (must be in [0, 0.999999999])'
+      'dqn|adam_beta2|-0.5|-0.5 is out of range (must be in [0, 0.999999999])'
+      'dqn|adam_epsilon|0|0 is out of range (must be in [1e-30, 1])'
+      'dqn|loss|"l1"|"l1" is not a choice (must be "mse" or "huber")'
+      'dqn|huber_delta|0|0 is out of range (must be in [1e-12, 1000000000000])'
+      'dqn|epsilon_start|2|2 is out of range (must be in [0, 1])'
+      'dqn|epsilon_min|-0.01|-0.01 is out of range (must be in [0, 1])'
+      'dqn|epsilon_decay|0|0 is out of range (must be in [1e-12, 1])'
+      'dqn|epsilon_eval|1.5|1.5 is out of range (must be in [0, 1])'
+      'dqn|alpha1|inf|inf is not a finite number'
+      'dqn|alpha2|1e13|10000000000000 is out of range (must be in [-1000000000000, 1000000000000])'
+      'dqn|beta|nan|nan is not a finite number'
+      'auction|valid_bids|"x"|"x" is not a choice (must be "any_branch" or "above_sentinel")'
+      'pauction|valid_bids|""|"" is not a choice (must be "any_branch" or "above_sentinel")'
+    )
+    for entry in "${cases[@]}"; do
+      IFS='|' read -r alloc key value message <<<"$entry"
+      printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["local", "%s"]\n[%s]\n%s = %s\n' \
+        "$alloc" "$alloc" "$key" "$value" >"$work/limits.toml"
+      column=$((${#key} + 4))
+      run 2 "$tool" check "$work/limits.toml"
+      has err "mrtasim: $work/limits.toml:6:$column: $alloc.$key: $message"
+      run 2 "$tool" run "$work/limits.toml" --out "$work/results"
+      has err "mrtasim: $work/limits.toml:6:$column: $alloc.$key: $message"
+      [[ ! -e $work/results ]] || fail "run wrote $work/results for $alloc.$key = $value"
+    done
+    # The same through --set, and in every point of a sweep (before it runs).
+    run 2 "$tool" check "$baseline" --set dqn.batch=0
+    has err "mrtasim: --set: dqn.batch: 0 is out of range (must be 1..65536)"
+    run 2 "$tool" sweep "$baseline" --vary dqn.gamma=0.5,2 --dry-run --out "$work/sweep"
+    has err "sweep point 1 (dqn.gamma=2): --set: dqn.gamma: 2 is out of range (must be in [0, 1])"
+    [[ ! -e $work/sweep ]] || fail "sweep --dry-run wrote $work/sweep"
+    # The bounds themselves are accepted.
+    printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["dqn", "auction"]\n[dqn]\nbatch = 1\nreplay_capacity = 1\ngamma = 1\nlearning_rate = 1e-12\nadam_beta1 = 0\nloss = "huber"\nepsilon_decay = 1\nhidden_layers = 16\nhidden = 4\n[auction]\nvalid_bids = "above_sentinel"\n' >"$work/edges.toml"
+    run 0 "$tool" check "$work/edges.toml"
+    # `plugins` lists the declared ranges and choices.
+    run 0 "$tool" plugins
+    has out "  batch (int, default 24, 1..65536): replay batch size"
+    has out "  gamma (number, default 0.5, in [0, 1]): "
+    has out '  loss (string, default mse, "mse" or "huber"): '
+    has out '  valid_bids (string, default any_branch, "any_branch" or "above_sentinel"): '
+    ;;
+
+  allocator_probe)
+    # check, run and sweep create (and destroy) every allocator once before
+    # anything runs, so a plugin refusing its parameters in its constructor
+    # is bad input: exit 2 naming the allocator and its table, nothing written.
+    create_fails=$1
+    printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["local", "dqn"]\n[dqn]\nreplay_capacity = 10\n' >"$work/probe.toml"
+    expect="probe.toml:5:1: dqn: create failed: dqn: parameter 'replay_capacity' must be in batch..2^24 (got 10)"
+    run 2 "$tool" check "$work/probe.toml"
+    has err "$expect"
+    run 2 "$tool" run "$work/probe.toml" --out "$work/results"
+    has err "$expect"
+    [[ ! -e $work/results ]] || fail "run wrote $work/results for an allocator that cannot start"
+    run 2 "$tool" sweep "$work/probe.toml" --vary dqn.batch=8,24 --dry-run --out "$work/sweep"
+    has err "sweep point 1 (dqn.batch=24): "
+    has err "dqn: create failed: dqn: parameter 'replay_capacity' must be in batch..2^24 (got 10)"
+    run 2 "$tool" sweep "$work/probe.toml" --vary dqn.batch=8,24 --out "$work/sweep"
+    has err "sweep point 1 (dqn.batch=24): "
+    [[ ! -e $work/sweep ]] || fail "sweep wrote $work/sweep for an allocator that cannot start"
+    # A point where the plugin accepts its parameters runs.
+    run 0 "$tool" sweep "$work/probe.toml" --vary dqn.batch=8,10 --dry-run --out "$work/sweep"
+    # A raw C plugin whose create fails, named by its `plugin` key.
+    printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["local", "c"]\n[c]\nplugin = "%s"\n' \
+      "$create_fails" >"$work/c.toml"
+    run 2 "$tool" check "$work/c.toml"
+    has err "c.toml:6:10: c: create failed: create_fails fixture: cannot serve 2 robots"
+    run 2 "$tool" run "$work/c.toml" --out "$work/results"
+    has err "c.toml:6:10: c: create failed: create_fails fixture: cannot serve 2 robots"
+    [[ ! -e $work/results ]] || fail "run wrote $work/results for an allocator that cannot start"
+    ;;
+
+  state_keys)
+    # `load` and `save` problems are bad input found before anything runs
+    # (check, run and sweep): exit 2 with the key's file:line:col, nothing
+    # written. (Each entry: allocators|table lines|message after the location.)
+    mkdir -p "$work/dir.dqn"
+    echo "not a model" >"$work/garbage.dqn"
+    echo "x" >"$work/some.state"
+    cases=(
+      'dqn|load = "missing.dqn"|6:8: dqn.load: '"$work"'/missing.dqn does not exist'
+      'dqn|load = "dir.dqn"|6:8: dqn.load: '"$work"'/dir.dqn is a directory, not a file'
+      'dqn|load = "garbage.dqn"|6:8: dqn.load: model file'
+      'local|load = "some.state"|6:8: local.load: the plugin of allocator '"'local'"' cannot load state (it has no load_state)'
+      'local|save = "some.state"|6:8: local.save: the plugin of allocator '"'local'"' cannot save state (it has no save_state)'
+      'dqn|save = "nowhere/w.dqn"|6:8: dqn.save: the directory '"$work"'/nowhere does not exist'
+      'dqn|save = "dir.dqn"|6:8: dqn.save: '"$work"'/dir.dqn is a directory, not a file'
+      'dqn|save = "some.state/w.dqn"|6:8: dqn.save: '"$work"'/some.state is not a directory'
+    )
+    for entry in "${cases[@]}"; do
+      IFS='|' read -r alloc line message <<<"$entry"
+      printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["%s"]\n[%s]\n%s\n' \
+        "$alloc" "$alloc" "$line" >"$work/state.toml"
+      run 2 "$tool" check "$work/state.toml"
+      has err "mrtasim: $work/state.toml:$message"
+      run 2 "$tool" run "$work/state.toml" --out "$work/results"
+      has err "mrtasim: $work/state.toml:$message"
+      [[ ! -e $work/results ]] || fail "run wrote $work/results for '$line'"
+      if [[ $line == load* ]]; then
+        run 2 "$tool" sweep "$work/state.toml" --vary seed=1,2 --dry-run --out "$work/sweep"
+        has err "sweep point 0 (seed=1): $work/state.toml:$message"
+      fi
+    done
+    # A sweep ignores `save`, so a bad one does not stop it.
+    printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["local"]\n[local]\nsave = "x"\n' >"$work/save.toml"
+    run 0 "$tool" sweep "$work/save.toml" --vary seed=1,2 --dry-run --out "$work/sweep"
+    # load = save: fine for one replication, refused (at `save`) for more.
+    printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["dqn"]\n[dqn]\nsave = "w.dqn"\n' >"$work/train.toml"
+    run 0 "$tool" run "$work/train.toml" --replications 1 --no-timing -q --out "$work/train"
+    [[ -s $work/w.dqn ]] || fail "the dqn run saved no state"
+    printf 'cycles = 20\nwarmup = 0\nrobots = 2\nallocators = ["dqn"]\n[dqn]\nload = "w.dqn"\nsave = "./w.dqn"\n' >"$work/same.toml"
+    run 0 "$tool" check "$work/same.toml"
+    run 2 "$tool" run "$work/same.toml" --replications 2 --out "$work/results"
+    has err "mrtasim: $work/same.toml:7:8: dqn.save: \`load\` and \`save\` name the same file, which replication 0 would write while the other replications read it"
+    [[ ! -e $work/results ]] || fail "run wrote $work/results for load = save"
+    sed -i '1i replications = 3' "$work/same.toml"
+    run 2 "$tool" check "$work/same.toml"
+    has err "mrtasim: $work/same.toml:8:8: dqn.save: \`load\` and \`save\` name the same file"
+    run 0 "$tool" run "$work/same.toml" --replications 1 --no-timing -q --out "$work/once"
+    # A state file of another fleet size is refused before the run too.
+    printf 'cycles = 20\nwarmup = 0\nrobots = 3\nallocators = ["dqn"]\n[dqn]\nload = "w.dqn"\n' >"$work/bigger.toml"
+    run 2 "$tool" check "$work/bigger.toml"
+    has err "bigger.toml:6:8: dqn.load: model file"
+    run 2 "$tool" run "$work/bigger.toml" --out "$work/results"
+    [[ ! -e $work/results ]] || fail "run wrote $work/results for a state file of another fleet"
+    ;;
+
   run_failed)
     # A plugin that reports an error: exit 1 with its message on stderr; the
     # other allocators' results are still written.

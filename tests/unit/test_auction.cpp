@@ -194,7 +194,10 @@ TEST_CASE("auction: the valid_bids parameter is checked") {
                                          {string_param("valid_bids", "above_sentinel")});
   CHECK(any.log == above.log);
   CHECK(any.result.summary.transfers_succeeded == 1);
-  CHECK_THROWS_AS(
+  // Refused by the host against the declared choices, before the run.
+  CHECK_THROWS_WITH_AS(
       test::run_allocator(scenario, trace, "auction", {string_param("valid_bids", "highest")}),
-      SimulationError);
+      doctest::Contains(
+          R"(auction.valid_bids: "highest" is not a choice (must be "any_branch" or "above_sentinel"))"),
+      ScenarioError);
 }

@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -322,11 +323,20 @@ TEST_CASE("dqn: saves every robot's weights and loads them back") {
 }
 
 TEST_CASE("dqn: refuses bad parameters, naming them") {
+  // The plugin's own checks, for a host that does not check the declared
+  // ranges (mrtasim does, in prepare_allocator: tested below).
   const Scenario scenario = test::scenario_from(scenario_text(2, 5));
   const Trace trace = test::empty_trace(scenario);
   auto error_of = [&](Param p) {
+    PreparedAllocator prepared;
+    prepared.spec.name = "dqn";
+    prepared.spec.plugin = "dqn";
+    prepared.spec.params = {std::move(p)};
+    prepared.library = PluginLibrary::load(find_plugin("dqn"));
+    RunOptions options;
+    options.timing = false;
     try {
-      run_dqn(scenario, trace, {std::move(p)});
+      (void)simulate(scenario, trace, prepared, scenario.seed, options);
     } catch (const std::exception& e) {
       return doctest::String(e.what());
     }
@@ -345,4 +355,29 @@ TEST_CASE("dqn: refuses bad parameters, naming them") {
   CHECK(error_of(string_param("loss", "l1")) == doctest::Contains("parameter 'loss'"));
   CHECK(error_of(string_param("loss", "huber")) == "accepted");
   CHECK(error_of(real_param("alpha2", 0.5)) == "accepted");
+}
+
+TEST_CASE("dqn: the host refuses parameters outside their declared ranges") {
+  auto error_of = [&](Param p) {
+    AllocatorSpec spec;
+    spec.name = "dqn";
+    spec.plugin = "dqn";
+    p.where = "here";
+    spec.params = {std::move(p)};
+    try {
+      (void)prepare_allocator(spec);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK(error_of(int_param("batch", 0)) == "here: dqn.batch: 0 is out of range (must be 1..65536)");
+  CHECK(error_of(real_param("gamma", 1.5)) ==
+        "here: dqn.gamma: 1.5 is out of range (must be in [0, 1])");
+  CHECK(error_of(real_param("learning_rate", std::nan(""))) ==
+        "here: dqn.learning_rate: nan is not a finite number");
+  CHECK(error_of(string_param("loss", "l1")) ==
+        R"(here: dqn.loss: "l1" is not a choice (must be "mse" or "huber"))");
+  CHECK(error_of(int_param("replay_capacity", 10)) == "accepted");  // >= batch: the plugin's
+  CHECK(error_of(real_param("gamma", 1.0)) == "accepted");
 }

@@ -334,3 +334,207 @@ TEST_CASE("the library stays loaded while anything made from it lives") {
   prepared.library.reset();
   CHECK_FALSE(is_mapped(file));
 }
+
+namespace {
+
+// A scenario running the fixture `name` as allocator "p" with `table_lines`
+// in its table (the first of them on line 6).
+Scenario fixture_scenario(const std::string& name, const std::string& table_lines) {
+  return test::scenario_from("cycles = 2\nwarmup = 0\nrobots = 2\nallocators = [\"p\"]\n[p]\n" +
+                             table_lines + "plugin = \"" + fixture(name) + "\"\n");
+}
+
+// The message prepare_allocator refuses `lines` with, or "accepted".
+std::string limits_error(const std::string& name, const std::string& lines) {
+  const Scenario scenario = fixture_scenario(name, lines);
+  try {
+    (void)prepare_allocator(scenario.allocators.at(0));
+  } catch (const ScenarioError& error) {
+    return error.what();
+  }
+  return "accepted";
+}
+
+}  // namespace
+
+TEST_CASE("declared limits: the host refuses a value outside them, naming the key") {
+  // tests/fixtures/limits.c declares them in the raw C table.
+  const auto error = [](const std::string& lines) { return limits_error("limits", lines); };
+  SUBCASE("an integer range, both bounds included") {
+    CHECK(error("count = 0\n") == "test.toml:6:9: p.count: 0 is out of range (must be 1..10)");
+    CHECK(error("count = 11\n") == "test.toml:6:9: p.count: 11 is out of range (must be 1..10)");
+    CHECK(error("count = 1\n") == "accepted");
+    CHECK(error("count = 10\n") == "accepted");
+    CHECK(error("count = 1.5\n") == "test.toml:6:9: p.count: expected an integer");
+  }
+  SUBCASE("a range of numbers, its minimum excluded; an integer reads as a number") {
+    CHECK(error("rate = 0.0\n") == "test.toml:6:8: p.rate: 0 is out of range (must be in (0, 1])");
+    CHECK(error("rate = 0\n") == "test.toml:6:8: p.rate: 0 is out of range (must be in (0, 1])");
+    CHECK(error("rate = 1.25\n") ==
+          "test.toml:6:8: p.rate: 1.25 is out of range (must be in (0, 1])");
+    CHECK(error("rate = 1e-300\n") == "accepted");
+    CHECK(error("rate = 1\n") == "accepted");
+    CHECK(error("rate = nan\n") == "test.toml:6:8: p.rate: nan is not a finite number");
+  }
+  SUBCASE("a number the plugin lets be non-finite") {
+    CHECK(error("wild = nan\n") == "accepted");
+    CHECK(error("wild = -inf\n") == "accepted");
+    CHECK(error("wild = 1e308\n") == "accepted");
+  }
+  SUBCASE("choices for a string, quoted with escapes") {
+    CHECK(error("mode = \"c\"\n") == "accepted");
+    CHECK(error("mode = \"d\"\n") ==
+          R"(test.toml:6:8: p.mode: "d" is not a choice (must be one of "a", "b", or "c"))");
+    CHECK(error("mode = \"a\\n\"\n") ==
+          R"(test.toml:6:8: p.mode: "a\n" is not a choice (must be one of "a", "b", or "c"))");
+    CHECK(error("mode = \"A\"\n") ==
+          R"(test.toml:6:8: p.mode: "A" is not a choice (must be one of "a", "b", or "c"))");
+  }
+  SUBCASE("no limits: any value of the type") {
+    CHECK(error("flag = true\nfree = -9223372036854775808\n") == "accepted");
+  }
+}
+
+TEST_CASE("a plugin built before parameter limits still loads; numbers must be finite") {
+  // Its struct_size ends before param_limits, and the bytes after it hold
+  // an invalid pointer: the host reads the member as absent.
+  const auto library = PluginLibrary::load(fixture("old_layout"));
+  CHECK((library->table().param_limits == nullptr));
+  CHECK(library->limits(0) == nullptr);
+  CHECK(limits_error("old_layout", "rate = 1e300\ncount = -5\n") == "accepted");
+  CHECK(limits_error("old_layout", "rate = nan\n") ==
+        "test.toml:6:8: p.rate: nan is not a finite number");
+  CHECK(limits_error("old_layout", "rate = inf\n") ==
+        "test.toml:6:8: p.rate: inf is not a finite number");
+  // And it runs.
+  const Scenario scenario = fixture_scenario("old_layout", "rate = 2\n");
+  RunOptions options;
+  options.timing = false;
+  const AllocatorResult result = simulate(scenario, scenario_trace(scenario, 1),
+                                          prepare_allocator(scenario.allocators.at(0)), 1, options);
+  CHECK(result.summary.arrived > 0);
+}
+
+TEST_CASE("the loader refuses malformed parameter limits") {
+  const std::string message = load_error(fixture("bad_limits"));
+  CHECK(has(message, fixture("bad_limits")));
+  CHECK(has(message, "the limits of parameter 0 ('rate') are malformed: the range is empty"));
+}
+
+TEST_CASE("limits_text says what a parameter accepts") {
+  mrta_param_limits l{};
+  CHECK(limits_text(MRTA_PARAM_INT, nullptr).empty());
+  CHECK(limits_text(MRTA_PARAM_INT, &l).empty());
+  l.flags = MRTA_LIMIT_MIN;
+  l.int_min = 1;
+  CHECK(limits_text(MRTA_PARAM_INT, &l) == ">= 1");
+  l.flags = MRTA_LIMIT_MAX | MRTA_LIMIT_MAX_EXCLUSIVE;
+  l.max = 0.5;
+  CHECK(limits_text(MRTA_PARAM_DOUBLE, &l) == "< 0.5");
+  l.flags = MRTA_LIMIT_MIN | MRTA_LIMIT_MAX | MRTA_LIMIT_MAX_EXCLUSIVE;
+  l.min = 0;
+  l.max = 1;
+  CHECK(limits_text(MRTA_PARAM_DOUBLE, &l) == "in [0, 1)");
+  l.int_min = -3;
+  l.int_max = 3;
+  CHECK(limits_text(MRTA_PARAM_INT, &l) == "in [-3, 3)");
+  const char* const two[] = {"x", "y"};
+  mrta_param_limits choices{};
+  choices.choices = two;
+  choices.n_choices = 2;
+  CHECK(limits_text(MRTA_PARAM_STRING, &choices) == R"("x" or "y")");
+  choices.n_choices = 1;
+  CHECK(limits_text(MRTA_PARAM_STRING, &choices) == R"("x")");
+  CHECK(limits_text(MRTA_PARAM_BOOL, &choices).empty());
+}
+
+TEST_CASE("probe_allocator creates the allocator once, before any run") {
+  SUBCASE("a create that fails is bad input naming the allocator and its table") {
+    const Scenario scenario = fixture_scenario("create_fails", "");
+    const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+    const std::string message =
+        message_of<ScenarioError>([&] { probe_allocator(scenario, prepared); });
+    CHECK(message ==
+          "test.toml:6:10: p: create failed: create_fails fixture: cannot serve 2 robots");
+  }
+  SUBCASE("the plugin's own checks run with the scenario's run info") {
+    // dqn checks replay_capacity >= batch itself (no declared range can).
+    const Scenario scenario = test::scenario_from(
+        "cycles = 2\nwarmup = 0\nrobots = 2\nallocators = [\"dqn\"]\n[dqn]\nbatch = 32\n"
+        "replay_capacity = 16\n");
+    const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+    CHECK(message_of<ScenarioError>([&] { probe_allocator(scenario, prepared); }) ==
+          "test.toml:5:1: dqn: create failed: dqn: parameter 'replay_capacity' must be in "
+          "batch..2^24 (got 16)");
+  }
+  SUBCASE("a cache probes each distinct allocator once") {
+    const Scenario scenario = fixture_scenario("limits", "count = 2\n");
+    const Scenario other = fixture_scenario("limits", "count = 3\n");
+    const Scenario larger = test::scenario_from(
+        "cycles = 2\nwarmup = 0\nrobots = 3\nallocators = [\"p\"]\n[p]\ncount = 2\nplugin = \"" +
+        fixture("limits") + "\"\n");
+    PluginCache plugins;
+    ProbeCache probed;
+    const auto probe = [&](const Scenario& s) {
+      probe_allocator(s, prepare_allocator(s.allocators.at(0), &plugins), &probed);
+    };
+    probe(scenario);
+    CHECK(probed.size() == 1);
+    probe(scenario);
+    CHECK(probed.size() == 1);
+    probe(other);  // other parameters
+    CHECK(probed.size() == 2);
+    probe(larger);  // other run info
+    CHECK(probed.size() == 3);
+  }
+}
+
+TEST_CASE("check_allocator_state: load and save problems are found before the run") {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("mrtasim_state_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "sub");
+  { std::ofstream(dir / "state") << "x\n"; }
+  const auto error = [&](const std::string& plugin, const std::string& lines,
+                         std::int64_t replications = 1) {
+    const Scenario scenario =
+        test::scenario_from("cycles = 2\nwarmup = 0\nrobots = 2\nallocators = [\"p\"]\n[p]\n" +
+                            lines + "plugin = \"" + plugin + "\"\n");
+    const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+    try {
+      check_allocator_state(prepared, replications);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string d = dir.string();
+  const std::string params = fixture("params");  // save_state only
+  const std::string dqn = find_plugin("dqn").string();
+  CHECK(error(params, "save = \"" + d + "/new\"\n") == "accepted");
+  CHECK(error(params, "save = \"" + d + "/missing/new\"\n") ==
+        "test.toml:6:8: p.save: the directory " + d + "/missing does not exist");
+  CHECK(error(params, "save = \"" + d + "/state/new\"\n") ==
+        "test.toml:6:8: p.save: " + d + "/state is not a directory");
+  CHECK(error(params, "save = \"" + d + "/sub\"\n") ==
+        "test.toml:6:8: p.save: " + d + "/sub is a directory, not a file");
+  CHECK(error(params, "load = \"" + d + "/state\"\n") ==
+        "test.toml:6:8: p.load: the plugin of allocator 'p' cannot load state (it has no "
+        "load_state)");
+  CHECK(error(local_plugin(), "save = \"" + d + "/new\"\n") ==
+        "test.toml:6:8: p.save: the plugin of allocator 'p' cannot save state (it has no "
+        "save_state)");
+  CHECK(error(dqn, "load = \"" + d + "/none\"\n") ==
+        "test.toml:6:8: p.load: " + d + "/none does not exist");
+  CHECK(error(dqn, "load = \"" + d + "/sub\"\n") ==
+        "test.toml:6:8: p.load: " + d + "/sub is a directory, not a file");
+  CHECK(error(dqn, "load = \"/dev/null\"\n") ==
+        "test.toml:6:8: p.load: /dev/null is not a regular file");
+  // load = save: one replication may, several may not (whatever the spelling).
+  const std::string same = "load = \"" + d + "/state\"\nsave = \"" + d + "/sub/../state\"\n";
+  CHECK(error(dqn, same, 1) == "accepted");
+  CHECK(error(dqn, same, 2) ==
+        "test.toml:7:8: p.save: `load` and `save` name the same file, which replication 0 would "
+        "write while the other replications read it");
+  CHECK(error(dqn, "load = \"" + d + "/state\"\nsave = \"" + d + "/other\"\n", 2) == "accepted");
+  std::filesystem::remove_all(dir);
+}

@@ -1,7 +1,10 @@
 // The header-only C++ layer (mrta/policy.hpp) over the C table.
 #include <doctest/doctest.h>
 
+#include <cstdint>
+#include <mrta/policy.hpp>
 #include <string>
+#include <type_traits>
 
 #include "support.hpp"
 
@@ -31,4 +34,98 @@ TEST_CASE("policy.hpp: an offer answered by more robots than the stack buffer ho
   // One broadcast, 69 answers and one award.
   CHECK(outcome.result.cycles[0].messages == 71);
   CHECK(outcome.result.summary.invalid_actions == 0);
+}
+
+namespace {
+
+// Declares its parameters with mrta::Parameter (never registered: the test
+// builds its table directly).
+class Declared {
+ public:
+  static constexpr mrta::PluginInfo info{"declared", "parameters with limits", "1.0"};
+  static constexpr const char* kModes[] = {"fast", "slow"};
+  static constexpr mrta::Parameter params[] = {
+      mrta::Parameter::integer("batch", "24", "batch size").in(1, 1 << 16),
+      mrta::Parameter::real("rate", "0.001", "step").above(0).at_most(1.5),
+      mrta::Parameter::real("shift", "0", "any number").allow_nonfinite(),
+      mrta::Parameter::text("mode", "fast", "speed").one_of(kModes),
+      mrta::Parameter::boolean("learn", "true", "learn"),
+      mrta::Parameter::integer("steps", "1", "steps").below(INT64_MAX),
+  };
+  explicit Declared(const mrta::Config& /*config*/) {}
+  void robot_turn(mrta::Turn& /*turn*/) {}
+};
+
+// The plain C form, with a parallel array of limits.
+class PlainDeclared {
+ public:
+  static constexpr mrta::PluginInfo info{"plain", "C-style parameters", "1.0"};
+  static constexpr mrta_param_spec params[] = {{"n", MRTA_PARAM_INT, "1", "a count"}};
+  static constexpr mrta_param_limits param_limits[] = {
+      {MRTA_LIMIT_MIN, 0, 1, 0, 0.0, 0.0, nullptr, 0}};
+  explicit PlainDeclared(const mrta::Config& /*config*/) {}
+  void robot_turn(mrta::Turn& /*turn*/) {}
+};
+
+// Parameters without limits (the form before limits existed).
+class Undeclared {
+ public:
+  static constexpr mrta::PluginInfo info{"undeclared", "no limits", "1.0"};
+  static constexpr mrta_param_spec params[] = {{"n", MRTA_PARAM_INT, "1", "a count"}};
+  explicit Undeclared(const mrta::Config& /*config*/) {}
+  void robot_turn(mrta::Turn& /*turn*/) {}
+};
+
+// Whether the lambda type Build returns a constant expression: a misuse of
+// the builder throws, so it is none and cannot initialise a constexpr table.
+template <class Build>
+concept Builds = requires {
+  typename std::integral_constant<int, (Build{}(), 0)>;
+};
+
+}  // namespace
+
+TEST_CASE("policy.hpp: mrta::Parameter fills params and param_limits") {
+  static constexpr mrta_policy table = mrta::detail::make_table<Declared>();
+  REQUIRE(table.n_params == 6);
+  REQUIRE((table.param_limits != nullptr));
+  CHECK(std::string(table.params[0].name) == "batch");
+  CHECK(table.params[0].type == MRTA_PARAM_INT);
+  CHECK(std::string(table.params[0].default_value) == "24");
+  CHECK(std::string(table.params[0].description) == "batch size");
+  CHECK(table.param_limits[0].flags == (MRTA_LIMIT_MIN | MRTA_LIMIT_MAX));
+  CHECK(table.param_limits[0].int_min == 1);
+  CHECK(table.param_limits[0].int_max == 65536);
+  CHECK(table.params[1].type == MRTA_PARAM_DOUBLE);
+  CHECK(table.param_limits[1].flags ==
+        (MRTA_LIMIT_MIN | MRTA_LIMIT_MIN_EXCLUSIVE | MRTA_LIMIT_MAX));
+  CHECK(table.param_limits[1].min == 0.0);
+  CHECK(table.param_limits[1].max == 1.5);
+  CHECK(table.param_limits[2].flags == MRTA_LIMIT_NONFINITE);
+  CHECK(table.params[3].type == MRTA_PARAM_STRING);
+  REQUIRE(table.param_limits[3].n_choices == 2);
+  CHECK(std::string(table.param_limits[3].choices[1]) == "slow");
+  CHECK(table.params[4].type == MRTA_PARAM_BOOL);
+  CHECK(table.param_limits[4].flags == 0);
+  CHECK(table.param_limits[5].flags == (MRTA_LIMIT_MAX | MRTA_LIMIT_MAX_EXCLUSIVE));
+  CHECK(table.param_limits[5].int_max == INT64_MAX);
+
+  static constexpr mrta_policy plain = mrta::detail::make_table<PlainDeclared>();
+  CHECK((plain.param_limits == PlainDeclared::param_limits));
+  static constexpr mrta_policy undeclared = mrta::detail::make_table<Undeclared>();
+  CHECK((undeclared.param_limits == nullptr));
+  CHECK(undeclared.n_params == 1);
+}
+
+TEST_CASE("policy.hpp: a misused mrta::Parameter does not compile into a table") {
+  using P = mrta::Parameter;
+  static_assert(Builds<decltype([] { return P::integer("n", "1", "").in(1, 10); })>);
+  static_assert(Builds<decltype([] { return P::real("x", "1", "").in(0, 0.5); })>);
+  static_assert(!Builds<decltype([] { return P::integer("n", "1", "").at_least(0.5); })>);
+  static_assert(!Builds<decltype([] { return P::text("s", "a", "").at_least(1); })>);
+  static_assert(!Builds<decltype([] { return P::boolean("b", "true", "").at_most(1); })>);
+  static_assert(!Builds<decltype([] { return P::integer("n", "1", "").allow_nonfinite(); })>);
+  static constexpr const char* kChoices[] = {"a"};
+  static_assert(!Builds<decltype([] { return P::real("x", "1", "").one_of(kChoices); })>);
+  CHECK(true);  // the checks above are compile-time
 }

@@ -155,6 +155,25 @@ RunSlots run_all(const mrta::Scenario& scenario,
   return slots;
 }
 
+// The scenario's allocators, loaded and checked as `run` needs them: the
+// parameters, the `load` / `save` keys for `replications`, and one instance
+// of each created and destroyed, so whatever a plugin refuses is bad input
+// found before anything runs (the same checks for check and run).
+std::vector<mrta::PreparedAllocator> prepare_allocators(const mrta::Scenario& scenario,
+                                                        std::int64_t replications) {
+  std::vector<mrta::PreparedAllocator> allocators;
+  for (const mrta::AllocatorSpec& spec : scenario.allocators) {
+    allocators.push_back(mrta::prepare_allocator(spec));
+  }
+  for (const mrta::PreparedAllocator& allocator : allocators) {
+    mrta::check_allocator_state(allocator, replications);
+  }
+  for (const mrta::PreparedAllocator& allocator : allocators) {
+    mrta::probe_allocator(scenario, allocator);
+  }
+  return allocators;
+}
+
 int command_run(const std::vector<std::string>& argv) {
   ScenarioArgs args;
   std::string out;
@@ -187,18 +206,10 @@ int command_run(const std::vector<std::string>& argv) {
   const std::size_t jobs = jobs_option(vm);
   const mrta::Scenario scenario = load(args);
   const std::int64_t n_replications = replications_option(vm).value_or(scenario.replications);
-  // Every plugin is loaded and checked before anything runs or is written.
-  std::vector<mrta::PreparedAllocator> allocators;
-  for (const mrta::AllocatorSpec& spec : scenario.allocators) {
-    allocators.push_back(mrta::prepare_allocator(spec));
-    if (n_replications > 1 && spec.load_state && spec.save_state &&
-        *spec.load_state == *spec.save_state) {
-      throw mrta::ScenarioError(fmt::format(
-          "{}: {}: `load` and `save` name the same file, which replication 0 would write while "
-          "the other replications read it",
-          spec.where, spec.name));
-    }
-  }
+  // Every plugin is loaded, checked and created once before anything runs
+  // or is written.
+  const std::vector<mrta::PreparedAllocator> allocators =
+      prepare_allocators(scenario, n_replications);
   // A trace file is read (and checked) once, before anything is written.
   std::optional<mrta::Trace> file_trace;
   if (scenario.trace_file) {
@@ -320,9 +331,7 @@ int command_check(const std::vector<std::string>& argv) {
     return kExitOk;
   }
   const mrta::Scenario scenario = load(args);
-  for (const mrta::AllocatorSpec& spec : scenario.allocators) {
-    mrta::prepare_allocator(spec);
-  }
+  prepare_allocators(scenario, scenario.replications);
   if (scenario.trace_file) {
     mrta::read_trace(*scenario.trace_file, scenario);
   }
@@ -478,8 +487,10 @@ int command_plugins(const std::vector<std::string>& argv) {
           t.save_state ? ", save/load state" : "");
       for (std::size_t i = 0; i < t.n_params; ++i) {
         const mrta_param_spec& p = t.params[i];
-        std::cout << fmt::format("  {} ({}, default {}): {}\n", p.name, type_name(p.type),
+        const std::string limits = mrta::limits_text(p.type, library->limits(i));
+        std::cout << fmt::format("  {} ({}, default {}{}): {}\n", p.name, type_name(p.type),
                                  p.default_value != nullptr ? p.default_value : "-",
+                                 limits.empty() ? "" : ", " + limits,
                                  p.description != nullptr ? p.description : "");
       }
     } catch (const mrta::PluginError& error) {

@@ -73,6 +73,7 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
   m.keys = keys;
   m.where = where;
   mrta::PluginCache plugins;
+  mrta::ProbeCache probed;
   sw::FileDigests digests;
   for (std::size_t p = 0; p < points.size(); ++p) {
     const sw::Point& point = points[p];
@@ -97,7 +98,13 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
           prepared.spec.save_state.reset();
           campaign.dropped_save = true;
         }
+        mrta::check_allocator_state(prepared, replications.value_or(setup.scenario.replications));
         setup.allocators.push_back(std::move(prepared));
+      }
+      // Every point's allocators are created once before any run starts or
+      // anything is written (also for --dry-run), each distinct one once.
+      for (const mrta::PreparedAllocator& prepared : setup.allocators) {
+        mrta::probe_allocator(setup.scenario, prepared, &probed);
       }
       if (p == 0) {
         m.allocators = names;

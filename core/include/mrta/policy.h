@@ -131,6 +131,32 @@ typedef struct mrta_param_spec {
   const char* description;
 } mrta_param_spec;
 
+/* ---- Parameter limits (appended in ABI 1: see mrta_policy.param_limits) -
+ * What values a declared parameter accepts. The host checks every value a
+ * scenario gives against them before `create`, and reports a value outside
+ * them as bad input naming the key. Unset flags mean "no limit". */
+#define MRTA_LIMIT_MIN 1u           /* value >= min (MRTA_PARAM_INT: int_min) */
+#define MRTA_LIMIT_MAX 2u           /* value <= max (MRTA_PARAM_INT: int_max) */
+#define MRTA_LIMIT_MIN_EXCLUSIVE 4u /* with MRTA_LIMIT_MIN: value > min instead */
+#define MRTA_LIMIT_MAX_EXCLUSIVE 8u /* with MRTA_LIMIT_MAX: value < max instead */
+/* MRTA_PARAM_DOUBLE: nan and +-inf are accepted. Without it the host refuses
+ * a non-finite value, also for a plugin that declares no limits at all. */
+#define MRTA_LIMIT_NONFINITE 16u
+
+typedef struct mrta_param_limits {
+  uint32_t flags;     /* MRTA_LIMIT_* */
+  uint32_t reserved_; /* keep 0 */
+  /* Bounds of an MRTA_PARAM_INT parameter (exact, as integers). */
+  int64_t int_min;
+  int64_t int_max;
+  /* Bounds of an MRTA_PARAM_DOUBLE parameter. */
+  double min;
+  double max;
+  /* MRTA_PARAM_STRING: the accepted values, n_choices of them (0: any). */
+  const char* const* choices;
+  size_t n_choices;
+} mrta_param_limits;
+
 /* Read-only facts about the run, given at creation. */
 typedef struct mrta_run_info {
   int32_t n_robots;
@@ -254,6 +280,13 @@ typedef struct mrta_policy {
   /* Optional: learned state to and from a file. */
   mrta_status (*save_state)(void* self, const char* path);
   mrta_status (*load_state)(void* self, const char* path);
+
+  /* ---- Appended: parameter limits (check struct_size before use) ------ */
+  /* Optional (may be NULL): an array parallel to `params`, n_params entries,
+   * the limits of params[i] at index i (flags 0: none). A table built
+   * against an older header ends before this member: the host then reads it
+   * as NULL and only refuses non-finite numbers. */
+  const mrta_param_limits* param_limits;
 } mrta_policy;
 
 /* The entry point's type: returns the table, or NULL. */

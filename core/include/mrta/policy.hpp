@@ -9,7 +9,10 @@
 //
 // and may add, each one turning on an optional capability of the table:
 //
-//   static constexpr mrta_param_spec params[] = {{"key", MRTA_PARAM_DOUBLE, "0.5", "what"}};
+//   static constexpr mrta::Parameter params[] = {
+//       mrta::Parameter::real("key", "0.5", "what").in(0.0, 1.0)};  // checked by the host
+//   (or the plain C form: static constexpr mrta_param_spec params[] = {...}, with an
+//   optional parallel static constexpr mrta_param_limits param_limits[])
 //   mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int from);
 //   void coordinator_turn(mrta::Turn& turn);        // makes it centralised
 //   void on_event(const mrta_event& event);
@@ -35,6 +38,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace mrta {
@@ -43,6 +47,119 @@ struct PluginInfo {
   const char* name;
   const char* description;
   const char* version;
+};
+
+// A declared parameter with the values it accepts, for
+// `static constexpr mrta::Parameter params[]`. The host checks every value a
+// scenario gives against these limits before the constructor runs, and
+// reports one outside them with the key's file:line:col, like a scenario key:
+//
+//   static constexpr const char* kLosses[] = {"mse", "huber"};
+//   static constexpr mrta::Parameter params[] = {
+//       mrta::Parameter::real("gamma", "0.5", "discount factor").in(0.0, 1.0),
+//       mrta::Parameter::real("rate", "0.001", "step size").above(0.0),
+//       mrta::Parameter::integer("batch", "24", "batch size").in(1, 65536),
+//       mrta::Parameter::text("loss", "mse", "loss function").one_of(kLosses),
+//       mrta::Parameter::boolean("learn", "true", "learn online"),
+//   };
+//
+// A number (real) is always refused when it is nan or infinite, unless
+// allow_nonfinite(). An integer parameter takes integer bounds. A misuse
+// (bounds on a string, a fractional bound for an integer) does not compile.
+class Parameter {
+ public:
+  static constexpr Parameter boolean(const char* name, const char* default_value,
+                                     const char* description) {
+    return {name, MRTA_PARAM_BOOL, default_value, description};
+  }
+  static constexpr Parameter integer(const char* name, const char* default_value,
+                                     const char* description) {
+    return {name, MRTA_PARAM_INT, default_value, description};
+  }
+  static constexpr Parameter real(const char* name, const char* default_value,
+                                  const char* description) {
+    return {name, MRTA_PARAM_DOUBLE, default_value, description};
+  }
+  static constexpr Parameter text(const char* name, const char* default_value,
+                                  const char* description) {
+    return {name, MRTA_PARAM_STRING, default_value, description};
+  }
+
+  // value >= low / value > low / value <= high / value < high.
+  template <class N>
+  [[nodiscard]] constexpr Parameter at_least(N low) const {
+    return bound(false, false, low);
+  }
+  template <class N>
+  [[nodiscard]] constexpr Parameter above(N low) const {
+    return bound(false, true, low);
+  }
+  template <class N>
+  [[nodiscard]] constexpr Parameter at_most(N high) const {
+    return bound(true, false, high);
+  }
+  template <class N>
+  [[nodiscard]] constexpr Parameter below(N high) const {
+    return bound(true, true, high);
+  }
+  // low <= value <= high.
+  template <class L, class H>
+  [[nodiscard]] constexpr Parameter in(L low, H high) const {
+    return at_least(low).at_most(high);
+  }
+  // A real that may be nan or +-inf (bounds then apply to the finite values).
+  [[nodiscard]] constexpr Parameter allow_nonfinite() const {
+    if (spec.type != MRTA_PARAM_DOUBLE) {
+      throw std::logic_error("mrta::Parameter: allow_nonfinite() is for real parameters");
+    }
+    Parameter p = *this;
+    p.limits.flags |= MRTA_LIMIT_NONFINITE;
+    return p;
+  }
+  // A string that must be one of `choices` (an array with static storage).
+  template <std::size_t N>
+  [[nodiscard]] constexpr Parameter one_of(const char* const (&choices)[N]) const {
+    if (spec.type != MRTA_PARAM_STRING) {
+      throw std::logic_error("mrta::Parameter: one_of() is for text parameters");
+    }
+    Parameter p = *this;
+    p.limits.choices = choices;
+    p.limits.n_choices = N;
+    return p;
+  }
+
+  mrta_param_spec spec{};
+  mrta_param_limits limits{};
+
+ private:
+  constexpr Parameter(const char* name, std::int32_t type, const char* default_value,
+                      const char* description)
+      : spec{name, type, default_value, description} {}
+
+  template <class N>
+  [[nodiscard]] constexpr Parameter bound(bool upper, bool exclusive, N value) const {
+    static_assert(std::is_arithmetic_v<N> && !std::is_same_v<N, bool>,
+                  "mrta::Parameter: a bound is a number");
+    Parameter p = *this;
+    if (spec.type == MRTA_PARAM_INT) {
+      if constexpr (std::is_floating_point_v<N>) {
+        throw std::logic_error("mrta::Parameter: an integer parameter takes integer bounds");
+      } else {
+        (upper ? p.limits.int_max : p.limits.int_min) = static_cast<std::int64_t>(value);
+      }
+    } else if (spec.type == MRTA_PARAM_DOUBLE) {
+      (upper ? p.limits.max : p.limits.min) = static_cast<double>(value);
+    } else {
+      throw std::logic_error("mrta::Parameter: only numbers have bounds");
+    }
+    const std::uint32_t bit = upper ? MRTA_LIMIT_MAX : MRTA_LIMIT_MIN;
+    const std::uint32_t open = upper ? MRTA_LIMIT_MAX_EXCLUSIVE : MRTA_LIMIT_MIN_EXCLUSIVE;
+    p.limits.flags = (p.limits.flags | bit) & ~open;
+    if (exclusive) {
+      p.limits.flags |= open;
+    }
+    return p;
+  }
 };
 
 // The allocator's scenario table and the facts of the run.
@@ -245,10 +362,55 @@ constexpr std::size_t param_count() {
   }
 }
 
+// Whether T declares `static constexpr mrta::Parameter params[]`.
+template <class T>
+constexpr bool has_rich_params() {
+  if constexpr (requires { T::params[0]; }) {
+    return std::is_same_v<std::remove_cvref_t<decltype(T::params[0])>, Parameter>;
+  } else {
+    return false;
+  }
+}
+
+// The C arrays of a `mrta::Parameter params[]` declaration.
+template <class T>
+struct ParamArrays {
+  static constexpr std::size_t n = std::size(T::params);
+  static constexpr std::array<mrta_param_spec, n> specs = [] {
+    std::array<mrta_param_spec, n> out{};
+    for (std::size_t i = 0; i < n; ++i) {
+      out[i] = T::params[i].spec;
+    }
+    return out;
+  }();
+  static constexpr std::array<mrta_param_limits, n> limits = [] {
+    std::array<mrta_param_limits, n> out{};
+    for (std::size_t i = 0; i < n; ++i) {
+      out[i] = T::params[i].limits;
+    }
+    return out;
+  }();
+};
+
 template <class T>
 constexpr const mrta_param_spec* param_table() {
-  if constexpr (requires { T::params; }) {
+  if constexpr (has_rich_params<T>()) {
+    return ParamArrays<T>::specs.data();
+  } else if constexpr (requires { T::params; }) {
     return T::params;
+  } else {
+    return nullptr;
+  }
+}
+
+template <class T>
+constexpr const mrta_param_limits* param_limits_table() {
+  if constexpr (has_rich_params<T>()) {
+    return ParamArrays<T>::limits.data();
+  } else if constexpr (requires { T::param_limits; }) {
+    static_assert(std::size(T::param_limits) == param_count<T>(),
+                  "param_limits[] must have one entry per entry of params[]");
+    return T::param_limits;
   } else {
     return nullptr;
   }
@@ -301,6 +463,7 @@ constexpr mrta_policy make_table() {
   table.version = T::info.version;
   table.params = param_table<T>();
   table.n_params = param_count<T>();
+  table.param_limits = param_limits_table<T>();
   table.create = &create<T>;
   table.destroy = [](void* self) noexcept { delete static_cast<Instance<T>*>(self); };
   table.last_error = [](void* self) noexcept {
