@@ -896,9 +896,12 @@ void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocato
   const mrta_run_info info = run_info(scenario, stream_seed_of(scenario.seed, spec.name));
   std::string key;
   if (cache != nullptr) {
-    key = fmt::format("{}\n{} {} {} {} {} {} {}\n{}\n", allocator.library->path().string(),
+    // Everything a constructor may judge, but the seed: a campaign varying
+    // `seed` would otherwise create every allocator once per point, and a
+    // plugin has no business refusing one seed and accepting another.
+    key = fmt::format("{}\n{} {} {} {} {} {}\n{}\n", allocator.library->path().string(),
                       info.n_robots, info.n_areas, info.cycles, info.warmup, info.laxity,
-                      info.transfer_at_deadline, info.seed,
+                      info.transfer_at_deadline,
                       spec.load_state ? spec.load_state->string() : std::string());
     for (const Param& p : spec.params) {
       key +=

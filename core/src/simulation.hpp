@@ -71,7 +71,8 @@ using ProbeCache = std::set<std::string>;
 // its `load` state if it has one, and destroys it: the plugin's own checks
 // (of its parameters, of the state file) fail here, before anything runs or
 // is written. With `cache`, an allocator already probed with the same
-// plugin, parameters, state file and run info is not created again. Throws
+// plugin, parameters, state file and run info (the seed aside) is not
+// created again. Throws
 // ScenarioError naming the allocator (and its table's file:line:col, or the
 // `load` key's).
 void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,

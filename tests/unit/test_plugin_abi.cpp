@@ -486,6 +486,10 @@ TEST_CASE("probe_allocator creates the allocator once, before any run") {
     CHECK(probed.size() == 2);
     probe(larger);  // other run info
     CHECK(probed.size() == 3);
+    Scenario reseeded = scenario;  // the seed alone does not count
+    reseeded.seed = 99;
+    probe(reseeded);
+    CHECK(probed.size() == 3);
   }
 }
 
