@@ -395,7 +395,7 @@ TEST_CASE("declared limits: the host refuses a value outside them, naming the ke
   }
 }
 
-TEST_CASE("a plugin built before parameter limits still loads; numbers must be finite") {
+TEST_CASE("a plugin built before parameter limits still loads, and its numbers must be finite") {
   // Its struct_size ends before param_limits, and the bytes after it hold
   // an invalid pointer: the host reads the member as absent.
   const auto library = PluginLibrary::load(fixture("old_layout"));
