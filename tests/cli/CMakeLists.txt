@@ -5,7 +5,7 @@ set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 
 foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace_roundtrip
                       determinism plugins replications jobs_invariance replications_bad
-                      exit_codes)
+                      exit_codes param_limits state_keys)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
@@ -41,6 +41,8 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${sweep_driver} failed_run $<TARGET_FILE:mrtasim_fixture_failing>)
   add_test(NAME cli.determinism_check
            COMMAND ${cli_driver} determinism_check $<TARGET_FILE:mrtasim_fixture_global_state>)
+  add_test(NAME cli.allocator_probe
+           COMMAND ${cli_driver} allocator_probe $<TARGET_FILE:mrtasim_fixture_create_fails>)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})
