@@ -18,6 +18,16 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/CMakeLists.txt)
   add_subdirectory(fixtures)
   add_dependencies(mrtasim_tests mrtasim_fixtures)
 endif()
+# CTest's discovery splits a test name at ';' (a CMake list separator): such
+# a case would be registered under a name that matches nothing, run no
+# assertion and still pass. Refuse the name instead.
+foreach(source IN LISTS MRTASIM_TEST_SOURCES)
+  file(STRINGS ${source} bad_names REGEX "TEST_CASE\\(\"[^\"]*;")
+  if(bad_names)
+    message(FATAL_ERROR "${source}: a doctest case name contains ';', which CTest cannot run: "
+                        "${bad_names}")
+  endif()
+endforeach()
 doctest_discover_tests(mrtasim_tests)
 
 # Golden runs (CTest runs the tool itself on a pinned scenario and seed).

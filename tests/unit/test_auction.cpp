@@ -117,7 +117,7 @@ TEST_CASE("auction: ties are broken at random from the allocator's stream") {
   CHECK(winners == std::set<std::string>{"1", "2"});
 }
 
-TEST_CASE("auction: nobody in range is a failed transfer; the task is postponed to its deadline") {
+TEST_CASE("auction: nobody in range is a failed transfer, the task is postponed to its deadline") {
   const Scenario scenario = test::scenario_from(three_robots());
   Trace trace = test::empty_trace(scenario);
   trace.moves[0] = {0, 1, 1};  // robot 0 alone in area 0

@@ -85,7 +85,7 @@ TEST_CASE("central: ties between equally free robots are drawn from the allocato
   CHECK(chosen == std::set<int>{0, 1});
 }
 
-TEST_CASE("central preempts where eviction frees the least; the victim rejoins the pool") {
+TEST_CASE("central preempts where eviction frees the least, the victim rejoins the pool") {
   const Scenario scenario = test::scenario_from(robots_scenario(2, 1));
   Trace trace = test::empty_trace(scenario);
   // t = 0, pool: Q1 (task 0, 30/30, p1), P2 (task 1, 40/40, p2), Q3 (task 2,

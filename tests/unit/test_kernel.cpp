@@ -99,7 +99,7 @@ TEST_CASE("kernel: step runs exactly one live event and reports an empty queue")
   CHECK(runs == 2);
 }
 
-TEST_CASE("kernel: cancel removes the event; a second cancel returns false") {
+TEST_CASE("kernel: cancel removes the event, a second cancel returns false") {
   EventQueue queue;
   bool ran_a = false;
   bool ran_b = false;

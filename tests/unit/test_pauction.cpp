@@ -118,7 +118,7 @@ TEST_CASE("pauction: a free remote robot outbids the auctioneer's preemptive own
   CHECK(outcome.result.cycles.at(1).messages == 3);
 }
 
-TEST_CASE("pauction: priority 2 displaces only priority 3; valid_bids above_sentinel drops it") {
+TEST_CASE("pauction: priority 2 displaces only priority 3, valid_bids above_sentinel drops it") {
   const Scenario scenario = test::scenario_from(kTwoRobots);
   Trace trace = test::empty_trace(scenario);
   // t = 0: robot 0 runs A (task 0, 40/40, priority 1), B (task 1, 30/30,

@@ -184,7 +184,7 @@ TEST_CASE("an exception in a C++-layer plugin becomes MRTA_ERROR, not a crash") 
         "allocator 'throws' at cycle 2: robot_turn failed: throws fixture: exception at cycle 2");
 }
 
-TEST_CASE("impossible requests are refused and counted; the run stays like local") {
+TEST_CASE("impossible requests are refused and counted, the run stays like local") {
   // The fixture throws if the host accepts any impossible request or answers
   // with another status than documented, so completing proves every refusal.
   const Scenario scenario = test::scenario_from(R"(

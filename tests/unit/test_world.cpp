@@ -519,7 +519,7 @@ TEST_CASE("world: run with preemption evicts the plan until it fits, and nothing
   CHECK(b.log.has("t=0 preempt task=1 robot=0"));
 }
 
-TEST_CASE("world: an evicted task restarts from scratch; its old completion is cancelled") {
+TEST_CASE("world: an evicted task restarts from scratch, its old completion is cancelled") {
   Bench b(with_laxity(3));
   const TaskId victim = b.arrive(0, test::task(0, 60, 60, 3, 4));
   b.at(0, kDecide, [&] { REQUIRE(b.world->run(victim, 0, false) == MRTA_OK); });
@@ -635,7 +635,7 @@ std::string four_areas(const std::string& range) {
 }
 }  // namespace
 
-TEST_CASE("world: hop distances follow the area edges; unreachable is -1") {
+TEST_CASE("world: hop distances follow the area edges, unreachable is -1") {
   Bench b(four_areas("\"area\""));
   // Path 0 - 1 - 2, area 3 isolated. Undirected.
   CHECK(b.world->hops(0, 0) == 0);
