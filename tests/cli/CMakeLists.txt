@@ -38,10 +38,21 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${cli_driver} invalid_actions $<TARGET_FILE:mrtasim_fixture_impossible>)
   add_test(NAME cli.sweep.failed_run
            COMMAND ${sweep_driver} failed_run $<TARGET_FILE:mrtasim_fixture_failing>)
+  add_test(NAME cli.plugin_exceptions
+           COMMAND ${cli_driver} plugin_exceptions $<TARGET_FILE_DIR:mrtasim_fixture_throws_raw>
+                   ${CMAKE_SHARED_MODULE_SUFFIX})
+  add_test(NAME cli.stale_turn
+           COMMAND ${cli_driver} stale_turn $<TARGET_FILE:mrtasim_fixture_stale_turn>)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})
 endif()
+
+# policy.hpp refuses, at compile time, a capability member it would not
+# register (compiles tests/fixtures/signatures.cpp with the project's compiler).
+add_test(NAME cli.capability_signatures
+         COMMAND ${cli_driver} capability_signatures ${CMAKE_CXX_COMPILER}
+                 ${PROJECT_SOURCE_DIR}/core/include ${PROJECT_SOURCE_DIR}/tests/fixtures/signatures.cpp)
 
 # Install into a temporary prefix, build tests/external_plugin against it and
 # run the installed tool with that plugin.

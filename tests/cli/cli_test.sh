@@ -251,7 +251,105 @@ allocators = ["impossible"]
 plugin = "$plugin"
 EOF
     run 0 "$tool" run "$work/impossible.toml" --no-timing --out "$work/results"
-    matches out "^warning: allocator 'impossible' made [1-9][0-9]* requests the host refused$"
+    # By status name with counts, and where the first one was (its first
+    # request: postpone of an unknown id, tests/fixtures/impossible.cpp).
+    matches out "^warning: allocator 'impossible' made [1-9][0-9]* requests the host refused \(MRTA_E_NO_FIT [1-9][0-9]*, MRTA_E_NOT_PENDING [1-9][0-9]*, MRTA_E_OUT_OF_RANGE [1-9][0-9]*, MRTA_E_NOT_ALLOWED [1-9][0-9]*, MRTA_E_NO_OFFER [1-9][0-9]*\); the first: postpone \(MRTA_E_NOT_PENDING\) in robot [01]'s turn at cycle 0$"
+    # The counts by status add up to the total.
+    total=$(sed -n "s/^warning: allocator 'impossible' made \([0-9]*\) requests.*/\1/p" "$work/out")
+    sum=$(sed -n "s/^warning: allocator 'impossible' made [0-9]* requests the host refused (\([^)]*\)).*/\1/p" "$work/out" |
+      tr ',' '\n' | awk '{s += $2} END {print s}')
+    [[ -n $total && $sum == "$total" ]] || fail "the counts by status add up to $sum, not $total"
+    # It offers but has no answer: no robot could ever bid.
+    matches out "^warning: allocator 'impossible' offered [1-9][0-9]* tasks but has no answer: no robot can bid$"
+    # Over replications: said so, and the replication of the first refusal.
+    run 0 "$tool" run "$work/impossible.toml" --no-timing --replications 2 --out "$work/two"
+    matches out "^warning: allocator 'impossible' made [1-9][0-9]* requests the host refused over 2 replications \(.*\); the first: postpone \(MRTA_E_NOT_PENDING\) in robot [01]'s turn at cycle 0 of replication 0$"
+    # The diagnostics are no result: nothing of them in the result files.
+    if grep -q 'MRTA_E_' "$work/results"/*; then
+      fail "status names in the result files"
+    fi
+    # Allocators that neither refuse nor offer without answering: no warning.
+    run 0 "$tool" run "$baseline" --allocators local,auction --replications 1 --set cycles=30 \
+      --set warmup=5 --no-timing --out "$work/clean"
+    if grep -q '^warning:' "$work/out"; then fail "warnings for local and auction"; fi
+    ;;
+
+  plugin_exceptions)
+    # C++ exceptions thrown straight through the C ABI (throws_raw), and
+    # exceptions in the C++ layer's event hooks (events_throw): that
+    # allocator's error, exit 1, naming the allocator, cycle and call; the
+    # other allocators' results are still written.
+    fixtures=$1
+    suffix=$2
+    for entry in \
+      "throws_raw|throw_in = \"robot_turn\"|allocator 'x' at cycle 2: robot_turn of robot [0-9]+ threw a C\+\+ exception through the C ABI: throws_raw fixture: robot_turn at cycle 2" \
+      "throws_raw|throw_in = \"answer\"|allocator 'x' at cycle 2: answer of robot [0-9]+ threw a C\+\+ exception through the C ABI: throws_raw fixture: answer at cycle 2" \
+      "throws_raw|throw_in = \"destroy\"|allocator 'x' at cycle 9: destroy threw a C\+\+ exception through the C ABI: throws_raw fixture: destroy" \
+      "events_throw|in = \"on_event\"|allocator 'x' at cycle 2: on_event failed: events_throw fixture: on_event at cycle 2" \
+      "events_throw|in = \"end_cycle\"|allocator 'x' at cycle 2: end_cycle failed: events_throw fixture: end_cycle at cycle 2"; do
+      IFS='|' read -r name setting expect <<<"$entry"
+      cat >"$work/x.toml" <<EOF
+cycles = 10
+warmup = 0
+robots = 3
+allocators = ["local", "x"]
+[areas]
+count = 1
+move_period = 0
+[x]
+plugin = "$fixtures/mrta_$name$suffix"
+$setting
+EOF
+      rm -rf "$work/results"
+      run 1 "$tool" run "$work/x.toml" --no-timing --out "$work/results"
+      matches err "^mrtasim: $expect$"
+      grep -q '"local"' "$work/results/summary.json" || fail "$name ($setting): local's results not written"
+    done
+    ;;
+
+  stale_turn)
+    # A plugin that keeps its turn (or an answer's) and uses it in its next
+    # turn is stopped with an error naming it and the cycle; local's results
+    # are still written.
+    plugin=$1
+    for keep in turn answer; do
+      cat >"$work/stale.toml" <<EOF
+cycles = 10
+warmup = 0
+robots = 3
+allocators = ["local", "stale"]
+[areas]
+count = 1
+move_period = 0
+[stale]
+plugin = "$plugin"
+keep = "$keep"
+EOF
+      rm -rf "$work/results"
+      run 1 "$tool" run "$work/stale.toml" --no-timing --out "$work/results"
+      matches err "^mrtasim: allocator 'stale' at cycle 0: used a turn handle after its call returned, or one the host never gave it \(in robot [0-9]+'s turn\)$"
+      grep -q '"local"' "$work/results/summary.json" || fail "keep=$keep: local's results not written"
+    done
+    ;;
+
+  capability_signatures)
+    # A member named like a capability with a signature policy.hpp does not
+    # accept is a compile error that says the expected signature, not a
+    # capability silently left out. tests/fixtures/signatures.cpp has every
+    # member right (so it must compile cleanly) and one wrong per macro of
+    # its "// expect MACRO: message" lines.
+    cxx=$1
+    include=$2
+    source=$3
+    flags=(-std=c++20 -fsyntax-only -Wall -Wextra -Wpedantic -Werror -I "$include")
+    run 0 "$cxx" "${flags[@]}" "$source"
+    cases=$(sed -n 's,^// expect \([A-Z_]*\): .*,\1,p' "$source")
+    [[ $(wc -w <<<"$cases") -ge 10 ]] || fail "signatures.cpp has too few expect lines: $cases"
+    for macro in $cases; do
+      expect=$(sed -n "s,^// expect $macro: ,,p" "$source")
+      run 1 "$cxx" "${flags[@]}" -D"$macro" "$source"
+      has err "$expect"
+    done
     ;;
 
   plugin_errors)

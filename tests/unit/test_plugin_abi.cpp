@@ -6,12 +6,14 @@
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "plugin.hpp"
 #include "support.hpp"
@@ -333,4 +335,209 @@ TEST_CASE("the library stays loaded while anything made from it lives") {
   // The last owner gone, the library is unloaded.
   prepared.library.reset();
   CHECK_FALSE(is_mapped(file));
+}
+
+namespace {
+
+// Allocator `name` with its table `table` (plugin and parameters; none when
+// empty), run for 8 cycles on 3 robots in one area, all in range.
+AllocatorResult run_spec(const std::string& name, const std::string& table = "") {
+  const Scenario scenario = test::scenario_from(
+      "allocators = [\"" + name +
+      "\"]\ncycles = 8\nwarmup = 0\nrobots = 3\n[areas]\ncount = 1\nmove_period = 0\n"
+      "[tasks]\nmin_per_cycle = 1\nmax_per_cycle = 3\n" +
+      (table.empty() ? "" : "[" + name + "]\n" + table));
+  const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+  RunOptions options;
+  options.check_invariants = true;
+  options.timing = false;
+  return simulate(scenario, scenario_trace(scenario, scenario.seed), prepared, scenario.seed,
+                  options);
+}
+
+std::string spec_error(const std::string& name, const std::string& table) {
+  return message_of<SimulationError>([&] { (void)run_spec(name, table); });
+}
+
+// throws_raw set to throw in `call` (tests/fixtures/throws_raw.cpp).
+std::string raw_throw_error(const std::string& call, const std::string& extra = "") {
+  return spec_error(
+      "raw", "plugin = \"" + fixture("throws_raw") + "\"\nthrow_in = \"" + call + "\"\n" + extra);
+}
+
+}  // namespace
+
+TEST_CASE("a C++ exception thrown through the raw C ABI is that allocator's error, per call") {
+  const std::string through = " threw a C++ exception through the C ABI: throws_raw fixture: ";
+  SUBCASE("robot_turn: the cycle and the robot whose turn it was") {
+    const std::string message = raw_throw_error("robot_turn");
+    CHECK(has(message, "allocator 'raw' at cycle 2: robot_turn of robot "));
+    CHECK(has(message, through + "robot_turn at cycle 2"));
+  }
+  SUBCASE("answer, called inside another robot's offer") {
+    const std::string message = raw_throw_error("answer");
+    CHECK(has(message, "allocator 'raw' at cycle 2: answer of robot "));
+    CHECK(has(message, through + "answer at cycle 2"));
+  }
+  SUBCASE("coordinator_turn") {
+    CHECK(raw_throw_error("coordinator_turn") ==
+          "allocator 'raw' at cycle 2: coordinator_turn of area 0" + through +
+              "coordinator_turn at cycle 2");
+  }
+  SUBCASE("on_event (the void form), deep inside an update of the world") {
+    CHECK(raw_throw_error("on_event") ==
+          "allocator 'raw' at cycle 2: on_event" + through + "on_event at cycle 2");
+  }
+  SUBCASE("end_cycle (the void form)") {
+    CHECK(raw_throw_error("end_cycle") ==
+          "allocator 'raw' at cycle 2: end_cycle" + through + "end_cycle at cycle 2");
+  }
+  SUBCASE("create: the allocator and its file") {
+    CHECK(raw_throw_error("create") ==
+          "allocator 'raw' (" + fixture("throws_raw") + "): create" + through + "create");
+  }
+  SUBCASE("destroy, after a finished run: the run is failed, not its results kept") {
+    CHECK(raw_throw_error("destroy") ==
+          "allocator 'raw' at cycle 7: destroy" + through + "destroy");
+  }
+  SUBCASE("last_error, asked for the message of a failed robot_turn") {
+    CHECK(raw_throw_error("last_error") ==
+          "allocator 'raw' at cycle 2: robot_turn failed: no message (last_error" + through +
+              "last_error)");
+  }
+  SUBCASE("save_state and load_state") {
+    const std::string state = fixture("throws_raw");  // an existing file to `load`
+    CHECK(raw_throw_error("load_state", "load = \"" + state + "\"\n") ==
+          "allocator 'raw' at cycle 0: load_state" + through + "load_state");
+    const std::string saved = (std::filesystem::temp_directory_path() /
+                               ("mrtasim_raw_" + std::to_string(::getpid()) + ".state"))
+                                  .string();
+    CHECK(raw_throw_error("save_state", "save = \"" + saved + "\"\n") ==
+          "allocator 'raw' at cycle 7: save_state" + through + "save_state");
+  }
+  SUBCASE("an exception that is not a std::exception") {
+    const std::string message = raw_throw_error("robot_turn", "not_std = true\n");
+    CHECK(has(message, "allocator 'raw' at cycle 2: robot_turn of robot "));
+    CHECK(has(message, " threw a C++ exception (not a std::exception) through the C ABI"));
+  }
+  SUBCASE("the same plugin throwing nowhere runs to the end") {
+    const AllocatorResult result =
+        run_spec("raw", "plugin = \"" + fixture("throws_raw") + "\"\nthrow_in = \"none\"\n");
+    CHECK(result.cycles.size() == 8);
+  }
+}
+
+TEST_CASE("a C++-layer exception in on_event or end_cycle stops that allocator with its message") {
+  const std::string plugin = "plugin = \"" + fixture("events_throw") + "\"\n";
+  CHECK(spec_error("ev", plugin + "in = \"on_event\"\n") ==
+        "allocator 'ev' at cycle 2: on_event failed: events_throw fixture: on_event at cycle 2");
+  CHECK(spec_error("ev", plugin + "in = \"end_cycle\"\n") ==
+        "allocator 'ev' at cycle 2: end_cycle failed: events_throw fixture: end_cycle at cycle 2");
+}
+
+TEST_CASE("the C++ layer fills every capability a class has, the checked event hooks too") {
+  const auto library = PluginLibrary::load(fixture("signatures"));
+  const mrta_policy& table = library->table();
+  // (Double parentheses: doctest cannot print function pointers.)
+  CHECK((table.answer != nullptr));
+  CHECK((table.coordinator_turn != nullptr));
+  CHECK((table.on_event != nullptr));
+  CHECK((table.on_event_checked != nullptr));
+  CHECK((table.end_cycle != nullptr));
+  CHECK((table.end_cycle_checked != nullptr));
+  CHECK((table.save_state != nullptr));
+  CHECK((table.load_state != nullptr));
+  // A raw C table that predates the checked hooks has them null.
+  const auto raw = PluginLibrary::load(fixture("throws_raw"));
+  CHECK((raw->table().on_event != nullptr));
+  CHECK((raw->table().on_event_checked == nullptr));
+  CHECK((raw->table().end_cycle_checked == nullptr));
+}
+
+TEST_CASE("a turn handle kept past its call is detected on its next use") {
+  const std::string plugin = "plugin = \"" + fixture("stale_turn") + "\"\n";
+  SUBCASE("a robot turn used in the next robot turn") {
+    const std::string message = spec_error("stale", plugin + "keep = \"turn\"\n");
+    CHECK(has(message,
+              "allocator 'stale' at cycle 0: used a turn handle after its call returned, or one "
+              "the host never gave it (in robot "));
+    CHECK(has(message, "'s turn)"));
+  }
+  SUBCASE("an answer turn used in the next robot turn") {
+    const std::string message = spec_error("stale", plugin + "keep = \"answer\"\n");
+    CHECK(has(message, "allocator 'stale' at cycle 0: used a turn handle after its call returned"));
+  }
+}
+
+TEST_CASE("refused requests are counted by status, with where the first one was") {
+  const AllocatorResult impossible = run_spec("x", "plugin = \"" + fixture("impossible") + "\"\n");
+  const Diagnostics& d = impossible.diagnostics;
+  // Over the whole run, as cycles.csv counts them (warm-up is 0 here).
+  std::uint64_t per_cycle = 0;
+  for (const CycleRecord& record : impossible.cycles) {
+    per_cycle += record.invalid_actions;
+  }
+  CHECK(d.refused_total() == per_cycle);
+  CHECK(d.refused_total() == impossible.summary.invalid_actions);
+  // The fixture's refusals of every turn (tests/fixtures/impossible.cpp).
+  CHECK(d.refused[static_cast<std::size_t>(-MRTA_E_NOT_PENDING)] > 0);
+  CHECK(d.refused[static_cast<std::size_t>(-MRTA_E_NO_OFFER)] > 0);
+  CHECK(d.refused[static_cast<std::size_t>(-MRTA_E_NOT_ALLOWED)] > 0);
+  CHECK(d.refused[static_cast<std::size_t>(-MRTA_E_OUT_OF_RANGE)] > 0);
+  CHECK(d.refused[0] == 0);
+  // Its first request of all: postpone of an unknown id in cycle 0.
+  REQUIRE(d.first_refusal.has_value());
+  CHECK(d.first_refusal->cycle == 0);
+  CHECK(std::string(d.first_refusal->service) == "postpone");
+  CHECK(std::string(d.first_refusal->turn) == "robot");
+  CHECK(d.first_refusal->status == MRTA_E_NOT_PENDING);
+  CHECK(d.first_refusal->robot >= 0);
+  // It offers without an `answer`: nobody could ever bid.
+  CHECK(d.offers_without_answer > 0);
+
+  const AllocatorResult local = run_spec("local");
+  CHECK(local.diagnostics.refused_total() == 0);
+  CHECK_FALSE(local.diagnostics.first_refusal.has_value());
+  CHECK(local.diagnostics.warnings("local", 1).empty());
+}
+
+TEST_CASE("an allocator that offers with an answer is not warned about offers") {
+  const AllocatorResult auction = run_spec("auction");
+  CHECK(auction.summary.messages > 0);  // it did offer
+  CHECK(auction.diagnostics.offers_without_answer == 0);
+}
+
+TEST_CASE("diagnostics warnings: status names, counts, the first refusal, replications") {
+  Diagnostics one;
+  one.refused[static_cast<std::size_t>(-MRTA_E_NO_FIT)] = 3;
+  one.refused[static_cast<std::size_t>(-MRTA_E_AT_DEADLINE)] = 1;
+  one.first_refusal = Diagnostics::Refusal{5, 0, "answer", 2, 0, "postpone", MRTA_E_NOT_ALLOWED};
+  one.offers_without_answer = 4;
+  CHECK(one.warnings("x", 1) ==
+        std::vector<std::string>{
+            "allocator 'x' made 4 requests the host refused (MRTA_E_NO_FIT 3, "
+            "MRTA_E_AT_DEADLINE 1); the first: postpone (MRTA_E_NOT_ALLOWED) in robot 2's answer "
+            "to an offer at cycle 5",
+            "allocator 'x' offered 4 tasks but has no answer: no robot can bid"});
+  // Merged over replications: sums, and the first of the earliest one.
+  Diagnostics none;
+  Diagnostics other = one;
+  other.first_refusal->cycle = 1;
+  Diagnostics all;
+  all.merge(none, 0);
+  all.merge(one, 1);
+  all.merge(other, 2);
+  CHECK(all.refused_total() == 8);
+  CHECK(all.warnings("x", 3).at(0) ==
+        "allocator 'x' made 8 requests the host refused over 3 replications (MRTA_E_NO_FIT 6, "
+        "MRTA_E_AT_DEADLINE 2); the first: postpone (MRTA_E_NOT_ALLOWED) in robot 2's answer to "
+        "an offer at cycle 5 of replication 1");
+  Diagnostics coordinator;
+  coordinator.refused[0] = 1;
+  coordinator.first_refusal = Diagnostics::Refusal{0, 0, "coordinator", -1, 1, "assign", -42};
+  CHECK(coordinator.warnings("c", 1).at(0) ==
+        "allocator 'c' made 1 request the host refused (other statuses 1); the first: assign "
+        "(status -42) in the coordinator turn of area 1 at cycle 0");
+  CHECK(status_name(MRTA_E_NO_FIT) == "MRTA_E_NO_FIT");
+  CHECK(status_name(MRTA_E_AT_DEADLINE) == "MRTA_E_AT_DEADLINE");
 }

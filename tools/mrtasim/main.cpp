@@ -282,16 +282,20 @@ int command_run(const std::vector<std::string>& argv) {
   if (!quiet) {
     std::cout << (replicated ? mrta::replications_table(replications)
                              : mrta::results_table(report));
+    // What the runs noticed beyond the results (refused requests by status
+    // and where the first was, offers nobody could answer), over the whole
+    // run and every replication.
     for (std::size_t a = 0; a < allocators.size(); ++a) {
-      std::uint64_t invalid = 0;
-      for (const auto& row : replications.results) {
-        invalid += row[a] ? row[a]->summary.invalid_actions : 0;
+      mrta::Diagnostics diagnostics;
+      std::size_t runs = 0;
+      for (std::size_t r = 0; r < replications.results.size(); ++r) {
+        if (const auto& result = replications.results[r][a]) {
+          diagnostics.merge(result->diagnostics, r);
+          ++runs;
+        }
       }
-      if (invalid > 0) {
-        std::cout << fmt::format(
-            "warning: allocator '{}' made {} requests the host refused{}\n",
-            allocators[a].spec.name, invalid,
-            replicated ? fmt::format(" (over {} replications)", seeds.size()) : std::string());
+      for (const std::string& line : diagnostics.warnings(allocators[a].spec.name, runs)) {
+        std::cout << "warning: " << line << "\n";
       }
     }
     std::string names;
@@ -474,7 +478,8 @@ int command_plugins(const std::vector<std::string>& argv) {
                                t.description != nullptr ? t.description : "", path.string());
       std::cout << fmt::format(
           "  capabilities: robot turn{}{}{}{}\n", t.answer ? ", answer offers" : "",
-          t.coordinator_turn ? ", coordinator" : "", t.on_event ? ", events" : "",
+          t.coordinator_turn ? ", coordinator" : "",
+          t.on_event != nullptr || t.on_event_checked != nullptr ? ", events" : "",
           t.save_state ? ", save/load state" : "");
       for (std::size_t i = 0; i < t.n_params; ++i) {
         const mrta_param_spec& p = t.params[i];

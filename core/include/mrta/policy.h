@@ -12,7 +12,9 @@
  * Rules both sides keep:
  *  - Only C types cross the boundary: no exceptions, no std:: types, no object
  *    whose destructor lives on the other side. Every plugin entry point must
- *    be noexcept in spirit: it reports failure with a status code.
+ *    be noexcept in spirit: it reports failure with a status code. (A C++
+ *    exception that escapes one anyway is caught by the host and stops that
+ *    allocator's run like an MRTA_ERROR; it remains a bug of the plugin.)
  *  - The plugin never changes the world. It *asks* the host (through
  *    `mrta_host`) to run, postpone, offer, award, assign or enqueue a task; the
  *    host applies the mechanics of the model (docs/model.md, section 5) and
@@ -148,8 +150,12 @@ typedef struct mrta_turn mrta_turn;     /* one robot's or coordinator's turn */
 
 /* ---- The host's services ----------------------------------------------- */
 /* Every pointer is non-null. Functions taking a turn may only be called
- * during that turn. "Buffer" functions write at most `cap` entries and return
- * the total count available (call again with a larger buffer if needed). */
+ * during that turn, on the thread that made the call: a turn handle is an
+ * opaque value, not memory to read, and the host checks it on every service
+ * call. A handle used after its call returned (kept for a later turn), or one
+ * the host never gave, stops the allocator's run with an error. "Buffer"
+ * functions write at most `cap` entries and return the total count available
+ * (call again with a larger buffer if needed). */
 typedef struct mrta_host {
   uint32_t abi_version;
   uint32_t struct_size;
@@ -254,6 +260,17 @@ typedef struct mrta_policy {
   /* Optional: learned state to and from a file. */
   mrta_status (*save_state)(void* self, const char* path);
   mrta_status (*load_state)(void* self, const char* path);
+
+  /* ---- Appended: status-returning event hooks (check struct_size) ----
+   * on_event and end_cycle above return nothing, so a plugin cannot report
+   * a failure in them. These do: anything but MRTA_OK stops the allocator's
+   * run with last_error's message, naming the cycle. A host that knows them
+   * calls these instead of on_event / end_cycle whenever they are non-NULL;
+   * a plugin may fill both (mrta/policy.hpp does), so that a host built
+   * before them still delivers the events. A host reads these only when
+   * struct_size covers them. */
+  mrta_status (*on_event_checked)(void* self, const mrta_event* event);
+  mrta_status (*end_cycle_checked)(void* self, int64_t time);
 } mrta_policy;
 
 /* The entry point's type: returns the table, or NULL. */

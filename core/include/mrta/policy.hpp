@@ -18,7 +18,13 @@
 //   void load_state(const std::string& path);
 //
 // Exceptions thrown by these members never cross the boundary: the layer
-// catches them and returns MRTA_ERROR with the message.
+// catches them and returns MRTA_ERROR with the message, which stops the run
+// of that allocator (on_event and end_cycle included: the layer fills the
+// status-returning on_event_checked / end_cycle_checked of the table).
+//
+// A member named like a capability whose signature the layer does not accept
+// (say `answer` taking a non-const `mrta::Turn&`) is a compile-time error,
+// not a capability silently left out.
 #ifndef MRTA_POLICY_HPP
 #define MRTA_POLICY_HPP
 
@@ -35,6 +41,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace mrta {
@@ -105,6 +112,8 @@ class Config {
 
 // One turn: a robot's decision round, its answer to an offer, or an area
 // coordinator's round. Thin, allocation-light wrappers over mrta_host.
+// Valid only during the call that gave it: a copy kept for later holds a
+// dead handle, and the host fails the run on its first use.
 class Turn {
  public:
   Turn(const mrta_host* host, mrta_turn* turn) : host_(host), turn_(turn) {}
@@ -234,6 +243,10 @@ struct Instance {
   const mrta_host* host;
   std::unique_ptr<T> impl;
   std::string error;
+  // Set when a void hook (on_event / end_cycle, called by a host that
+  // predates their checked variants) failed: it cannot return the error,
+  // so the next call that returns a status reports it.
+  bool deferred = false;
 };
 
 template <class T>
@@ -258,6 +271,9 @@ constexpr const mrta_param_spec* param_table() {
 template <class T, class Body>
 mrta_status guarded(void* self, Body body) noexcept {
   auto* instance = static_cast<Instance<T>*>(self);
+  if (instance->deferred) {
+    return MRTA_ERROR;
+  }
   try {
     body(*instance->impl, instance->host);
     return MRTA_OK;
@@ -267,6 +283,106 @@ mrta_status guarded(void* self, Body body) noexcept {
     instance->error = "unknown exception";
   }
   return MRTA_ERROR;
+}
+
+// The same for the void hooks: a failure is reported by the next call.
+template <class T, class Body>
+void guarded_void(void* self, Body body) noexcept {
+  if (guarded<T>(self, body) != MRTA_OK) {
+    static_cast<Instance<T>*>(self)->deferred = true;
+  }
+}
+
+// Whether T has a member called NAME at all, whatever its kind, signature,
+// overloads or access: in a class deriving from T and from one holding an
+// `int NAME`, the name is ambiguous exactly when T declares (or inherits) it
+// too. A final T cannot be derived from; then only a unique, accessible
+// member is seen.
+#define MRTA_DETAIL_MEMBER_PROBE(NAME)           \
+  struct NAME##_probe_base {                     \
+    int NAME;                                    \
+  };                                             \
+  template <class T>                             \
+  struct NAME##_probe : T, NAME##_probe_base {}; \
+  template <class T>                             \
+  constexpr bool has_member_##NAME() {           \
+    if constexpr (std::is_final_v<T>) {          \
+      return requires {                          \
+        &T::NAME;                                \
+      };                                         \
+    } else {                                     \
+      return !requires {                         \
+        &NAME##_probe<T>::NAME;                  \
+      };                                         \
+    }                                            \
+  }
+MRTA_DETAIL_MEMBER_PROBE(robot_turn)
+MRTA_DETAIL_MEMBER_PROBE(answer)
+MRTA_DETAIL_MEMBER_PROBE(coordinator_turn)
+MRTA_DETAIL_MEMBER_PROBE(on_event)
+MRTA_DETAIL_MEMBER_PROBE(end_cycle)
+MRTA_DETAIL_MEMBER_PROBE(save_state)
+MRTA_DETAIL_MEMBER_PROBE(load_state)
+#undef MRTA_DETAIL_MEMBER_PROBE
+
+// The signatures the layer accepts: what the table's functions call. Each
+// capability is registered exactly when its test holds.
+template <class T>
+concept accepts_robot_turn = requires(T& t, Turn& turn) {
+  t.robot_turn(turn);
+};
+template <class T>
+concept accepts_answer = requires(T& t, const Turn& turn, const mrta_task& task, int from) {
+  { t.answer(turn, task, from) } -> std::same_as<mrta_answer>;
+};
+template <class T>
+concept accepts_coordinator_turn = requires(T& t, Turn& turn) {
+  t.coordinator_turn(turn);
+};
+template <class T>
+concept accepts_on_event = requires(T& t, const mrta_event& event) {
+  t.on_event(event);
+};
+template <class T>
+concept accepts_end_cycle = requires(T& t, std::int64_t time) {
+  t.end_cycle(time);
+};
+template <class T>
+concept accepts_save_state = requires(T& t, const std::string& path) {
+  t.save_state(path);
+};
+template <class T>
+concept accepts_load_state = requires(T& t, const std::string& path) {
+  t.load_state(path);
+};
+
+// A member named like a capability but not accepted would silently leave the
+// capability out (every offer unanswered, every event lost): refuse it here.
+template <class T>
+constexpr bool check_capabilities() {
+  static_assert(accepts_robot_turn<T>,
+                "mrta: the allocator class needs a public member "
+                "`void robot_turn(mrta::Turn& turn)`");
+  static_assert(accepts_answer<T> || !has_member_answer<T>(),
+                "mrta: a member named `answer` must be public with the signature "
+                "`mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int from)`; "
+                "otherwise the allocator would never answer an offer");
+  static_assert(accepts_coordinator_turn<T> || !has_member_coordinator_turn<T>(),
+                "mrta: a member named `coordinator_turn` must be public with the signature "
+                "`void coordinator_turn(mrta::Turn& turn)`");
+  static_assert(accepts_on_event<T> || !has_member_on_event<T>(),
+                "mrta: a member named `on_event` must be public with the signature "
+                "`void on_event(const mrta_event& event)`");
+  static_assert(accepts_end_cycle<T> || !has_member_end_cycle<T>(),
+                "mrta: a member named `end_cycle` must be public with the signature "
+                "`void end_cycle(std::int64_t time)`");
+  static_assert(accepts_save_state<T> || !has_member_save_state<T>(),
+                "mrta: a member named `save_state` must be public with the signature "
+                "`void save_state(const std::string& path)`");
+  static_assert(accepts_load_state<T> || !has_member_load_state<T>(),
+                "mrta: a member named `load_state` must be public with the signature "
+                "`void load_state(const std::string& path)`");
+  return true;
 }
 
 template <class T>
@@ -293,6 +409,7 @@ void* create(const mrta_host* host, const mrta_params* params, const mrta_run_in
 
 template <class T>
 constexpr mrta_policy make_table() {
+  static_assert(check_capabilities<T>());
   mrta_policy table{};
   table.abi_version = MRTA_ABI_VERSION;
   table.struct_size = sizeof(mrta_policy);
@@ -306,15 +423,15 @@ constexpr mrta_policy make_table() {
   table.last_error = [](void* self) noexcept {
     return static_cast<Instance<T>*>(self)->error.c_str();
   };
-  table.robot_turn = [](void* self, mrta_turn* turn) noexcept {
-    return guarded<T>(self, [turn](T& impl, const mrta_host* host) {
-      Turn wrapped(host, turn);
-      impl.robot_turn(wrapped);
-    });
-  };
-  if constexpr (requires(T & t, const Turn& turn, const mrta_task& task) {
-                  { t.answer(turn, task, 0) } -> std::same_as<mrta_answer>;
-                }) {
+  if constexpr (accepts_robot_turn<T>) {  // else the static_assert above says why
+    table.robot_turn = [](void* self, mrta_turn* turn) noexcept {
+      return guarded<T>(self, [turn](T& impl, const mrta_host* host) {
+        Turn wrapped(host, turn);
+        impl.robot_turn(wrapped);
+      });
+    };
+  }
+  if constexpr (accepts_answer<T>) {
     table.answer = [](void* self, const mrta_turn* turn, const mrta_task* task, std::int32_t from,
                       mrta_answer* out) noexcept {
       return guarded<T>(self, [=](T& impl, const mrta_host* host) {
@@ -323,7 +440,7 @@ constexpr mrta_policy make_table() {
       });
     };
   }
-  if constexpr (requires(T & t, Turn & turn) { t.coordinator_turn(turn); }) {
+  if constexpr (accepts_coordinator_turn<T>) {
     table.coordinator_turn = [](void* self, mrta_turn* turn) noexcept {
       return guarded<T>(self, [turn](T& impl, const mrta_host* host) {
         Turn wrapped(host, turn);
@@ -331,22 +448,30 @@ constexpr mrta_policy make_table() {
       });
     };
   }
-  if constexpr (requires(T & t, const mrta_event& event) { t.on_event(event); }) {
+  // Both forms of the event hooks: the checked ones for this host, the void
+  // ones for a host that predates them.
+  if constexpr (accepts_on_event<T>) {
     table.on_event = [](void* self, const mrta_event* event) noexcept {
-      guarded<T>(self, [event](T& impl, const mrta_host*) { impl.on_event(*event); });
+      guarded_void<T>(self, [event](T& impl, const mrta_host*) { impl.on_event(*event); });
+    };
+    table.on_event_checked = [](void* self, const mrta_event* event) noexcept {
+      return guarded<T>(self, [event](T& impl, const mrta_host*) { impl.on_event(*event); });
     };
   }
-  if constexpr (requires(T & t) { t.end_cycle(std::int64_t{0}); }) {
+  if constexpr (accepts_end_cycle<T>) {
     table.end_cycle = [](void* self, std::int64_t time) noexcept {
-      guarded<T>(self, [time](T& impl, const mrta_host*) { impl.end_cycle(time); });
+      guarded_void<T>(self, [time](T& impl, const mrta_host*) { impl.end_cycle(time); });
+    };
+    table.end_cycle_checked = [](void* self, std::int64_t time) noexcept {
+      return guarded<T>(self, [time](T& impl, const mrta_host*) { impl.end_cycle(time); });
     };
   }
-  if constexpr (requires(T & t, const std::string& path) { t.save_state(path); }) {
+  if constexpr (accepts_save_state<T>) {
     table.save_state = [](void* self, const char* path) noexcept {
       return guarded<T>(self, [path](T& impl, const mrta_host*) { impl.save_state(path); });
     };
   }
-  if constexpr (requires(T & t, const std::string& path) { t.load_state(path); }) {
+  if constexpr (accepts_load_state<T>) {
     table.load_state = [](void* self, const char* path) noexcept {
       return guarded<T>(self, [path](T& impl, const mrta_host*) { impl.load_state(path); });
     };
