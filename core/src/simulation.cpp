@@ -598,13 +598,11 @@ class Simulation final : public WorldObserver {
   // status into the diagnostics, which also keep where the first one was.
   mrta_status refuse(const TurnState* t, const char* service, mrta_status status) {
     metrics_.invalid_action();
-    const std::size_t code = status < 0 && -static_cast<std::int64_t>(status) <
-                                               static_cast<std::int64_t>(Diagnostics::kCodes)
-                                 ? static_cast<std::size_t>(-status)
-                                 : 0;
-    ++diagnostics_.refused[code];
+    const std::int64_t negated = -static_cast<std::int64_t>(status);
+    const bool known = negated > 0 && negated < static_cast<std::int64_t>(Diagnostics::kCodes);
+    ++diagnostics_.refused[known ? static_cast<std::size_t>(negated) : 0];
     if (!diagnostics_.first_refusal) {
-      Diagnostics::Refusal& first = diagnostics_.first_refusal.emplace();
+      Diagnostics::Refusal first;
       first.cycle = world_.now();
       first.turn = t->kind == TurnState::Kind::Robot    ? "robot"
                    : t->kind == TurnState::Kind::Answer ? "answer"
@@ -613,6 +611,7 @@ class Simulation final : public WorldObserver {
       first.area = t->area;
       first.service = service;
       first.status = status;
+      diagnostics_.first_refusal = first;
     }
     return status;
   }

@@ -253,9 +253,11 @@ typedef struct mrta_policy {
    * robots decide. Non-NULL makes the allocator centralised: the cycle's new
    * tasks go to the coordinator's pool instead of the robots' queues. */
   mrta_status (*coordinator_turn)(void* self, mrta_turn* turn);
-  /* Optional: outcome notifications (rewards for a learner). */
+  /* Optional: outcome notifications (rewards for a learner). A failure
+   * cannot be reported here: see on_event_checked at the end. */
   void (*on_event)(void* self, const mrta_event* event);
-  /* Optional: called after the sample phase of every cycle. */
+  /* Optional: called after the sample phase of every cycle (or
+   * end_cycle_checked at the end). */
   void (*end_cycle)(void* self, int64_t time);
   /* Optional: learned state to and from a file. */
   mrta_status (*save_state)(void* self, const char* path);
