@@ -43,6 +43,11 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${cli_driver} determinism_check $<TARGET_FILE:mrtasim_fixture_global_state>)
   add_test(NAME cli.allocator_probe
            COMMAND ${cli_driver} allocator_probe $<TARGET_FILE:mrtasim_fixture_create_fails>)
+  add_test(NAME cli.plugin_exceptions
+           COMMAND ${cli_driver} plugin_exceptions $<TARGET_FILE_DIR:mrtasim_fixture_throws_raw>
+                   ${CMAKE_SHARED_MODULE_SUFFIX})
+  add_test(NAME cli.stale_turn
+           COMMAND ${cli_driver} stale_turn $<TARGET_FILE:mrtasim_fixture_stale_turn>)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})
@@ -51,6 +56,11 @@ endif()
 # Every RUNPATH of the build and of an install is absolute (no empty entry).
 add_test(NAME cli.runpath COMMAND ${cli_driver} runpath ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND})
 set_tests_properties(cli.runpath PROPERTIES TIMEOUT 300)
+# policy.hpp refuses, at compile time, a capability member it would not
+# register (compiles tests/fixtures/signatures.cpp with the project's compiler).
+add_test(NAME cli.capability_signatures
+         COMMAND ${cli_driver} capability_signatures ${CMAKE_CXX_COMPILER}
+                 ${PROJECT_SOURCE_DIR}/core/include ${PROJECT_SOURCE_DIR}/tests/fixtures/signatures.cpp)
 
 # Install into a temporary prefix, build tests/external_plugin against it and
 # run the installed tool with that plugin.
