@@ -429,7 +429,6 @@ EOF
     for entry in \
       "throws_raw|throw_in = \"robot_turn\"|allocator 'x' at cycle 2: robot_turn of robot [0-9]+ threw a C\+\+ exception through the C ABI: throws_raw fixture: robot_turn at cycle 2" \
       "throws_raw|throw_in = \"answer\"|allocator 'x' at cycle 2: answer of robot [0-9]+ threw a C\+\+ exception through the C ABI: throws_raw fixture: answer at cycle 2" \
-      "throws_raw|throw_in = \"destroy\"|allocator 'x' at cycle 9: destroy threw a C\+\+ exception through the C ABI: throws_raw fixture: destroy" \
       "events_throw|in = \"on_event\"|allocator 'x' at cycle 2: on_event failed: events_throw fixture: on_event at cycle 2" \
       "events_throw|in = \"end_cycle\"|allocator 'x' at cycle 2: end_cycle failed: events_throw fixture: end_cycle at cycle 2"; do
       IFS='|' read -r name setting expect <<<"$entry"
@@ -450,6 +449,15 @@ EOF
       matches err "^mrtasim: $expect$"
       grep -q '"local"' "$work/results/summary.json" || fail "$name ($setting): local's results not written"
     done
+    # A destroy that throws is found when the allocator is created and
+    # destroyed once before anything runs (the probe): bad input, exit 2,
+    # nothing written.
+    sed -i -e 's/^in = .*/throw_in = "destroy"/' \
+      -e 's|^plugin = .*|plugin = "'"$fixtures/mrta_throws_raw$suffix"'"|' "$work/x.toml"
+    rm -rf "$work/results"
+    run 2 "$tool" run "$work/x.toml" --no-timing --out "$work/results"
+    matches err "^mrtasim: .*x.toml:9:10: x: destroy threw a C\+\+ exception through the C ABI: throws_raw fixture: destroy$"
+    [[ ! -e $work/results ]] || fail "a refused run wrote $work/results"
     ;;
 
   stale_turn)
