@@ -15,11 +15,6 @@
 namespace mrta {
 namespace {
 
-// Sections of a scenario file besides the allocators' own tables.
-const std::set<std::string, std::less<>> kTopLevelKeys = {
-    "name",  "description", "seed",  "cycles", "warmup",     "robots",
-    "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
-};
 // Keys of an allocator's table that the host reads itself.
 const std::set<std::string, std::less<>> kHostAllocatorKeys = {"plugin", "load", "save"};
 
@@ -467,6 +462,12 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
       if (std::find(names.begin(), names.end(), name) != names.end()) {
         reader.fail(&item, "allocators", fmt::format("'{}' is listed twice", name));
       }
+      // An allocator's table is the top-level table of its name: a name that
+      // is a section or key of the scenario would make that section its table.
+      if (scenario_keys().contains(name)) {
+        reader.fail(&item, "allocators",
+                    fmt::format("'{}' is a key of the scenario, not an allocator name", name));
+      }
       names.push_back(std::move(name));
     }
     if (names.empty()) {
@@ -476,7 +477,7 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
   // Tables that are not sections belong to allocators; one that belongs to
   // no listed allocator and names no plugin is most likely a typo.
   for (const auto& [key, node] : root) {
-    if (kTopLevelKeys.contains(key.str())) {
+    if (scenario_keys().contains(key.str())) {
       continue;
     }
     const std::string name(key.str());
@@ -563,6 +564,14 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
 }
 
 }  // namespace
+
+const std::set<std::string, std::less<>>& scenario_keys() {
+  static const std::set<std::string, std::less<>> keys = {
+      "name",  "description", "seed",  "cycles", "warmup",     "robots",
+      "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
+  };
+  return keys;
+}
 
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options) {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -99,6 +100,10 @@ struct ScenarioOptions {
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options = {});
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options = {});
+
+// The top-level keys and sections of a scenario file (every other top-level
+// table is an allocator's).
+const std::set<std::string, std::less<>>& scenario_keys();
 
 // The published task sets (model section 4).
 const std::vector<TaskType>& balanced_task_set();

@@ -3,7 +3,7 @@
 find_program(BASH_EXECUTABLE bash REQUIRED)
 set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
 
-foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace_roundtrip
+foreach(case IN ITEMS help version usage_errors check_baseline allocator_names set_invalid trace_roundtrip
                       determinism plugins replications jobs_invariance replications_bad)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()

@@ -67,6 +67,26 @@ case $case_name in
     [[ ! -e $work/results ]] || fail "run wrote $work/results for bad input"
     ;;
 
+  allocator_names)
+    # An allocator named like a scenario key or section is bad input for
+    # every command (it used to crash them), from the file or --allocators.
+    echo 'allocators = ["allocators"]' >"$work/one.toml"
+    for command in check "run --out $work/results" "trace --out $work/results" \
+      "sweep --vary seed=1,2 --out $work/results"; do
+      # shellcheck disable=SC2086
+      run 2 "$tool" $command "$work/one.toml"
+      has err "one.toml:1:15: allocators: 'allocators' is a key of the scenario, not an allocator name"
+    done
+    run 2 "$tool" check "$baseline" --allocators local,seed
+    has err "mrtasim: --set: allocators: 'seed' is a key of the scenario, not an allocator name"
+    run 2 "$tool" run "$baseline" --allocators robots --out "$work/results"
+    has err "'robots' is a key of the scenario"
+    [[ ! -e $work/results ]] || fail "a refused allocator name wrote $work/results"
+    # A name with a quote reaches the scenario as that name.
+    run 2 "$tool" check "$baseline" --allocators 'lo"cal'
+    has err "no plugin 'lo\"cal' found"
+    ;;
+
   set_invalid)
     # Bad --set overrides are bad input naming --set; nothing is written.
     run 2 "$tool" check "$baseline" --set robots=abc

@@ -251,6 +251,21 @@ TEST_CASE("scenario: a table of an unlisted allocator is accepted only if it nam
   CHECK(contains(error_of("[dqn]\nepsilon = 0.1\n"), "unknown table"));
 }
 
+TEST_CASE("scenario: an allocator named like a scenario key or section is refused") {
+  // Its table would be that section (or a plain value): `allocators =
+  // ["allocators"]` used to crash on the array taken for a table.
+  for (const std::string& key : scenario_keys()) {
+    CAPTURE(key);
+    const std::string text = "cycles = 10\nwarmup = 1\nallocators = [\"local\", \"" + key + "\"]\n";
+    CHECK(error_of(text) == "test.toml:3:24: allocators: '" + key +
+                                "' is a key of the scenario, not an allocator name");
+    CHECK(error_of("", {"allocators=[\"" + key + "\"]"}) ==
+          "--set: allocators: '" + key + "' is a key of the scenario, not an allocator name");
+  }
+  CHECK(error_of("allocators = [\"allocators\"]\n") ==
+        "test.toml:1:15: allocators: 'allocators' is a key of the scenario, not an allocator name");
+}
+
 TEST_CASE("scenario: load_scenario names the file and resolves paths next to it") {
   const auto dir = std::filesystem::temp_directory_path() /
                    ("mrtasim_test_scenario_" + std::to_string(::getpid()));

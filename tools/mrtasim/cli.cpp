@@ -14,6 +14,26 @@
 
 namespace mrtasim {
 
+namespace {
+
+// `text` as a TOML basic string.
+std::string toml_string(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned>(static_cast<unsigned char>(c)));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
 void add_scenario_options(po::options_description& options, ScenarioArgs& args) {
   options.add_options()(
       "set", po::value(&args.sets)->composing(),
@@ -39,7 +59,9 @@ std::vector<std::string> scenario_overrides(const ScenarioArgs& args) {
       if (name.empty()) {
         throw mrta::ScenarioError(fmt::format("--allocators {}: empty name", args.allocators));
       }
-      list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", name);
+      // As a TOML basic string, so that any name
+      // (even one with a quote) reaches the scenario unchanged.
+      list += fmt::format("{}{}", list.empty() ? "" : ", ", toml_string(name));
     }
     overrides.push_back(fmt::format("allocators=[{}]", list));
   }
