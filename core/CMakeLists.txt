@@ -23,6 +23,7 @@ configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.
 add_library(mrtasim_core STATIC
   src/kernel.cpp
   src/scenario.cpp
+  src/input_file.cpp
   src/trace.cpp
   src/world.cpp
   src/metrics.cpp

@@ -4,13 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <set>
-#include <sstream>
 
 #define TOML_EXCEPTIONS 1
 #include <toml++/toml.h>
+
+#include "input_file.hpp"
 
 namespace mrta {
 namespace {
@@ -586,15 +586,9 @@ Scenario parse_scenario(std::string_view text, std::string_view source_name,
 }
 
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw ScenarioError(fmt::format("{}: cannot open the scenario file", file.string()));
-  }
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string document = read_input_file(file, "scenario", kMaxScenarioBytes);
   toml::table root;
   try {
-    const std::string document = text.str();
     const std::string source = file.string();
     root = toml::parse(std::string_view(document), std::string_view(source));
   } catch (const toml::parse_error& error) {

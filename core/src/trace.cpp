@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <charconv>
-#include <fstream>
 #include <ostream>
 #include <sstream>
 
+#include "input_file.hpp"
 #include "random.hpp"
 
 namespace mrta {
@@ -134,17 +134,14 @@ class TraceReader {
 }  // namespace
 
 Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw ScenarioError(fmt::format("{}: cannot open the trace file", file.string()));
-  }
+  InputFile in(file, "trace", kMaxTraceBytes);
   Trace trace = empty_trace(scenario);
   const auto cycles = static_cast<std::size_t>(scenario.cycles);
   const int robots = trace.n_robots;
   std::string line;
   std::size_t number = 0;
   bool header = false;
-  while (std::getline(in, line)) {
+  while (in.getline(line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') {
       line.pop_back();

@@ -3,8 +3,9 @@
 find_program(BASH_EXECUTABLE bash REQUIRED)
 set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
 
-foreach(case IN ITEMS help version usage_errors check_baseline allocator_names set_invalid trace_roundtrip
-                      determinism plugins replications jobs_invariance replications_bad)
+foreach(case IN ITEMS help version usage_errors check_baseline allocator_names input_files
+                      set_invalid trace_roundtrip determinism plugins replications
+                      jobs_invariance replications_bad)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.

@@ -87,6 +87,32 @@ case $case_name in
     has err "no plugin 'lo\"cal' found"
     ;;
 
+  input_files)
+    # A scenario or trace file that is not a regular file is bad input for
+    # every command, naming the file (`check .` said ok, `check /dev/zero`
+    # never ended); an oversized one (sparse here) is refused unread.
+    mkfifo "$work/fifo.toml" || fail "cannot make a FIFO"
+    truncate -s 65M "$work/big.toml" || fail "cannot make a sparse file"
+    for entry in ".:a directory" "/dev/zero:a character device" "$work/fifo.toml:a FIFO"; do
+      file=${entry%%:*}
+      for command in check "run --out $work/results" "trace --out $work/results" \
+        "sweep --vary seed=1,2 --out $work/results"; do
+        # shellcheck disable=SC2086
+        run 2 timeout 60 "$tool" $command "$file"
+        has err "mrtasim: $file: the scenario file is ${entry#*:}, not a regular file"
+      done
+    done
+    run 2 "$tool" check "$work/big.toml"
+    has err "big.toml: the scenario file is 68157440 bytes, more than the limit of 64 MiB"
+    { echo 'trace = "."'; echo 'cycles = 10'; echo 'warmup = 0'; } >"$work/dirtrace.toml"
+    for command in check "run --out $work/results" "trace --out $work/results"; do
+      # shellcheck disable=SC2086
+      run 2 timeout 60 "$tool" $command "$work/dirtrace.toml"
+      has err "mrtasim: $work/.: the trace file is a directory, not a regular file"
+    done
+    [[ ! -e $work/results ]] || fail "a refused input file wrote $work/results"
+    ;;
+
   set_invalid)
     # Bad --set overrides are bad input naming --set; nothing is written.
     run 2 "$tool" check "$baseline" --set robots=abc

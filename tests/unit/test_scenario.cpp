@@ -7,8 +7,10 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include "input_file.hpp"
 #include "scenario.hpp"
 #include "support.hpp"
 
@@ -295,6 +297,40 @@ TEST_CASE("scenario: load_scenario names the file and resolves paths next to it"
                        ScenarioError);
   CHECK_THROWS_WITH_AS(load_scenario(dir / "missing.toml"),
                        doctest::Contains("cannot open the scenario file"), ScenarioError);
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+}
+
+TEST_CASE("scenario: a scenario file must be a regular file no larger than 64 MiB") {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("mrtasim_test_scenario_files_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  // A directory used to load as an empty scenario; /dev/zero never ended.
+  CHECK_THROWS_WITH_AS(
+      load_scenario(dir),
+      (dir.string() + ": the scenario file is a directory, not a regular file").c_str(),
+      ScenarioError);
+  CHECK_THROWS_WITH_AS(load_scenario("/dev/zero"),
+                       "/dev/zero: the scenario file is a character device, not a regular file",
+                       ScenarioError);
+  const auto fifo = dir / "fifo.toml";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THROWS_WITH_AS(
+      load_scenario(fifo),
+      (fifo.string() + ": the scenario file is a FIFO, not a regular file").c_str(), ScenarioError);
+  // A sparse file of 64 MiB + 1 byte is refused before it is read.
+  const auto big = dir / "big.toml";
+  std::ofstream(big).put('#');
+  std::filesystem::resize_file(big, kMaxScenarioBytes + 1);
+  CHECK_THROWS_WITH_AS(
+      load_scenario(big),
+      (big.string() + ": the scenario file is 67108865 bytes, more than the limit of 64 MiB")
+          .c_str(),
+      ScenarioError);
+  // Exactly at the limit is still read (a comment and NUL bytes: a TOML error, not a size one).
+  std::filesystem::resize_file(big, kMaxScenarioBytes);
+  CHECK_THROWS_WITH_AS(load_scenario(big), doctest::Contains((big.string() + ":1:").c_str()),
+                       ScenarioError);
   std::error_code ignored;
   std::filesystem::remove_all(dir, ignored);
 }

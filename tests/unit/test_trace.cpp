@@ -15,6 +15,7 @@
 
 #include <unistd.h>
 
+#include "input_file.hpp"
 #include "support.hpp"
 #include "trace.hpp"
 
@@ -435,6 +436,29 @@ TEST_CASE("trace: whole-file errors of read_trace name the file") {
   // A file that does not exist.
   CHECK_THROWS_WITH_AS(read_trace("no/such/dir/trace.csv", scenario),
                        doctest::Contains("no/such/dir/trace.csv"), ScenarioError);
+}
+
+TEST_CASE("trace: a trace file must be a regular file no larger than the documented limit") {
+  const Scenario scenario = test::scenario_from(kSmall);
+  TempFile file("trace.csv");
+  std::filesystem::create_directories(file.path());
+  CHECK_THROWS_WITH_AS(
+      read_trace(file.path(), scenario),
+      (file.path().string() + ": the trace file is a directory, not a regular file").c_str(),
+      ScenarioError);
+  // /dev/zero used to be read forever.
+  CHECK_THROWS_WITH_AS(read_trace("/dev/zero", scenario),
+                       "/dev/zero: the trace file is a character device, not a regular file",
+                       ScenarioError);
+  std::filesystem::remove(file.path());
+  // A sparse file: the size is checked before anything is read.
+  file.write("");
+  std::filesystem::resize_file(file.path(), kMaxTraceBytes + 1);
+  CHECK_THROWS_WITH_AS(
+      read_trace(file.path(), scenario),
+      (file.path().string() + ": the trace file is 1073741825 bytes, more than the limit of 1 GiB")
+          .c_str(),
+      ScenarioError);
 }
 
 TEST_CASE("trace: a task that fits only one heterogeneous robot is accepted") {

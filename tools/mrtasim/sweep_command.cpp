@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "cli.hpp"
+#include "input_file.hpp"
 #include "mpi_job.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
@@ -64,6 +65,10 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
   }
   const std::vector<sw::Point> points = sw::expand(axes, zips, condition);
   const std::vector<std::string> base = scenario_overrides(args);
+
+  // The fingerprint reads the scenario file: refuse a directory or a device
+  // (which would be read forever) before that.
+  mrta::read_input_file(args.file, "scenario", mrta::kMaxScenarioBytes);
 
   Campaign campaign;
   sw::Manifest& m = campaign.manifest;
