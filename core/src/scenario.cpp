@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 
 #define TOML_EXCEPTIONS 1
@@ -525,6 +526,184 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
   }
 }
 
+// ---- TOML syntax errors
+//
+// toml++ 3.3 quotes the key of a redefinition from its recording buffer,
+// which garbles quoted keys ('"seseed" ' for a second "seed"), and points at
+// the value rather than the key. The key is read again from the source line.
+
+// Byte offset of the 1-based code-point `column` in `line` (toml++ counts
+// columns in code points), or npos past its end.
+std::size_t byte_offset(std::string_view line, std::size_t column) {
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    if ((static_cast<unsigned char>(line[i]) & 0xC0) != 0x80 && ++points == column) {
+      return i;
+    }
+  }
+  return points + 1 == column ? line.size() : std::string_view::npos;
+}
+
+std::size_t column_of(std::string_view line, std::size_t offset) {
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < offset && i < line.size(); ++i) {
+    points += (static_cast<unsigned char>(line[i]) & 0xC0) != 0x80 ? 1 : 0;
+  }
+  return points + 1;
+}
+
+bool is_bare_key_char(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '-';
+}
+
+std::size_t skip_blanks(std::string_view line, std::size_t i) {
+  while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) {
+    ++i;
+  }
+  return i;
+}
+
+// A dotted TOML key starting at `i`, as `a.b` (a quoted segment unquoted
+// when it is a bare key, else as written), and the offset after it;
+// nullopt when none is there.
+std::optional<std::pair<std::string, std::size_t>> key_at(std::string_view line, std::size_t i) {
+  std::string key;
+  for (;;) {
+    const std::size_t start = i;
+    std::string_view segment;
+    if (i < line.size() && (line[i] == '"' || line[i] == '\'')) {
+      const char quote = line[i++];
+      while (i < line.size() && line[i] != quote) {
+        i += quote == '"' && line[i] == '\\' ? 2 : 1;
+      }
+      if (i >= line.size()) {
+        return std::nullopt;
+      }
+      ++i;
+      segment = line.substr(start, i - start);
+      const std::string_view inner = segment.substr(1, segment.size() - 2);
+      if (!inner.empty() && std::all_of(inner.begin(), inner.end(), is_bare_key_char)) {
+        segment = inner;
+      }
+    } else {
+      while (i < line.size() && is_bare_key_char(line[i])) {
+        ++i;
+      }
+      if (i == start) {
+        return std::nullopt;
+      }
+      segment = line.substr(start, i - start);
+    }
+    key += segment;
+    i = skip_blanks(line, i);
+    if (i < line.size() && line[i] == '.') {
+      key += '.';
+      i = skip_blanks(line, i + 1);
+      continue;
+    }
+    return std::pair{key, i};
+  }
+}
+
+// The key of the key/value pair on `line` whose value starts at byte
+// `value`, and the offset where the key starts. Keys start the line or
+// follow '{' or ',' of an inline table (outside strings).
+std::optional<std::pair<std::string, std::size_t>> key_before_value(std::string_view line,
+                                                                    std::size_t value) {
+  const auto try_at = [&](std::size_t start) -> std::optional<std::pair<std::string, std::size_t>> {
+    start = skip_blanks(line, start);
+    const auto key = key_at(line, start);
+    if (!key || key->second >= line.size() || line[key->second] != '=') {
+      return std::nullopt;
+    }
+    if (skip_blanks(line, key->second + 1) != value) {
+      return std::nullopt;
+    }
+    return std::pair{key->first, start};
+  };
+  if (auto found = try_at(0)) {
+    return found;
+  }
+  for (std::size_t i = 0; i < value && i < line.size(); ++i) {
+    const char c = line[i];
+    if (c == '"' || c == '\'') {
+      const char quote = c;
+      for (++i; i < line.size() && line[i] != quote;) {
+        i += quote == '"' && line[i] == '\\' ? 2 : 1;
+      }
+    } else if (c == '{' || c == ',') {
+      if (auto found = try_at(i + 1)) {
+        return found;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+std::string syntax_message(const toml::parse_error& error, std::string_view text,
+                           const std::string& source) {
+  const std::string description(error.description());
+  const std::size_t line_number = error.source().begin.line;
+  const std::size_t column = error.source().begin.column;
+  const std::string plain = fmt::format("{}:{}:{}: {}", source, line_number, column, description);
+  // The line the error is on.
+  std::size_t start = 0;
+  for (std::size_t n = 1; n < line_number; ++n) {
+    start = text.find('\n', start);
+    if (start == std::string_view::npos) {
+      return plain;
+    }
+    ++start;
+  }
+  std::string_view line = text.substr(start, text.find('\n', start) - start);
+  if (!line.empty() && line.back() == '\r') {
+    line.remove_suffix(1);
+  }
+  const std::size_t at = byte_offset(line, column);
+  if (at == std::string_view::npos) {
+    return plain;
+  }
+  constexpr std::string_view kExisting = "cannot redefine existing ";
+  const auto existing = description.find(kExisting);
+  if (existing == std::string::npos) {
+    return plain;
+  }
+  // "integer", "table", "array", ...: what the key already is.
+  const std::size_t type_start = existing + kExisting.size();
+  const std::string type =
+      description.substr(type_start, description.find(' ', type_start) - type_start);
+  if (description.find("while parsing key-value pair") != std::string::npos &&
+      description.back() == '\'') {
+    if (const auto key = key_before_value(line, at)) {
+      return fmt::format("{}:{}:{}: duplicate key '{}'", source, line_number,
+                         column_of(line, key->second), key->first);
+    }
+  } else if (description.find("while parsing table header") != std::string::npos &&
+             line.substr(at).starts_with("[")) {
+    const bool array = line.substr(at).starts_with("[[");
+    const auto key = key_at(line, skip_blanks(line, at + (array ? 2 : 1)));
+    if (key && key->second < line.size() && line[key->second] == ']') {
+      const std::string header =
+          fmt::format("{}{}{}", array ? "[[" : "[", key->first, array ? "]]" : "]");
+      if (type == "table" && !array) {
+        return fmt::format("{}:{}:{}: duplicate table {}", source, line_number, column, header);
+      }
+      return fmt::format("{}:{}:{}: {}: '{}' is already {} {}", source, line_number, column, header,
+                         key->first, type == "array" || type == "integer" ? "an" : "a", type);
+    }
+  }
+  return plain;
+}
+
+toml::table parse_document(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, std::string_view(source));
+  } catch (const toml::parse_error& error) {
+    throw ScenarioError(syntax_message(error, text, source));
+  }
+}
+
 Scenario build(toml::table& root, const std::string& source, const std::filesystem::path& file,
                const ScenarioOptions& options) {
   for (const std::string& assignment : options.overrides) {
@@ -575,26 +754,13 @@ const std::set<std::string, std::less<>>& scenario_keys() {
 
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options) {
-  toml::table root;
-  try {
-    root = toml::parse(text, std::string_view(source_name));
-  } catch (const toml::parse_error& error) {
-    throw ScenarioError(fmt::format("{}:{}:{}: {}", source_name, error.source().begin.line,
-                                    error.source().begin.column, error.description()));
-  }
+  toml::table root = parse_document(text, std::string(source_name));
   return build(root, std::string(source_name), {}, options);
 }
 
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options) {
   const std::string document = read_input_file(file, "scenario", kMaxScenarioBytes);
-  toml::table root;
-  try {
-    const std::string source = file.string();
-    root = toml::parse(std::string_view(document), std::string_view(source));
-  } catch (const toml::parse_error& error) {
-    throw ScenarioError(fmt::format("{}:{}:{}: {}", file.string(), error.source().begin.line,
-                                    error.source().begin.column, error.description()));
-  }
+  toml::table root = parse_document(document, file.string());
   return build(root, file.string(), file, options);
 }
 

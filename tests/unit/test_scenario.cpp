@@ -459,6 +459,31 @@ TEST_CASE("scenario: every validation error names test.toml:LINE:COL and the key
   }
 }
 
+TEST_CASE("scenario: a key or table given twice is a clean 'duplicate' error at the key") {
+  // toml++ quotes the key from its recording buffer, which garbled quoted
+  // keys ('"seseed" ') and pointed at the value.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"seed = 1\nseed = 2\n", "test.toml:2:1: duplicate key 'seed'"},
+      {"seed = 1\n\"seed\" = 2\n", "test.toml:2:1: duplicate key 'seed'"},
+      {"\"seed\" = 1\n  'seed'  =  2\n", "test.toml:2:3: duplicate key 'seed'"},
+      {"[robots]\ncount = 1\ncount = 2\n", "test.toml:3:1: duplicate key 'count'"},
+      {"[dqn]\nx.y = 1\n\"x\" . y = 2\n", "test.toml:3:1: duplicate key 'x.y'"},
+      {"\"a b\" = 1\n\"a b\" = 2\n", "test.toml:2:1: duplicate key '\"a b\"'"},
+      {"\"\u00e9\" = 1\n\"\u00e9\" = 2\n", "test.toml:2:1: duplicate key '\"\u00e9\"'"},
+      // In an inline table, after a string holding a brace.
+      {"a = {s = \"{b = 1\", \"b\" = 1, b = 2}\n", "test.toml:1:29: duplicate key 'b'"},
+      // Columns count code points, not bytes.
+      {"a = {\"\u00e9\" = 1, \"\u00e9\" = 2}\n", "test.toml:1:15: duplicate key '\"\u00e9\"'"},
+      {"[tasks]\n[\"tasks\"]\n", "test.toml:2:1: duplicate table [tasks]"},
+      {"x = 1\n[x]\n", "test.toml:2:1: [x]: 'x' is already an integer"},
+      {"[[x]]\n[x]\n", "test.toml:2:1: [x]: 'x' is already an array"},
+  };
+  for (const auto& [text, message] : cases) {
+    CAPTURE(text);
+    CHECK(error_of(text) == message);
+  }
+}
+
 TEST_CASE("scenario: errors about defaulted keys still name the file and the key") {
   // The key at fault was not written, so there is no line to point at; the
   // message still names the source and the key.
