@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -704,6 +705,29 @@ toml::table parse_document(std::string_view text, const std::string& source) {
   }
 }
 
+// `seed`: an integer >= 0, or a decimal string for the whole unsigned
+// 64-bit range (replication seeds are 64-bit; TOML integers stop at 2^63 - 1).
+std::uint64_t read_seed(const Reader& reader, const toml::table& root) {
+  const toml::node* node = root.get("seed");
+  if (node == nullptr) {
+    return 1;
+  }
+  if (const auto text = node->value_exact<std::string>()) {
+    const auto seed = parse_seed(*text);
+    if (!seed) {
+      reader.fail(node, "seed",
+                  fmt::format("'{}' is not a decimal integer 0..18446744073709551615", *text));
+    }
+    return *seed;
+  }
+  if (!node->is_integer()) {
+    reader.fail(
+        node, "seed",
+        fmt::format("expected an integer or a decimal string, got {}", Reader::type_name(*node)));
+  }
+  return static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, 0));
+}
+
 Scenario build(toml::table& root, const std::string& source, const std::filesystem::path& file,
                const ScenarioOptions& options) {
   for (const std::string& assignment : options.overrides) {
@@ -722,7 +746,7 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   if (const toml::node* node = root.get("description")) {
     scenario.description = reader.string(node, "description");
   }
-  scenario.seed = static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, 0));
+  scenario.seed = read_seed(reader, root);
   scenario.cycles = reader.integer(root, "", "cycles", 800, 1, std::int64_t{1} << 40);
   scenario.warmup = reader.integer(root, "", "warmup", 300, 0);
   if (scenario.warmup >= scenario.cycles) {
@@ -743,6 +767,19 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
 }
 
 }  // namespace
+
+std::optional<std::uint64_t> parse_seed(std::string_view text) {
+  std::uint64_t value = 0;
+  const char* const end = text.data() + text.size();
+  if (text.empty() || text.front() < '0' || text.front() > '9') {
+    return std::nullopt;  // from_chars would take a '-'
+  }
+  const auto result = std::from_chars(text.data(), end, value);
+  if (result.ec != std::errc{} || result.ptr != end) {
+    return std::nullopt;
+  }
+  return value;
+}
 
 const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {

@@ -101,6 +101,11 @@ Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions&
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options = {});
 
+// A seed written in decimal: digits only (no sign, no blanks), at most
+// 2^64 - 1. TOML integers are signed 64-bit, so seeds from 2^63 up are
+// given as strings (`seed = "18446744073709551615"`); nullopt otherwise.
+std::optional<std::uint64_t> parse_seed(std::string_view text);
+
 // The top-level keys and sections of a scenario file (every other top-level
 // table is an allocator's).
 const std::set<std::string, std::less<>>& scenario_keys();

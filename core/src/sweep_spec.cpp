@@ -152,6 +152,12 @@ Value list_value(std::string_view element) {
     // Not TOML: a bare string, as --set takes it.
   }
   value.toml = toml_quote(element);
+  // An integer past the TOML range (a 64-bit seed from 2^63 up) is handed
+  // over as its decimal string, which `seed` takes, and is still a number
+  // for --where.
+  if (const auto big = parse_seed(element)) {
+    value.number = static_cast<double>(*big);
+  }
   return value;
 }
 

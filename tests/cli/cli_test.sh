@@ -113,6 +113,58 @@ case $case_name in
     [[ ! -e $work/results ]] || fail "a refused input file wrote $work/results"
     ;;
 
+  seeds)
+    # Replication seeds are 64-bit; one from 2^63 up (they used to be
+    # refused) reruns that replication alone with --seed, is written by
+    # `trace --seed`, and goes through a sweep and its manifest.
+    small=(--allocators local,auction --set cycles=40 --set warmup=5 --no-timing --quiet)
+    run 0 "$tool" run "$baseline" "${small[@]}" -r 4 --out "$work/r4"
+    small+=(-r 1)
+    big=
+    while IFS=, read -r seed replication; do
+      if [[ ${#seed} -eq 20 || (${#seed} -eq 19 && $seed > 9223372036854775807) ]]; then
+        big=$seed
+        big_replication=$replication
+        break
+      fi
+    done < <(tail -n +2 "$work/r4/runs.csv" | cut -d, -f2,3)
+    [[ -n $big ]] || fail "no replication seed >= 2^63 in runs.csv (the test needs one)"
+    run 0 "$tool" run "$baseline" "${small[@]}" --seed "$big" --out "$work/alone"
+    # The same rows, but for the replication column.
+    cmp <(awk -F, -v r="$big_replication" '$3 == r' "$work/r4/runs.csv" | cut -d, -f1,2,4-) \
+      <(tail -n +2 "$work/alone/runs.csv" | cut -d, -f1,2,4-) ||
+      fail "--seed $big does not rerun replication $big_replication"
+    grep -qF "\"seed\": $big," "$work/alone/summary.json" || fail "summary.json lacks seed $big"
+    run 0 "$tool" trace "$baseline" --set cycles=40 --set warmup=5 --seed "$big" --out "$work/big.csv"
+    { echo 'trace = "big.csv"'; cat "$baseline"; } >"$work/replay.toml"
+    run 0 "$tool" run "$work/replay.toml" "${small[@]}" --seed "$big" --out "$work/replayed"
+    cmp "$work/alone/cycles.csv" "$work/replayed/cycles.csv" ||
+      fail "the trace written with --seed $big does not replay its run"
+    # The same seed from the file (a decimal string) and from --set.
+    sed "s/^seed = 1\$/seed = \"$big\"/" "$baseline" >"$work/string.toml"
+    grep -q "^seed = \"$big\"$" "$work/string.toml" || fail "the baseline has no 'seed = 1' line"
+    run 0 "$tool" run "$work/string.toml" "${small[@]}" --out "$work/string"
+    cmp "$work/alone/runs.csv" "$work/string/runs.csv" || fail "seed = \"$big\" differs from --seed"
+    run 0 "$tool" run "$baseline" "${small[@]}" --set "seed=$big" --out "$work/set"
+    cmp "$work/alone/runs.csv" "$work/set/runs.csv" || fail "--set seed=$big differs from --seed"
+    # A sweep over it, and its manifest read back by --collect.
+    run 0 "$tool" sweep "$baseline" --allocators local,auction --set cycles=40 --set warmup=5 \
+      --quiet -r 1 --vary "seed=1,$big" --out "$work/sweep"
+    grep -q "^baseline,1,$big,0,$big,[^,]*,local," "$work/sweep/runs.csv" || fail "sweep runs.csv lacks seed $big"
+    cp "$work/sweep/runs.csv" "$work/sweep_runs.csv"
+    run 0 "$tool" sweep --collect "$work/sweep" --quiet
+    cmp "$work/sweep/runs.csv" "$work/sweep_runs.csv" || fail "--collect changed runs.csv"
+    # Negative and too large seeds stay refused, wherever they come from.
+    run 2 "$tool" check "$baseline" --seed -1
+    has err "mrtasim: --seed -1: expected an integer 0..18446744073709551615"
+    run 2 "$tool" check "$baseline" --seed 18446744073709551616
+    has err "--seed 18446744073709551616: expected an integer 0..18446744073709551615"
+    run 2 "$tool" check "$baseline" --set seed=-1
+    has err "mrtasim: --set: seed: -1 is out of range (must be >= 0)"
+    run 2 "$tool" check "$baseline" --set seed=18446744073709551616
+    has err "mrtasim: --set: seed: '18446744073709551616' is not a decimal integer 0..18446744073709551615"
+    ;;
+
   set_invalid)
     # Bad --set overrides are bad input naming --set; nothing is written.
     run 2 "$tool" check "$baseline" --set robots=abc

@@ -591,6 +591,29 @@ TEST_CASE("scenario: an allocator parameter given by --set is located at --set")
   }
 }
 
+TEST_CASE("scenario: seeds cover the unsigned 64-bit range, big ones as decimal strings") {
+  CHECK(parse("seed = 9223372036854775807\n").seed == 9223372036854775807ULL);
+  CHECK(parse("seed = \"18446744073709551615\"\n").seed == 18446744073709551615ULL);
+  CHECK(parse("seed = \"0\"\n").seed == 0);
+  // --set: a number past the TOML range arrives as a bare string.
+  CHECK(parse("", {"seed=18446744073709551615"}).seed == 18446744073709551615ULL);
+  CHECK(parse("", {"seed=\"9223372036854775808\""}).seed == 9223372036854775808ULL);
+  CHECK(error_of("seed = -1\n") == "test.toml:1:8: seed: -1 is out of range (must be >= 0)");
+  CHECK(error_of("seed = \"-1\"\n") ==
+        "test.toml:1:8: seed: '-1' is not a decimal integer 0..18446744073709551615");
+  CHECK(error_of("seed = \"18446744073709551616\"\n") ==
+        "test.toml:1:8: seed: '18446744073709551616' is not a decimal integer "
+        "0..18446744073709551615");
+  CHECK(error_of("seed = \" 1\"\n") ==
+        "test.toml:1:8: seed: ' 1' is not a decimal integer 0..18446744073709551615");
+  CHECK(error_of("seed = 1.5\n") ==
+        "test.toml:1:8: seed: expected an integer or a decimal string, got a float");
+  CHECK(error_of("", {"seed=-2"}) == "--set: seed: -2 is out of range (must be >= 0)");
+  CHECK(parse_seed("+1") == std::nullopt);
+  CHECK(parse_seed("") == std::nullopt);
+  CHECK(parse_seed("12a") == std::nullopt);
+}
+
 TEST_CASE("scenario: replications default to 1 and must be >= 1") {
   CHECK(parse("").replications == 1);
   CHECK(parse("replications = 30\n").replications == 30);

@@ -129,6 +129,20 @@ TEST_CASE("sweep spec: lists of integers, floats and booleans") {
   CHECK(tomls("my-plugin.n2=5") == std::vector<std::string>{"5"});
 }
 
+TEST_CASE("sweep spec: an integer past the TOML range is a decimal string and a number") {
+  // 64-bit seeds from 2^63 up: `seed` takes them as decimal strings.
+  const Axis seeds = parse_vary("seed=1,18446744073709551615");
+  REQUIRE(seeds.values.size() == 2);
+  CHECK(seeds.values[0].toml == "1");
+  CHECK(seeds.values[1].toml == "\"18446744073709551615\"");
+  CHECK(seeds.values[1].display == "18446744073709551615");
+  CHECK(seeds.values[1].number == doctest::Approx(1.8446744073709552e19));
+  // Past 2^64 - 1 (or signed) it stays a plain string.
+  const Axis past = parse_vary("seed=18446744073709551616,-9223372036854775809");
+  CHECK_FALSE(past.values[0].number);
+  CHECK_FALSE(past.values[1].number);
+}
+
 TEST_CASE("sweep spec: lists of strings, quoted and bare") {
   // Quoted TOML strings: toml as given, display the content.
   const Axis quoted = parse_vary(R"(transfer.range="area",'all')");

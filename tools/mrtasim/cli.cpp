@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string_view>
 #include <thread>
@@ -38,10 +39,15 @@ void add_scenario_options(po::options_description& options, ScenarioArgs& args) 
   options.add_options()(
       "set", po::value(&args.sets)->composing(),
       "override a scenario key: --set key.path=value (repeatable; the value is TOML, or a bare "
-      "string)")("seed", po::value<std::uint64_t>()->notifier([&args](std::uint64_t seed) {
-    args.seed = seed;
+      "string)")("seed", po::value<std::string>()->notifier([&args](const std::string& text) {
+    // Read here, not by program_options, which takes "-1" for 2^64 - 1.
+    args.seed = mrta::parse_seed(text);
+    if (!args.seed) {
+      throw mrta::ScenarioError(
+          fmt::format("--seed {}: expected an integer 0..18446744073709551615", text));
+    }
   }),
-                 "the run's seed (overrides the scenario's `seed`)")(
+                 "the run's seed, 0..2^64-1 (overrides the scenario's `seed`)")(
       "allocators", po::value(&args.allocators),
       "comma-separated allocators to run (overrides the scenario's `allocators`)");
 }
@@ -49,7 +55,12 @@ void add_scenario_options(po::options_description& options, ScenarioArgs& args) 
 std::vector<std::string> scenario_overrides(const ScenarioArgs& args) {
   std::vector<std::string> overrides = args.sets;
   if (args.seed) {
-    overrides.push_back(fmt::format("seed={}", *args.seed));
+    // A TOML integer when it is one (so the override reads as before), else
+    // the decimal string the `seed` key takes for seeds from 2^63 up.
+    overrides.push_back(*args.seed <=
+                                static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())
+                            ? fmt::format("seed={}", *args.seed)
+                            : fmt::format("seed=\"{}\"", *args.seed));
   }
   if (!args.allocators.empty()) {
     std::string list;
