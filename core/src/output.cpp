@@ -185,7 +185,9 @@ void append_cycle_rows(std::string& out, const std::string& prefix, const std::s
 }  // namespace
 
 std::string csv_field(std::string_view text) {
-  if (text.find_first_of(",\"\n") == std::string_view::npos) {
+  // RFC 4180: a field with a comma, a quote or a line break (CR or LF) is
+  // quoted; a plain one is written as is, so plain names give the same bytes.
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) {
     return std::string(text);
   }
   std::string out = "\"";

@@ -65,7 +65,8 @@ std::string estimate_fields(const std::vector<double>& sample);
 // the paired differences a[i] - b[i] (same replications), "0,,,,,," when
 // empty: the statistics columns of paired.csv.
 std::string paired_fields(const std::vector<double>& a, const std::vector<double>& b);
-// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a newline.
+// A CSV field, quoted (RFC 4180) when it holds a comma, a quote, a carriage
+// return or a line feed; as is otherwise.
 std::string csv_field(std::string_view text);
 
 // `replications`, when given with more than one replication, adds the

@@ -140,6 +140,57 @@ class Reader {
   std::string source_;
 };
 
+// What makes `text` unfit as a name written into result files and
+// terminals: invalid UTF-8 or a control character; "" when it is fit.
+std::string text_problem(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      return fmt::format("contains a control character (U+{:04X})", c);
+    }
+    // The length of a UTF-8 sequence from its lead byte; overlong forms,
+    // surrogates and code points past U+10FFFF are invalid too.
+    std::size_t length = c < 0x80           ? 1
+                         : (c >> 5) == 0x6  ? 2
+                         : (c >> 4) == 0xE  ? 3
+                         : (c >> 3) == 0x1E ? 4
+                                            : 0;
+    if (length == 0 || i + length > text.size()) {
+      return "is not valid UTF-8";
+    }
+    std::uint32_t point = length == 1 ? c : c & (0x7F >> length);
+    for (std::size_t k = 1; k < length; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + k]);
+      if ((next & 0xC0) != 0x80) {
+        return "is not valid UTF-8";
+      }
+      point = (point << 6) | (next & 0x3F);
+    }
+    constexpr std::uint32_t kSmallest[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (point < kSmallest[length] || point > 0x10FFFF || (point >= 0xD800 && point <= 0xDFFF)) {
+      return "is not valid UTF-8";
+    }
+    i += length;
+  }
+  return "";
+}
+
+// `text` for a message: control characters as \xNN, and every byte past
+// ASCII too when the text is not valid UTF-8.
+std::string printable(std::string_view text) {
+  const bool utf8 = text_problem(text) != "is not valid UTF-8";
+  std::string out;
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte < 0x20 || byte == 0x7f || (byte >= 0x80 && !utf8)) {
+      out += fmt::format("\\x{:02X}", byte);
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 // Parses the value of `--set key=value`: TOML if it parses as a TOML value,
 // else the bare text as a string (so `--set transfer.range=all` works).
 toml::table parse_override_value(std::string_view text) {
@@ -387,6 +438,11 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
         }
       }
       parsed.id = reader.string(type->get("id"), "tasks.set.id");
+      // Ids are a column of trace files, which are read line by line.
+      if (const std::string problem = text_problem(parsed.id); !problem.empty()) {
+        reader.fail(type->get("id"), "tasks.set.id",
+                    fmt::format("'{}' {}", printable(parsed.id), problem));
+      }
       parsed.cpu = reader.number(type->get("cpu"), "tasks.set.cpu");
       parsed.mem = reader.number(type->get("mem"), "tasks.set.mem");
       if (parsed.cpu <= 0 || parsed.mem <= 0) {
@@ -460,6 +516,9 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
       std::string name = reader.string(&item, "allocators");
       if (name.empty()) {
         reader.fail(&item, "allocators", "an allocator name is empty");
+      }
+      if (const std::string problem = text_problem(name); !problem.empty()) {
+        reader.fail(&item, "allocators", fmt::format("'{}' {}", printable(name), problem));
       }
       if (std::find(names.begin(), names.end(), name) != names.end()) {
         reader.fail(&item, "allocators", fmt::format("'{}' is listed twice", name));
@@ -738,10 +797,27 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   scenario.file = file;
   const std::filesystem::path base = file.empty() ? std::filesystem::path{} : file.parent_path();
 
-  if (const toml::node* node = root.get("name")) {
-    scenario.name = reader.string(node, "name");
+  const toml::node* name = root.get("name");
+  if (name != nullptr) {
+    scenario.name = reader.string(name, "name");
   } else {
     scenario.name = file.empty() ? std::string("scenario") : file.stem().string();
+  }
+  // The name is the default result directory (results/<name>) and a field
+  // of every result file: it must stay one directory inside results/.
+  std::string problem = text_problem(scenario.name);
+  if (scenario.name.empty()) {
+    problem = "is empty";
+  } else if (scenario.name == "." || scenario.name == "..") {
+    problem = "is not a directory name";
+  } else if (scenario.name.find_first_of("/\\") != std::string::npos) {
+    problem = "contains a path separator";
+  }
+  if (!problem.empty()) {
+    reader.fail(
+        name, "name",
+        fmt::format("'{}' {}{}", printable(scenario.name), problem,
+                    name != nullptr ? "" : " (the name comes from the file name: set `name`)"));
   }
   if (const toml::node* node = root.get("description")) {
     scenario.description = reader.string(node, "description");

@@ -165,6 +165,25 @@ case $case_name in
     has err "mrtasim: --set: seed: '18446744073709551616' is not a decimal integer 0..18446744073709551615"
     ;;
 
+  names)
+    # `name = "../x"` put the default result directory outside results/:
+    # refused, and nothing is made, by run or sweep.
+    mkdir "$work/here"
+    cd "$work/here" || fail "cannot cd"
+    { echo 'name = "../x"'; echo 'cycles = 10'; echo 'warmup = 0'; } >"$work/here/up.toml"
+    run 2 "$tool" run up.toml
+    has err "mrtasim: up.toml:1:8: name: '../x' contains a path separator"
+    run 2 "$tool" sweep up.toml --vary seed=1,2
+    has err "up.toml:1:8: name: '../x' contains a path separator"
+    [[ ! -e $work/here/results && ! -e $work/x && ! -e $work/x-sweep ]] || fail "a refused name made a directory"
+    run 2 "$tool" run "$baseline" --set name=.. --out "$work/results"
+    has err "mrtasim: --set: name: '..' is not a directory name"
+    # A carriage return in a name is refused (it broke runs.csv).
+    run 2 "$tool" check "$baseline" --set "name=\"a\\rb\""
+    has err "mrtasim: --set: name: 'a\\x0Db' contains a control character (U+000D)"
+    [[ ! -e $work/results ]] || fail "a refused name wrote $work/results"
+    ;;
+
   set_invalid)
     # Bad --set overrides are bad input naming --set; nothing is written.
     run 2 "$tool" check "$baseline" --set robots=abc

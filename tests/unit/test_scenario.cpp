@@ -268,6 +268,48 @@ TEST_CASE("scenario: an allocator named like a scenario key or section is refuse
         "test.toml:1:15: allocators: 'allocators' is a key of the scenario, not an allocator name");
 }
 
+TEST_CASE("scenario: names that would leave results/ or break result files are refused") {
+  // `name` is the default result directory results/<name>.
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {"\"../x\"", "'../x' contains a path separator"},
+      {"\"a/b\"", "'a/b' contains a path separator"},
+      {"'a\\b'", "'a\\b' contains a path separator"},
+      {"\"..\"", "'..' is not a directory name"},
+      {"\".\"", "'.' is not a directory name"},
+      {"\"\"", "'' is empty"},
+      {"\"a\\rb\"", "'a\\x0Db' contains a control character (U+000D)"},
+      {"\"tab\\there\"", "'tab\\x09here' contains a control character (U+0009)"},
+      {"\"del\\u007F\"", "'del\\x7F' contains a control character (U+007F)"},
+  };
+  for (const auto& [value, message] : names) {
+    CAPTURE(value);
+    CHECK(error_of("name = " + value + "\n") == "test.toml:1:8: name: " + message);
+  }
+  CHECK(parse("name = \"baseline-2 (\u00e9t\u00e9)\"\n").name == "baseline-2 (\u00e9t\u00e9)");
+  // Not valid UTF-8 (possible through --set, whose bare text is no TOML).
+  CHECK(error_of("", {"name=bad\xff"}) == "--set: name: 'bad\\xFF' is not valid UTF-8");
+  CHECK(error_of("", {"name=\xc0\xaf"}) == "--set: name: '\\xC0\\xAF' is not valid UTF-8");
+  // Allocator names and task ids: no control characters.
+  CHECK(error_of("allocators = [\"lo\\rcal\"]\n") ==
+        "test.toml:1:15: allocators: 'lo\\x0Dcal' contains a control character (U+000D)");
+  CHECK(error_of("[tasks]\nset = [{id = \"T\\n1\", cpu = 1, mem = 1}]\n") ==
+        "test.toml:2:14: tasks.set.id: 'T\\x0A1' contains a control character (U+000A)");
+  // A name taken from the file name is checked too.
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("mrtasim_test_scenario_name_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "odd\rname.toml";
+  std::ofstream(file) << "cycles = 10\nwarmup = 0\n";
+  CHECK_THROWS_WITH_AS(
+      load_scenario(file),
+      (file.string() + ": name: 'odd\\x0Dname' contains a control character (U+000D) (the name "
+                       "comes from the file name: set `name`)")
+          .c_str(),
+      ScenarioError);
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+}
+
 TEST_CASE("scenario: load_scenario names the file and resolves paths next to it") {
   const auto dir = std::filesystem::temp_directory_path() /
                    ("mrtasim_test_scenario_" + std::to_string(::getpid()));

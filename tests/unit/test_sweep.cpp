@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "output.hpp"
+#include "scenario.hpp"
 #include "sweep.hpp"
 #include "version.hpp"
 
@@ -254,11 +255,62 @@ TEST_CASE("sweep: tables come from the run files, in campaign order") {
       "ci95_low,ci95_high,welch_ci95_low,welch_ci95_high\n"));
   CHECK(tables.paired_csv.find("baseline,0,4,area,local,auction,completed,2,0.000000,0.000000,"
                                "0.000000,0.000000,") != std::string::npos);
-  CHECK(tables.paired_csv.find("baseline,1,7,all,local,auction,completed,1,") !=
-        std::string::npos);
+  CHECK(tables.paired_csv.find("baseline,1,7,all,local,auction,completed,1,") != std::string::npos);
   // The same files give the same bytes.
   CHECK(sw::build_tables(dir.path, m).aggregate_csv == tables.aggregate_csv);
   CHECK(sw::build_tables(dir.path, m).paired_csv == tables.paired_csv);
+}
+
+TEST_CASE("CSV text fields are quoted (RFC 4180) when they need it, and only then") {
+  CHECK(mrta::csv_field("local") == "local");
+  CHECK(mrta::csv_field("a b;c'd") == "a b;c'd");
+  CHECK(mrta::csv_field("a,b") == "\"a,b\"");
+  CHECK(mrta::csv_field("say \"hi\"") == "\"say \"\"hi\"\"\"");
+  CHECK(mrta::csv_field("line\nbreak") == "\"line\nbreak\"");
+  // A carriage return alone broke the row of runs.csv.
+  CHECK(mrta::csv_field("cr\rhere") == "\"cr\rhere\"");
+
+  // Every table of a run: the scenario name and allocator names quoted.
+  mrta::Scenario scenario;
+  scenario.name = "odd,name\r";
+  scenario.warmup = 0;
+  mrta::AllocatorResult result;
+  result.name = "a\"b";
+  result.cycles.emplace_back();
+  mrta::Replications reps;
+  reps.scenario = &scenario;
+  reps.allocators = {"a\"b", "plain"};
+  reps.seeds = {1};
+  reps.results = {{result, std::nullopt}};
+  const std::string quoted_scenario = "\"odd,name\r\"";
+  const std::string quoted_allocator = "\"a\"\"b\"";
+  CHECK(mrta::runs_csv(reps).find("\n" + quoted_scenario + ",1,0,") != std::string::npos);
+  CHECK(mrta::runs_csv(reps).find("," + quoted_allocator + ",") != std::string::npos);
+  CHECK(mrta::aggregate_csv(reps).find("\n" + quoted_scenario + "," + quoted_allocator +
+                                       ",arrived,") != std::string::npos);
+  CHECK(mrta::paired_csv(reps).find("\n" + quoted_scenario + "," + quoted_allocator +
+                                    ",plain,arrived,") != std::string::npos);
+  CHECK(mrta::cycles_all_csv(reps).find("\n0," + quoted_scenario + ",1," + quoted_allocator +
+                                        ",0,") != std::string::npos);
+  mrta::RunReport report;
+  report.scenario = &scenario;
+  report.seed = 1;
+  report.results = {result};
+  CHECK(mrta::cycles_csv(report).find("\n" + quoted_scenario + ",1," + quoted_allocator + ",0,") !=
+        std::string::npos);
+
+  // A sweep's tables: varied values with a comma or a carriage return.
+  const ScratchDir dir;
+  sw::Manifest m = sample_manifest();
+  m.points[0].display = {"4", "x,y"};
+  m.points[1].display = {"7", "cr\rhere"};
+  write_run(dir.path, record_for(m, 0, 0, 10));
+  write_run(dir.path, record_for(m, 1, 0, 10));
+  const sw::Tables tables = sw::build_tables(dir.path, m);
+  CHECK(tables.runs_csv.find("\nbaseline,0,4,\"x,y\",0,40,") != std::string::npos);
+  CHECK(tables.runs_csv.find("\nbaseline,1,7,\"cr\rhere\",0,40,") != std::string::npos);
+  CHECK(tables.aggregate_csv.find("\nbaseline,1,7,\"cr\rhere\",local,") != std::string::npos);
+  CHECK(tables.paired_csv.find("\nbaseline,1,7,\"cr\rhere\",local,auction,") != std::string::npos);
 }
 
 TEST_CASE("sweep: a failed allocator is reported and left out of the statistics") {

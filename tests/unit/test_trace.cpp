@@ -329,6 +329,36 @@ set = [{id = "frac", cpu = 12.5, mem = 0.75}, {id = "int", cpu = 40, mem = 30}]
   CHECK(first.str().rfind("# mrtasim trace 1\n", 0) == 0);
 }
 
+TEST_CASE("trace: task ids with commas and quotes are quoted and read back") {
+  const Scenario scenario = test::scenario_from(R"(
+cycles = 2
+warmup = 0
+robots = 2
+[tasks]
+set = [{id = "a,b", cpu = 10, mem = 10}, {id = 'say "hi"', cpu = 20, mem = 20},
+       {id = '"lead', cpu = 30, mem = 30}]
+)");
+  const Trace trace = generate_trace(scenario, 3);
+  std::ostringstream text;
+  write_trace(trace, text);
+  CHECK(text.str().find(",\"a,b\",") != std::string::npos);
+  CHECK(text.str().find(",\"say \"\"hi\"\"\",") != std::string::npos);
+  TempFile file("quoted.csv");
+  file.write(text.str());
+  CHECK(same_trace(read_trace(file.path(), scenario), trace));
+  // A quote inside an unquoted field is kept as it is (older traces);
+  // an unclosed quoted field is an error naming the line.
+  file.write(std::string(kHeader) +
+             "arrival,0,1,x\"y,10,10,1,4,,\norder,0,,,,,,,,0 1\norder,1,,,,,,,,0 1\n");
+  CHECK(read_trace(file.path(), scenario).arrivals[0].at(0).type == "x\"y");
+  file.write(std::string(kHeader) + "arrival,0,1,\"x,10,10,1,4,,\n");
+  CHECK_THROWS_WITH_AS(read_trace(file.path(), scenario),
+                       (file.path().string() +
+                        ":3: a quoted field is not closed, or has text after its closing quote")
+                           .c_str(),
+                       ScenarioError);
+}
+
 TEST_CASE("trace: scenario_trace reads the scenario's trace file when set") {
   Scenario scenario = test::scenario_from(kSmall);
   TempFile file("given.csv");
