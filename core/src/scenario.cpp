@@ -536,7 +536,9 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
     }
   }
   // Tables that are not sections belong to allocators; one that belongs to
-  // no listed allocator and names no plugin is most likely a typo.
+  // no listed allocator and neither is named after a plugin nor names one
+  // (`plugin = ...`) is most likely a typo.
+  std::vector<std::string> unlisted;
   for (const auto& [key, node] : root) {
     if (scenario_keys().contains(key.str())) {
       continue;
@@ -546,12 +548,16 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
     if (!node.is_table()) {
       reader.fail(&node, name, "unknown key");
     }
-    if (!listed && !(options.is_allocator && options.is_allocator(name))) {
-      reader.fail(&node, name,
-                  "unknown table (neither a section nor an allocator listed in 'allocators')");
+    if (!listed) {
+      if (node.as_table()->get("plugin") == nullptr &&
+          !(options.is_allocator && options.is_allocator(name))) {
+        reader.fail(&node, name,
+                    "unknown table (neither a section nor an allocator listed in 'allocators')");
+      }
+      unlisted.push_back(name);
     }
   }
-  for (const std::string& name : names) {
+  const auto read_spec = [&](const std::string& name) {
     AllocatorSpec spec;
     spec.name = name;
     spec.plugin = name;
@@ -582,7 +588,13 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
         }
       }
     }
-    scenario.allocators.push_back(std::move(spec));
+    return spec;
+  };
+  for (const std::string& name : names) {
+    scenario.allocators.push_back(read_spec(name));
+  }
+  for (const std::string& name : unlisted) {
+    scenario.unlisted_allocators.push_back(read_spec(name));
   }
 }
 

@@ -86,6 +86,10 @@ struct Scenario {
 
   std::optional<std::filesystem::path> trace_file;
   std::vector<AllocatorSpec> allocators;
+  // Tables of allocators that are not listed in `allocators` (e.g. after
+  // `--allocators local`): not run, but checked like the listed ones, so a
+  // bad parameter is found before it is listed again.
+  std::vector<AllocatorSpec> unlisted_allocators;
 };
 
 struct ScenarioOptions {

@@ -52,9 +52,9 @@ case $case_name in
     ;;
 
   bad)
-    # A bad scenario: check and run both exit 2 with the message given in the
-    # file's "# expect:" line (file:line:col: key: reason), and run writes
-    # nothing into --out.
+    # A bad scenario: check, run, trace and sweep all exit 2 with the message
+    # given in the file's "# expect:" line (file:line:col: key: reason; sweep
+    # names the point first), and none writes anything into --out.
     file=$1
     expect=$(sed -n 's/^# expect: //p' "$file")
     [[ -n $expect ]] || fail "$file has no '# expect:' line"
@@ -64,7 +64,11 @@ case $case_name in
     has err "mrtasim: $expect"
     run 2 "$tool" run "$name" --out "$work/results"
     has err "mrtasim: $expect"
-    [[ ! -e $work/results ]] || fail "run wrote $work/results for bad input"
+    run 2 "$tool" trace "$name" --out "$work/results"
+    has err "mrtasim: $expect"
+    run 2 "$tool" sweep "$name" --vary seed=1,2 --out "$work/results"
+    has err "$expect"
+    [[ ! -e $work/results ]] || fail "a command wrote $work/results for bad input"
     ;;
 
   allocator_names)
@@ -182,6 +186,26 @@ case $case_name in
     run 2 "$tool" check "$baseline" --set "name=\"a\\rb\""
     has err "mrtasim: --set: name: 'a\\x0Db' contains a control character (U+000D)"
     [[ ! -e $work/results ]] || fail "a refused name wrote $work/results"
+    ;;
+
+  unlisted_tables)
+    # The table of an allocator left out by --allocators is still checked
+    # (by every command), and one naming its plugin is accepted unlisted.
+    run 2 "$tool" check "$baseline" --allocators local --set dqn.learn=3
+    has err "mrtasim: --set: dqn.learn: expected a boolean"
+    run 2 "$tool" run "$baseline" --allocators local --set dqn.speed=1 --out "$work/results"
+    has err "mrtasim: --set: dqn.speed: unknown parameter of allocator 'dqn'"
+    run 2 "$tool" trace "$baseline" --allocators local --set dqn.learn=3 --out "$work/results"
+    has err "mrtasim: --set: dqn.learn: expected a boolean"
+    run 2 "$tool" sweep "$baseline" --allocators local --set dqn.learn=3 --vary seed=1,2 --out "$work/results"
+    has err "--set: dqn.learn: expected a boolean"
+    [[ ! -e $work/results ]] || fail "a bad unlisted table wrote $work/results"
+    { echo 'allocators = ["local", "fast"]'; echo '[fast]'; echo 'plugin = "local"'; } >"$work/fast.toml"
+    run 0 "$tool" check "$work/fast.toml" --allocators local
+    has out "allocators: local)"
+    echo 'speed = 2' >>"$work/fast.toml"
+    run 2 "$tool" check "$work/fast.toml" --allocators local
+    has err "fast.toml:4:9: fast.speed: unknown parameter of allocator 'local'"
     ;;
 
   set_invalid)

@@ -251,6 +251,31 @@ TEST_CASE("scenario: a table of an unlisted allocator is accepted only if it nam
   const Scenario s = parse_scenario("[dqn]\nepsilon = 0.1\n", "test.toml", options);
   CHECK(s.allocators.size() == 1);  // still only the default, local
   CHECK(contains(error_of("[dqn]\nepsilon = 0.1\n"), "unknown table"));
+  // Kept, so that the commands check it like a listed one.
+  REQUIRE(s.unlisted_allocators.size() == 1);
+  CHECK(s.unlisted_allocators[0].name == "dqn");
+  CHECK(s.unlisted_allocators[0].plugin == "dqn");
+  REQUIRE(s.unlisted_allocators[0].params.size() == 1);
+  CHECK(s.unlisted_allocators[0].params[0].key == "epsilon");
+  CHECK(s.unlisted_allocators[0].params[0].where == "test.toml:2:11");
+}
+
+TEST_CASE("scenario: a table left out of `allocators` is kept as an unlisted allocator") {
+  // As after --allocators local: the listed table is no longer listed.
+  const Scenario s =
+      parse("allocators = [\"local\", \"fast\"]\n[fast]\nplugin = \"local\"\nspeed = 2\n",
+            {"allocators=[\"local\"]"});
+  REQUIRE(s.allocators.size() == 1);
+  REQUIRE(s.unlisted_allocators.size() == 1);
+  const AllocatorSpec& fast = s.unlisted_allocators[0];
+  CHECK(fast.name == "fast");
+  CHECK(fast.plugin == "local");
+  CHECK(fast.where == "test.toml:3:10");
+  REQUIRE(fast.params.size() == 1);
+  CHECK(fast.params[0].where == "test.toml:4:9");
+  // Listed tables are not repeated as unlisted ones.
+  CHECK(parse("allocators = [\"local\", \"fast\"]\n[fast]\nplugin = \"local\"\n")
+            .unlisted_allocators.empty());
 }
 
 TEST_CASE("scenario: an allocator named like a scenario key or section is refused") {

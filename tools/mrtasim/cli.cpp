@@ -97,6 +97,12 @@ mrta::Scenario load(const ScenarioArgs& args) {
   return mrta::load_scenario(args.file, scenario_options(scenario_overrides(args)));
 }
 
+void check_unlisted(const mrta::Scenario& scenario, mrta::PluginCache* cache) {
+  for (const mrta::AllocatorSpec& spec : scenario.unlisted_allocators) {
+    mrta::prepare_allocator(spec, cache);
+  }
+}
+
 std::string scenario_copy(const ScenarioArgs& args, const char* command) {
   std::ifstream in(args.file, std::ios::binary);
   std::ostringstream text;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "scenario.hpp"
+#include "simulation.hpp"
 
 namespace mrtasim {
 
@@ -36,6 +37,11 @@ std::vector<std::string> scenario_overrides(const ScenarioArgs& args);
 // Loader options: `overrides`, and plugin lookup for allocator tables.
 mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides);
 mrta::Scenario load(const ScenarioArgs& args);
+// Loads the plugin of every allocator table that `allocators` does not list
+// and checks its parameters (mrta::prepare_allocator), so that a bad table
+// is bad input even while its allocator is not run. Throws as
+// prepare_allocator does.
+void check_unlisted(const mrta::Scenario& scenario, mrta::PluginCache* cache = nullptr);
 
 // The scenario file as given (before --set), with a leading comment naming
 // `command` and listing the --set overrides: the scenario.toml a result

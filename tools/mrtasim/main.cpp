@@ -199,6 +199,7 @@ int command_run(const std::vector<std::string>& argv) {
           spec.where, spec.name));
     }
   }
+  mrtasim::check_unlisted(scenario);
   // A trace file is read (and checked) once, before anything is written.
   std::optional<mrta::Trace> file_trace;
   if (scenario.trace_file) {
@@ -323,6 +324,7 @@ int command_check(const std::vector<std::string>& argv) {
   for (const mrta::AllocatorSpec& spec : scenario.allocators) {
     mrta::prepare_allocator(spec);
   }
+  mrtasim::check_unlisted(scenario);
   if (scenario.trace_file) {
     mrta::read_trace(*scenario.trace_file, scenario);
   }
@@ -350,6 +352,13 @@ int command_trace(const std::vector<std::string>& argv) {
     return kExitOk;
   }
   const mrta::Scenario scenario = load(args);
+  // The trace needs no allocator, but a scenario with a bad allocator table
+  // is bad input for every command.
+  mrta::PluginCache plugins;
+  for (const mrta::AllocatorSpec& spec : scenario.allocators) {
+    mrta::prepare_allocator(spec, &plugins);
+  }
+  mrtasim::check_unlisted(scenario, &plugins);
   const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
   std::ostringstream text;
   mrta::write_trace(trace, text);

@@ -104,6 +104,7 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
         }
         setup.allocators.push_back(std::move(prepared));
       }
+      check_unlisted(setup.scenario, &plugins);
       if (p == 0) {
         m.allocators = names;
         m.scenario = setup.scenario.name;
