@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
@@ -161,6 +163,39 @@ Value list_value(std::string_view element) {
   return value;
 }
 
+// The value as the scenario reads it, as text: equal for values that give
+// the same scenario however they are written. An integer equals a float of
+// the same value (a number parameter takes both); integers past 2^53 are
+// kept exact.
+std::string canonical(const Value& value) {
+  try {
+    const std::string document = fmt::format("v = {}", value.toml);
+    const toml::table table = toml::parse(std::string_view(document), std::string_view("--vary"));
+    const toml::node& node = *table.get("v");
+    const auto number = [](double x) {
+      return fmt::format("number {:.17g}", x == 0 ? 0.0 : x);  // -0.0 is 0.0
+    };
+    if (const auto* integer = node.as_integer()) {
+      constexpr std::int64_t kExact = std::int64_t{1} << 53;
+      const std::int64_t i = integer->get();
+      return i >= -kExact && i <= kExact ? number(static_cast<double>(i))
+                                         : fmt::format("integer {}", i);
+    }
+    if (const auto* floating = node.as_floating_point()) {
+      return number(floating->get());
+    }
+    if (const auto* string = node.as_string()) {
+      return "string " + string->get();
+    }
+    // Booleans, arrays, tables, dates: toml++'s own formatting.
+    std::ostringstream out;
+    out << toml::toml_formatter(table, toml::format_flags::none);
+    return "toml " + out.str();
+  } catch (const toml::parse_error&) {
+    return "text " + value.toml;  // not reached: every value's toml parses
+  }
+}
+
 // A number of a range, as written.
 struct Number {
   double value = 0;
@@ -261,6 +296,17 @@ class VaryParser {
         fail(range ? fmt::format("the range gives {} twice (finer than 12 significant digits)",
                                  value.display)
                    : fmt::format("value {} is given twice", value.toml));
+      }
+    }
+    // Values written differently that the scenario reads as the same value
+    // (7 and +7, 7 and 7.0, area and 'area', [1,2] and [1, 2]) would run
+    // the same point twice under two names.
+    std::map<std::string, std::size_t, std::less<>> same;
+    for (std::size_t i = 0; i < axis.values.size(); ++i) {
+      const auto [found, inserted] = same.emplace(canonical(axis.values[i]), i);
+      if (!inserted) {
+        fail(fmt::format("values {} and {} are the same point (duplicates are refused)",
+                         axis.values[found->second].toml, axis.values[i].toml));
       }
     }
     return axis;

@@ -254,6 +254,33 @@ TEST_CASE("sweep spec: --vary errors") {
   CHECK_THROWS_AS(parse_vary("robots"), mrta::ScenarioError);
 }
 
+TEST_CASE("sweep spec: values written differently that are the same point are refused") {
+  // `robots=7,+7` made two points that ran the same scenario.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"robots=7,14,+7", "values 7 and +7"},
+      {"robots=7,7.0", "values 7 and 7.0"},
+      {"g=0.5,5e-1", "values 0.5 and 5e-1"},
+      {"g=0.0,-0.0", "values 0.0 and -0.0"},
+      {"r=area,'area'", "values \"area\" and 'area'"},
+      {"r='area',\"area\"", "values 'area' and \"area\""},
+      {"p=[0.5,0.5],[0.5, 0.5]", "values [0.5,0.5] and [0.5, 0.5]"},
+      {"t={a=1},{ a = 1 }", "values {a=1} and { a = 1 }"},
+  };
+  for (const auto& [argument, values] : cases) {
+    CAPTURE(argument);
+    CHECK_THROWS_WITH_AS(
+        parse_vary(argument),
+        ("--vary '" + argument + "': " + values + " are the same point (duplicates are refused)")
+            .c_str(),
+        SpecError);
+  }
+  // Different values stay apart: integers past 2^53 exactly, strings by content.
+  CHECK(parse_vary("n=9007199254740993,9007199254740992").values.size() == 2);
+  CHECK(parse_vary("r=area,Area,'area '").values.size() == 3);
+  CHECK(parse_vary("f=true,false").values.size() == 2);
+  CHECK(parse_vary("v=1,\"1\"").values.size() == 2);  // a number and a string
+}
+
 TEST_CASE("sweep spec: range errors") {
   CHECK_THROWS_WITH_AS(parse_vary("tasks.max_per_cycle=8..20:0"),
                        "--vary 'tasks.max_per_cycle=8..20:0': the step must be > 0", SpecError);
