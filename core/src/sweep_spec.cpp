@@ -344,14 +344,33 @@ class VaryParser {
     return *number;
   }
 
-  void check_count(double count) const {
-    if (!(count <= static_cast<double>(kMaxPoints))) {
-      if (std::isfinite(count) && count < 1e18) {
-        fail(fmt::format("the range has {} values, more than the limit of {}",
-                         static_cast<std::uint64_t>(count), kMaxPoints));
-      }
-      fail(fmt::format("the range has more values than the limit of {}", kMaxPoints));
+  [[noreturn]] void too_many(std::string_view count) const {
+    fail(fmt::format("the range has {} values, more than the limit of {}", count, kMaxPoints));
+  }
+
+  // An exact count (integer ranges and log ranges).
+  void check_count(std::uint64_t count) const {
+    if (count > kMaxPoints) {
+      too_many(fmt::format("{}", count));
     }
+  }
+
+  // A count computed in floating point (float and geometric ranges):
+  // exact while a double holds it, else its magnitude.
+  void check_count(double count) const {
+    if (count <= static_cast<double>(kMaxPoints)) {
+      return;
+    }
+    if (!std::isfinite(count)) {
+      fail(
+          fmt::format("the range has more values than a double can count (over 1.8e308), the "
+                      "limit is {}",
+                      kMaxPoints));
+    }
+    if (count < 9007199254740992.0) {  // 2^53: every integer is exact
+      too_many(fmt::format("{}", static_cast<std::uint64_t>(count)));
+    }
+    too_many(fmt::format("about {:.3g}", count));
   }
 
   std::vector<Value> parse_range(std::string_view values) const {
@@ -394,16 +413,23 @@ class VaryParser {
                                    const Number& step) const {
     std::int64_t last = stop.integer;
     if (!stop.is_integer) {
-      // A float stop: the last integer not above it.
+      // A float stop: the last integer not above it. Past the integer range
+      // the count is far over the limit (the stop is >= the start).
       const double floor = std::floor(stop.value);
-      if (!(std::fabs(floor) < 9.2e18)) {
-        fail(fmt::format("the stop '{}' is out of range", stop.value));
+      if (!(floor < 9.2e18)) {
+        check_count((floor - start.value) / step.value + 1);
       }
       last = static_cast<std::int64_t>(floor);
     }
+    // stop >= start, so the span fits 64 unsigned bits; the count may not
+    // (the whole int64 range with step 1 has 2^64 values).
     const auto span = static_cast<std::uint64_t>(last) - static_cast<std::uint64_t>(start.integer);
-    const std::uint64_t count = span / static_cast<std::uint64_t>(step.integer) + 1;
-    check_count(static_cast<double>(count));
+    const std::uint64_t steps = span / static_cast<std::uint64_t>(step.integer);
+    if (steps == std::numeric_limits<std::uint64_t>::max()) {
+      too_many("18446744073709551616");
+    }
+    const std::uint64_t count = steps + 1;
+    check_count(count);
     std::vector<Value> out;
     out.reserve(count);
     for (std::uint64_t i = 0; i < count; ++i) {
@@ -459,6 +485,8 @@ class VaryParser {
       return out;
     }
     const double limit = stop.value * (1 + 1e-9);
+    // The count of START * FACTOR^i <= STOP, known before making them.
+    check_count(std::floor(std::log(limit / start.value) / std::log(factor.value)) + 1);
     for (std::size_t i = 0;; ++i) {
       const double value = start.value * std::pow(factor.value, static_cast<double>(i));
       if (!(value <= limit)) {
@@ -483,12 +511,12 @@ class VaryParser {
       fail(fmt::format("'log{}' is not logN with N a number of points", count_text));
     }
     if (result.ec == std::errc::result_out_of_range) {
-      check_count(std::numeric_limits<double>::infinity());
+      too_many(count_text);  // past 2^64 - 1: as written
     }
     if (count < 2) {
       fail("a log range needs N >= 2 points");
     }
-    check_count(static_cast<double>(count));
+    check_count(count);
     if (!(start.value > 0)) {
       fail("the start must be > 0 for a log range");
     }

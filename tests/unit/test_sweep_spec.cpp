@@ -328,6 +328,29 @@ TEST_CASE("sweep spec: range errors") {
                        SpecError);
   CHECK_THROWS_WITH_AS(parse_vary("k=1..2:log2000000"), doctest::Contains("more than the limit"),
                        SpecError);
+  // Counts past 64 bits or the integer range: the count, not "no values"
+  // or "the stop is out of range".
+  const auto too_many = [](const std::string& range, const std::string& count) {
+    CAPTURE(range);
+    CHECK_THROWS_WITH_AS(parse_vary("k=" + range),
+                         ("--vary 'k=" + range + "': the range has " + count +
+                          " values, more than the limit of 1000000")
+                             .c_str(),
+                         SpecError);
+  };
+  too_many("-9223372036854775808..9223372036854775807", "18446744073709551616");
+  too_many("-9223372036854775807..9223372036854775807", "18446744073709551615");
+  too_many("0..9223372036854775807", "9223372036854775808");
+  too_many("0..9223372036854775807:2", "4611686018427387904");
+  too_many("0..1e300", "about 1e+300");
+  too_many("0..1e300:7", "about 1.43e+299");
+  too_many("1..2:1e-300", "about 1e+300");
+  too_many("1..1e300:*1.0000001", "6907755621");
+  too_many("1..2:log99999999999999999999999", "99999999999999999999999");
+  CHECK_THROWS_WITH_AS(parse_vary("k=-1e308..1e308:1"),
+                       "--vary 'k=-1e308..1e308:1': the range has more values than a double can "
+                       "count (over 1.8e308), the limit is 1000000",
+                       SpecError);
   CHECK(parse_vary("k=1..1000000").values.size() == kMaxPoints);
   // Steps finer than the 12 digits shown would repeat values.
   CHECK_THROWS_WITH_AS(parse_vary("k=1..1.000000000001:1e-14"), doctest::Contains("twice"),
