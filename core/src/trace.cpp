@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <map>
 #include <optional>
 #include <ostream>
 #include <sstream>
@@ -186,6 +187,8 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
   std::string line;
   std::size_t number = 0;
   bool header = false;
+  // The line of the first move row of each cycle with moves.
+  std::map<std::size_t, std::size_t> first_move_line;
   while (in.getline(line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') {
@@ -247,6 +250,7 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
       auto& moves = trace.moves[index];
       if (moves.empty()) {
         moves.assign(static_cast<std::size_t>(robots), -1);
+        first_move_line.emplace(index, number);
       }
       if (moves[robot] != -1) {
         reader.fail(fmt::format("robot {} moves twice in cycle {}", robot, t));
@@ -278,17 +282,27 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
       reader.fail(fmt::format("unknown row kind '{}' (arrival, move or order)", fields[0]));
     }
   }
+  // What is missing is known only at the end of the file: those errors name
+  // its last line (line 1 of an empty file), or the first move row of a
+  // cycle that moves some robots but not all.
+  const TraceReader at_end(file.string(), std::max<std::size_t>(number, 1));
+  if (number == 0) {
+    at_end.fail("the file is empty (its first line must be '# mrtasim trace 1')");
+  }
   if (!header) {
-    throw ScenarioError(fmt::format("{}: no column header", file.string()));
+    at_end.fail("no column header before the end of the file");
   }
   for (std::size_t t = 0; t < cycles; ++t) {
-    if (trace.order[t].empty()) {
-      throw ScenarioError(fmt::format("{}: no order row for cycle {}", file.string(), t));
-    }
     const auto& moves = trace.moves[t];
     if (!moves.empty() && std::find(moves.begin(), moves.end(), -1) != moves.end()) {
-      throw ScenarioError(
-          fmt::format("{}: cycle {} moves some robots but not all of them", file.string(), t));
+      const int robot = static_cast<int>(std::find(moves.begin(), moves.end(), -1) - moves.begin());
+      TraceReader(file.string(), first_move_line.at(t))
+          .fail(fmt::format("cycle {} moves some robots but not all of them (no move row for "
+                            "robot {})",
+                            t, robot));
+    }
+    if (trace.order[t].empty()) {
+      at_end.fail(fmt::format("no order row for cycle {} before the end of the file", t));
     }
   }
   return trace;

@@ -451,18 +451,32 @@ TEST_CASE("trace: read_trace errors name the file and the line") {
   }
 }
 
-TEST_CASE("trace: whole-file errors of read_trace name the file") {
+TEST_CASE("trace: errors found at the end of the file name the file and a line") {
   const Scenario scenario = test::scenario_from(kSmall);
-  // Missing order rows and partial moves are found at the end of the file:
-  // no single line is at fault, so the message names the file and the cycle.
-  std::string message = read_error(std::string(kHeader) + "order,0,,,,,,,,0 1\n", scenario);
-  CHECK(message.find("trace.csv") != std::string::npos);
-  CHECK(message.find("no order row for cycle 1") != std::string::npos);
-  message = read_error(std::string(kHeader) + "move,1,0,,,,,,1,\n" + kOrders, scenario);
-  CHECK(message.find("trace.csv") != std::string::npos);
-  CHECK(message.find("cycle 1 moves some robots but not all") != std::string::npos);
-  message = read_error("# mrtasim trace 1\n", scenario);
-  CHECK(message.find("trace.csv: no column header") != std::string::npos);
+  const auto error = [&](const std::string& text) {
+    TempFile file("trace.csv");
+    file.write(text);
+    try {
+      read_trace(file.path(), scenario);
+    } catch (const ScenarioError& e) {
+      std::string message = e.what();
+      // Without the temporary directory: "trace.csv:LINE: ...".
+      return message.substr(message.find("trace.csv"));
+    }
+    return std::string("no error");
+  };
+  // Missing rows are known only at the end: the last line is named.
+  CHECK(error(std::string(kHeader) + "order,0,,,,,,,,0 1\n") ==
+        "trace.csv:3: no order row for cycle 1 before the end of the file");
+  CHECK(error(std::string(kHeader) + "order,0,,,,,,,,0 1\n# the end\n\n") ==
+        "trace.csv:5: no order row for cycle 1 before the end of the file");
+  // A partial move names the cycle's first move row.
+  CHECK(error(std::string(kHeader) + kOrders + "move,1,1,,,,,,1,\n") ==
+        "trace.csv:6: cycle 1 moves some robots but not all of them (no move row for robot 0)");
+  CHECK(error("# mrtasim trace 1\n") == "trace.csv:1: no column header before the end of the file");
+  CHECK(error("# mrtasim trace 1\n# only comments\n") ==
+        "trace.csv:2: no column header before the end of the file");
+  CHECK(error("") == "trace.csv:1: the file is empty (its first line must be '# mrtasim trace 1')");
   // A file that does not exist.
   CHECK_THROWS_WITH_AS(read_trace("no/such/dir/trace.csv", scenario),
                        doctest::Contains("no/such/dir/trace.csv"), ScenarioError);
