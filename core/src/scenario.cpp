@@ -3,23 +3,20 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
-#include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
-#include <sstream>
 
 #define TOML_EXCEPTIONS 1
 #include <toml++/toml.h>
 
+#include "input_file.hpp"
+
 namespace mrta {
 namespace {
 
-// Sections of a scenario file besides the allocators' own tables.
-const std::set<std::string, std::less<>> kTopLevelKeys = {
-    "name",  "description", "seed",  "cycles", "warmup",     "robots",
-    "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
-};
 // Keys of an allocator's table that the host reads itself.
 const std::set<std::string, std::less<>> kHostAllocatorKeys = {"plugin", "load", "save"};
 
@@ -142,6 +139,57 @@ class Reader {
 
   std::string source_;
 };
+
+// What makes `text` unfit as a name written into result files and
+// terminals: invalid UTF-8 or a control character; "" when it is fit.
+std::string text_problem(std::string_view text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      return fmt::format("contains a control character (U+{:04X})", c);
+    }
+    // The length of a UTF-8 sequence from its lead byte; overlong forms,
+    // surrogates and code points past U+10FFFF are invalid too.
+    std::size_t length = c < 0x80           ? 1
+                         : (c >> 5) == 0x6  ? 2
+                         : (c >> 4) == 0xE  ? 3
+                         : (c >> 3) == 0x1E ? 4
+                                            : 0;
+    if (length == 0 || i + length > text.size()) {
+      return "is not valid UTF-8";
+    }
+    std::uint32_t point = length == 1 ? c : c & (0x7F >> length);
+    for (std::size_t k = 1; k < length; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + k]);
+      if ((next & 0xC0) != 0x80) {
+        return "is not valid UTF-8";
+      }
+      point = (point << 6) | (next & 0x3F);
+    }
+    constexpr std::uint32_t kSmallest[] = {0, 0, 0x80, 0x800, 0x10000};
+    if (point < kSmallest[length] || point > 0x10FFFF || (point >= 0xD800 && point <= 0xDFFF)) {
+      return "is not valid UTF-8";
+    }
+    i += length;
+  }
+  return "";
+}
+
+// `text` for a message: control characters as \xNN, and every byte past
+// ASCII too when the text is not valid UTF-8.
+std::string printable(std::string_view text) {
+  const bool utf8 = text_problem(text) != "is not valid UTF-8";
+  std::string out;
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte < 0x20 || byte == 0x7f || (byte >= 0x80 && !utf8)) {
+      out += fmt::format("\\x{:02X}", byte);
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
 
 // Parses the value of `--set key=value`: TOML if it parses as a TOML value,
 // else the bare text as a string (so `--set transfer.range=all` works).
@@ -390,6 +438,11 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
         }
       }
       parsed.id = reader.string(type->get("id"), "tasks.set.id");
+      // Ids are a column of trace files, which are read line by line.
+      if (const std::string problem = text_problem(parsed.id); !problem.empty()) {
+        reader.fail(type->get("id"), "tasks.set.id",
+                    fmt::format("'{}' {}", printable(parsed.id), problem));
+      }
       parsed.cpu = reader.number(type->get("cpu"), "tasks.set.cpu");
       parsed.mem = reader.number(type->get("mem"), "tasks.set.mem");
       if (parsed.cpu <= 0 || parsed.mem <= 0) {
@@ -464,8 +517,17 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
       if (name.empty()) {
         reader.fail(&item, "allocators", "an allocator name is empty");
       }
+      if (const std::string problem = text_problem(name); !problem.empty()) {
+        reader.fail(&item, "allocators", fmt::format("'{}' {}", printable(name), problem));
+      }
       if (std::find(names.begin(), names.end(), name) != names.end()) {
         reader.fail(&item, "allocators", fmt::format("'{}' is listed twice", name));
+      }
+      // An allocator's table is the top-level table of its name: a name that
+      // is a section or key of the scenario would make that section its table.
+      if (scenario_keys().contains(name)) {
+        reader.fail(&item, "allocators",
+                    fmt::format("'{}' is a key of the scenario, not an allocator name", name));
       }
       names.push_back(std::move(name));
     }
@@ -474,9 +536,11 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
     }
   }
   // Tables that are not sections belong to allocators; one that belongs to
-  // no listed allocator and names no plugin is most likely a typo.
+  // no listed allocator and neither is named after a plugin nor names one
+  // (`plugin = ...`) is most likely a typo.
+  std::vector<std::string> unlisted;
   for (const auto& [key, node] : root) {
-    if (kTopLevelKeys.contains(key.str())) {
+    if (scenario_keys().contains(key.str())) {
       continue;
     }
     const std::string name(key.str());
@@ -484,12 +548,16 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
     if (!node.is_table()) {
       reader.fail(&node, name, "unknown key");
     }
-    if (!listed && !(options.is_allocator && options.is_allocator(name))) {
-      reader.fail(&node, name,
-                  "unknown table (neither a section nor an allocator listed in 'allocators')");
+    if (!listed) {
+      if (node.as_table()->get("plugin") == nullptr &&
+          !(options.is_allocator && options.is_allocator(name))) {
+        reader.fail(&node, name,
+                    "unknown table (neither a section nor an allocator listed in 'allocators')");
+      }
+      unlisted.push_back(name);
     }
   }
-  for (const std::string& name : names) {
+  const auto read_spec = [&](const std::string& name) {
     AllocatorSpec spec;
     spec.name = name;
     spec.plugin = name;
@@ -522,8 +590,215 @@ void read_allocators(const Reader& reader, const toml::table& root, Scenario& sc
         }
       }
     }
-    scenario.allocators.push_back(std::move(spec));
+    return spec;
+  };
+  for (const std::string& name : names) {
+    scenario.allocators.push_back(read_spec(name));
   }
+  for (const std::string& name : unlisted) {
+    scenario.unlisted_allocators.push_back(read_spec(name));
+  }
+}
+
+// ---- TOML syntax errors
+//
+// toml++ 3.3 quotes the key of a redefinition from its recording buffer,
+// which garbles quoted keys ('"seseed" ' for a second "seed"), and points at
+// the value rather than the key. The key is read again from the source line.
+
+// Byte offset of the 1-based code-point `column` in `line` (toml++ counts
+// columns in code points), or npos past its end.
+std::size_t byte_offset(std::string_view line, std::size_t column) {
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    if ((static_cast<unsigned char>(line[i]) & 0xC0) != 0x80 && ++points == column) {
+      return i;
+    }
+  }
+  return points + 1 == column ? line.size() : std::string_view::npos;
+}
+
+std::size_t column_of(std::string_view line, std::size_t offset) {
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < offset && i < line.size(); ++i) {
+    points += (static_cast<unsigned char>(line[i]) & 0xC0) != 0x80 ? 1 : 0;
+  }
+  return points + 1;
+}
+
+bool is_bare_key_char(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+         c == '-';
+}
+
+std::size_t skip_blanks(std::string_view line, std::size_t i) {
+  while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) {
+    ++i;
+  }
+  return i;
+}
+
+// A dotted TOML key starting at `i`, as `a.b` (a quoted segment unquoted
+// when it is a bare key, else as written), and the offset after it;
+// nullopt when none is there.
+std::optional<std::pair<std::string, std::size_t>> key_at(std::string_view line, std::size_t i) {
+  std::string key;
+  for (;;) {
+    const std::size_t start = i;
+    std::string_view segment;
+    if (i < line.size() && (line[i] == '"' || line[i] == '\'')) {
+      const char quote = line[i++];
+      while (i < line.size() && line[i] != quote) {
+        i += quote == '"' && line[i] == '\\' ? 2 : 1;
+      }
+      if (i >= line.size()) {
+        return std::nullopt;
+      }
+      ++i;
+      segment = line.substr(start, i - start);
+      const std::string_view inner = segment.substr(1, segment.size() - 2);
+      if (!inner.empty() && std::all_of(inner.begin(), inner.end(), is_bare_key_char)) {
+        segment = inner;
+      }
+    } else {
+      while (i < line.size() && is_bare_key_char(line[i])) {
+        ++i;
+      }
+      if (i == start) {
+        return std::nullopt;
+      }
+      segment = line.substr(start, i - start);
+    }
+    key += segment;
+    i = skip_blanks(line, i);
+    if (i < line.size() && line[i] == '.') {
+      key += '.';
+      i = skip_blanks(line, i + 1);
+      continue;
+    }
+    return std::pair{key, i};
+  }
+}
+
+// The key of the key/value pair on `line` whose value starts at byte
+// `value`, and the offset where the key starts. Keys start the line or
+// follow '{' or ',' of an inline table (outside strings).
+std::optional<std::pair<std::string, std::size_t>> key_before_value(std::string_view line,
+                                                                    std::size_t value) {
+  const auto try_at = [&](std::size_t start) -> std::optional<std::pair<std::string, std::size_t>> {
+    start = skip_blanks(line, start);
+    const auto key = key_at(line, start);
+    if (!key || key->second >= line.size() || line[key->second] != '=') {
+      return std::nullopt;
+    }
+    if (skip_blanks(line, key->second + 1) != value) {
+      return std::nullopt;
+    }
+    return std::pair{key->first, start};
+  };
+  if (auto found = try_at(0)) {
+    return found;
+  }
+  for (std::size_t i = 0; i < value && i < line.size(); ++i) {
+    const char c = line[i];
+    if (c == '"' || c == '\'') {
+      const char quote = c;
+      for (++i; i < line.size() && line[i] != quote;) {
+        i += quote == '"' && line[i] == '\\' ? 2 : 1;
+      }
+    } else if (c == '{' || c == ',') {
+      if (auto found = try_at(i + 1)) {
+        return found;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+std::string syntax_message(const toml::parse_error& error, std::string_view text,
+                           const std::string& source) {
+  const std::string description(error.description());
+  const std::size_t line_number = error.source().begin.line;
+  const std::size_t column = error.source().begin.column;
+  const std::string plain = fmt::format("{}:{}:{}: {}", source, line_number, column, description);
+  // The line the error is on.
+  std::size_t start = 0;
+  for (std::size_t n = 1; n < line_number; ++n) {
+    start = text.find('\n', start);
+    if (start == std::string_view::npos) {
+      return plain;
+    }
+    ++start;
+  }
+  std::string_view line = text.substr(start, text.find('\n', start) - start);
+  if (!line.empty() && line.back() == '\r') {
+    line.remove_suffix(1);
+  }
+  const std::size_t at = byte_offset(line, column);
+  if (at == std::string_view::npos) {
+    return plain;
+  }
+  constexpr std::string_view kExisting = "cannot redefine existing ";
+  const auto existing = description.find(kExisting);
+  if (existing == std::string::npos) {
+    return plain;
+  }
+  // "integer", "table", "array", ...: what the key already is.
+  const std::size_t type_start = existing + kExisting.size();
+  const std::string type =
+      description.substr(type_start, description.find(' ', type_start) - type_start);
+  if (description.find("while parsing key-value pair") != std::string::npos &&
+      description.back() == '\'') {
+    if (const auto key = key_before_value(line, at)) {
+      return fmt::format("{}:{}:{}: duplicate key '{}'", source, line_number,
+                         column_of(line, key->second), key->first);
+    }
+  } else if (description.find("while parsing table header") != std::string::npos &&
+             line.substr(at).starts_with("[")) {
+    const bool array = line.substr(at).starts_with("[[");
+    const auto key = key_at(line, skip_blanks(line, at + (array ? 2 : 1)));
+    if (key && key->second < line.size() && line[key->second] == ']') {
+      const std::string header =
+          fmt::format("{}{}{}", array ? "[[" : "[", key->first, array ? "]]" : "]");
+      if (type == "table" && !array) {
+        return fmt::format("{}:{}:{}: duplicate table {}", source, line_number, column, header);
+      }
+      return fmt::format("{}:{}:{}: {}: '{}' is already {} {}", source, line_number, column, header,
+                         key->first, type == "array" || type == "integer" ? "an" : "a", type);
+    }
+  }
+  return plain;
+}
+
+toml::table parse_document(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, std::string_view(source));
+  } catch (const toml::parse_error& error) {
+    throw ScenarioError(syntax_message(error, text, source));
+  }
+}
+
+// `seed`: an integer >= 0, or a decimal string for the whole unsigned
+// 64-bit range (replication seeds are 64-bit; TOML integers stop at 2^63 - 1).
+std::uint64_t read_seed(const Reader& reader, const toml::table& root) {
+  const toml::node* node = root.get("seed");
+  if (node == nullptr) {
+    return 1;
+  }
+  if (const auto text = node->value_exact<std::string>()) {
+    const auto seed = parse_seed(*text);
+    if (!seed) {
+      reader.fail(node, "seed",
+                  fmt::format("'{}' is not a decimal integer 0..18446744073709551615", *text));
+    }
+    return *seed;
+  }
+  if (!node->is_integer()) {
+    reader.fail(
+        node, "seed",
+        fmt::format("expected an integer or a decimal string, got {}", Reader::type_name(*node)));
+  }
+  return static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, 0));
 }
 
 Scenario build(toml::table& root, const std::string& source, const std::filesystem::path& file,
@@ -536,15 +811,32 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   scenario.file = file;
   const std::filesystem::path base = file.empty() ? std::filesystem::path{} : file.parent_path();
 
-  if (const toml::node* node = root.get("name")) {
-    scenario.name = reader.string(node, "name");
+  const toml::node* name = root.get("name");
+  if (name != nullptr) {
+    scenario.name = reader.string(name, "name");
   } else {
     scenario.name = file.empty() ? std::string("scenario") : file.stem().string();
+  }
+  // The name is the default result directory (results/<name>) and a field
+  // of every result file: it must stay one directory inside results/.
+  std::string problem = text_problem(scenario.name);
+  if (scenario.name.empty()) {
+    problem = "is empty";
+  } else if (scenario.name == "." || scenario.name == "..") {
+    problem = "is not a directory name";
+  } else if (scenario.name.find_first_of("/\\") != std::string::npos) {
+    problem = "contains a path separator";
+  }
+  if (!problem.empty()) {
+    reader.fail(
+        name, "name",
+        fmt::format("'{}' {}{}", printable(scenario.name), problem,
+                    name != nullptr ? "" : " (the name comes from the file name: set `name`)"));
   }
   if (const toml::node* node = root.get("description")) {
     scenario.description = reader.string(node, "description");
   }
-  scenario.seed = static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, 0));
+  scenario.seed = read_seed(reader, root);
   scenario.cycles = reader.integer(root, "", "cycles", 800, 1, std::int64_t{1} << 40);
   scenario.warmup = reader.integer(root, "", "warmup", 300, 0);
   if (scenario.warmup >= scenario.cycles) {
@@ -566,34 +858,36 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
 
 }  // namespace
 
+std::optional<std::uint64_t> parse_seed(std::string_view text) {
+  std::uint64_t value = 0;
+  const char* const end = text.data() + text.size();
+  if (text.empty() || text.front() < '0' || text.front() > '9') {
+    return std::nullopt;  // from_chars would take a '-'
+  }
+  const auto result = std::from_chars(text.data(), end, value);
+  if (result.ec != std::errc{} || result.ptr != end) {
+    return std::nullopt;
+  }
+  return value;
+}
+
+const std::set<std::string, std::less<>>& scenario_keys() {
+  static const std::set<std::string, std::less<>> keys = {
+      "name",  "description", "seed",  "cycles", "warmup",     "robots",
+      "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
+  };
+  return keys;
+}
+
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options) {
-  toml::table root;
-  try {
-    root = toml::parse(text, std::string_view(source_name));
-  } catch (const toml::parse_error& error) {
-    throw ScenarioError(fmt::format("{}:{}:{}: {}", source_name, error.source().begin.line,
-                                    error.source().begin.column, error.description()));
-  }
+  toml::table root = parse_document(text, std::string(source_name));
   return build(root, std::string(source_name), {}, options);
 }
 
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw ScenarioError(fmt::format("{}: cannot open the scenario file", file.string()));
-  }
-  std::stringstream text;
-  text << in.rdbuf();
-  toml::table root;
-  try {
-    const std::string document = text.str();
-    const std::string source = file.string();
-    root = toml::parse(std::string_view(document), std::string_view(source));
-  } catch (const toml::parse_error& error) {
-    throw ScenarioError(fmt::format("{}:{}:{}: {}", file.string(), error.source().begin.line,
-                                    error.source().begin.column, error.description()));
-  }
+  const std::string document = read_input_file(file, "scenario", kMaxScenarioBytes);
+  toml::table root = parse_document(document, file.string());
   return build(root, file.string(), file, options);
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -87,6 +88,10 @@ struct Scenario {
 
   std::optional<std::filesystem::path> trace_file;
   std::vector<AllocatorSpec> allocators;
+  // Tables of allocators that are not listed in `allocators` (e.g. after
+  // `--allocators local`): not run, but checked like the listed ones, so a
+  // bad parameter is found before it is listed again.
+  std::vector<AllocatorSpec> unlisted_allocators;
 };
 
 struct ScenarioOptions {
@@ -101,6 +106,15 @@ struct ScenarioOptions {
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options = {});
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options = {});
+
+// A seed written in decimal: digits only (no sign, no blanks), at most
+// 2^64 - 1. TOML integers are signed 64-bit, so seeds from 2^63 up are
+// given as strings (`seed = "18446744073709551615"`); nullopt otherwise.
+std::optional<std::uint64_t> parse_seed(std::string_view text);
+
+// The top-level keys and sections of a scenario file (every other top-level
+// table is an allocator's).
+const std::set<std::string, std::less<>>& scenario_keys();
 
 // The published task sets (model section 4).
 const std::vector<TaskType>& balanced_task_set();

@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
@@ -152,7 +154,46 @@ Value list_value(std::string_view element) {
     // Not TOML: a bare string, as --set takes it.
   }
   value.toml = toml_quote(element);
+  // An integer past the TOML range (a 64-bit seed from 2^63 up) is handed
+  // over as its decimal string, which `seed` takes, and is still a number
+  // for --where.
+  if (const auto big = parse_seed(element)) {
+    value.number = static_cast<double>(*big);
+  }
   return value;
+}
+
+// The value as the scenario reads it, as text: equal for values that give
+// the same scenario however they are written. An integer equals a float of
+// the same value (a number parameter takes both); integers past 2^53 are
+// kept exact.
+std::string canonical(const Value& value) {
+  try {
+    const std::string document = fmt::format("v = {}", value.toml);
+    const toml::table table = toml::parse(std::string_view(document), std::string_view("--vary"));
+    const toml::node& node = *table.get("v");
+    const auto number = [](double x) {
+      return fmt::format("number {:.17g}", x == 0 ? 0.0 : x);  // -0.0 is 0.0
+    };
+    if (const auto* integer = node.as_integer()) {
+      constexpr std::int64_t kExact = std::int64_t{1} << 53;
+      const std::int64_t i = integer->get();
+      return i >= -kExact && i <= kExact ? number(static_cast<double>(i))
+                                         : fmt::format("integer {}", i);
+    }
+    if (const auto* floating = node.as_floating_point()) {
+      return number(floating->get());
+    }
+    if (const auto* string = node.as_string()) {
+      return "string " + string->get();
+    }
+    // Booleans, arrays, tables, dates: toml++'s own formatting.
+    std::ostringstream out;
+    out << toml::toml_formatter(table, toml::format_flags::none);
+    return "toml " + out.str();
+  } catch (const toml::parse_error&) {
+    return "text " + value.toml;  // not reached: every value's toml parses
+  }
 }
 
 // A number of a range, as written.
@@ -257,6 +298,17 @@ class VaryParser {
                    : fmt::format("value {} is given twice", value.toml));
       }
     }
+    // Values written differently that the scenario reads as the same value
+    // (7 and +7, 7 and 7.0, area and 'area', [1,2] and [1, 2]) would run
+    // the same point twice under two names.
+    std::map<std::string, std::size_t, std::less<>> same;
+    for (std::size_t i = 0; i < axis.values.size(); ++i) {
+      const auto [found, inserted] = same.emplace(canonical(axis.values[i]), i);
+      if (!inserted) {
+        fail(fmt::format("values {} and {} are the same point (duplicates are refused)",
+                         axis.values[found->second].toml, axis.values[i].toml));
+      }
+    }
     return axis;
   }
 
@@ -292,14 +344,33 @@ class VaryParser {
     return *number;
   }
 
-  void check_count(double count) const {
-    if (!(count <= static_cast<double>(kMaxPoints))) {
-      if (std::isfinite(count) && count < 1e18) {
-        fail(fmt::format("the range has {} values, more than the limit of {}",
-                         static_cast<std::uint64_t>(count), kMaxPoints));
-      }
-      fail(fmt::format("the range has more values than the limit of {}", kMaxPoints));
+  [[noreturn]] void too_many(std::string_view count) const {
+    fail(fmt::format("the range has {} values, more than the limit of {}", count, kMaxPoints));
+  }
+
+  // An exact count (integer ranges and log ranges).
+  void check_count(std::uint64_t count) const {
+    if (count > kMaxPoints) {
+      too_many(fmt::format("{}", count));
     }
+  }
+
+  // A count computed in floating point (float and geometric ranges):
+  // exact while a double holds it, else its magnitude.
+  void check_count(double count) const {
+    if (count <= static_cast<double>(kMaxPoints)) {
+      return;
+    }
+    if (!std::isfinite(count)) {
+      fail(
+          fmt::format("the range has more values than a double can count (over 1.8e308), the "
+                      "limit is {}",
+                      kMaxPoints));
+    }
+    if (count < 9007199254740992.0) {  // 2^53: every integer is exact
+      too_many(fmt::format("{}", static_cast<std::uint64_t>(count)));
+    }
+    too_many(fmt::format("about {:.3g}", count));
   }
 
   std::vector<Value> parse_range(std::string_view values) const {
@@ -342,16 +413,23 @@ class VaryParser {
                                    const Number& step) const {
     std::int64_t last = stop.integer;
     if (!stop.is_integer) {
-      // A float stop: the last integer not above it.
+      // A float stop: the last integer not above it. Past the integer range
+      // the count is far over the limit (the stop is >= the start).
       const double floor = std::floor(stop.value);
-      if (!(std::fabs(floor) < 9.2e18)) {
-        fail(fmt::format("the stop '{}' is out of range", stop.value));
+      if (!(floor < 9.2e18)) {
+        check_count((floor - start.value) / step.value + 1);
       }
       last = static_cast<std::int64_t>(floor);
     }
+    // stop >= start, so the span fits 64 unsigned bits; the count may not
+    // (the whole int64 range with step 1 has 2^64 values).
     const auto span = static_cast<std::uint64_t>(last) - static_cast<std::uint64_t>(start.integer);
-    const std::uint64_t count = span / static_cast<std::uint64_t>(step.integer) + 1;
-    check_count(static_cast<double>(count));
+    const std::uint64_t steps = span / static_cast<std::uint64_t>(step.integer);
+    if (steps == std::numeric_limits<std::uint64_t>::max()) {
+      too_many("18446744073709551616");
+    }
+    const std::uint64_t count = steps + 1;
+    check_count(count);
     std::vector<Value> out;
     out.reserve(count);
     for (std::uint64_t i = 0; i < count; ++i) {
@@ -407,6 +485,8 @@ class VaryParser {
       return out;
     }
     const double limit = stop.value * (1 + 1e-9);
+    // The count of START * FACTOR^i <= STOP, known before making them.
+    check_count(std::floor(std::log(limit / start.value) / std::log(factor.value)) + 1);
     for (std::size_t i = 0;; ++i) {
       const double value = start.value * std::pow(factor.value, static_cast<double>(i));
       if (!(value <= limit)) {
@@ -431,12 +511,12 @@ class VaryParser {
       fail(fmt::format("'log{}' is not logN with N a number of points", count_text));
     }
     if (result.ec == std::errc::result_out_of_range) {
-      check_count(std::numeric_limits<double>::infinity());
+      too_many(count_text);  // past 2^64 - 1: as written
     }
     if (count < 2) {
       fail("a log range needs N >= 2 points");
     }
-    check_count(static_cast<double>(count));
+    check_count(count);
     if (!(start.value > 0)) {
       fail("the start must be > 0 for a log range");
     }

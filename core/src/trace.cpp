@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <charconv>
-#include <fstream>
+#include <map>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
+#include "input_file.hpp"
+#include "output.hpp"
 #include "random.hpp"
 
 namespace mrta {
@@ -70,8 +73,8 @@ void write_trace(const Trace& trace, std::ostream& out) {
       out << fmt::format("move,{},{},,,,,,{},\n", t, r, moves[r]);
     }
     for (const Arrival& a : trace.arrivals[index]) {
-      out << fmt::format("arrival,{},{},{},{},{},{},{},,\n", t, a.robot, a.type, a.cpu, a.mem,
-                         a.priority, a.execution_time);
+      out << fmt::format("arrival,{},{},{},{},{},{},{},,\n", t, a.robot, csv_field(a.type), a.cpu,
+                         a.mem, a.priority, a.execution_time);
     }
     std::string order;
     for (const int r : trace.order[index]) {
@@ -82,6 +85,49 @@ void write_trace(const Trace& trace, std::ostream& out) {
 }
 
 namespace {
+
+// The fields of a CSV line (RFC 4180: a field in double quotes may hold
+// commas, and "" for a quote). Nullopt when a quoted field is not closed or
+// is followed by more than a comma.
+std::optional<std::vector<std::string>> csv_fields(std::string_view line) {
+  std::vector<std::string> fields;
+  std::size_t i = 0;
+  for (;;) {
+    std::string field;
+    if (i < line.size() && line[i] == '"') {
+      for (++i;; ++i) {
+        if (i >= line.size()) {
+          return std::nullopt;  // no closing quote
+        }
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            field += '"';
+            ++i;
+          } else {
+            break;
+          }
+        } else {
+          field += line[i];
+        }
+      }
+      ++i;  // the closing quote
+      if (i < line.size() && line[i] != ',') {
+        return std::nullopt;  // text after the closing quote
+      }
+    } else {
+      const std::size_t comma = std::min(line.find(',', i), line.size());
+      // A quote inside an unquoted field is taken as it is (as traces
+      // written before ids were quoted have it).
+      field = line.substr(i, comma - i);
+      i = comma;
+    }
+    fields.push_back(std::move(field));
+    if (i >= line.size()) {
+      return fields;
+    }
+    ++i;  // the comma
+  }
+}
 
 std::vector<std::string> split(const std::string& line, char separator) {
   std::vector<std::string> fields;
@@ -134,17 +180,16 @@ class TraceReader {
 }  // namespace
 
 Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw ScenarioError(fmt::format("{}: cannot open the trace file", file.string()));
-  }
+  InputFile in(file, "trace", kMaxTraceBytes);
   Trace trace = empty_trace(scenario);
   const auto cycles = static_cast<std::size_t>(scenario.cycles);
   const int robots = trace.n_robots;
   std::string line;
   std::size_t number = 0;
   bool header = false;
-  while (std::getline(in, line)) {
+  // The line of the first move row of each cycle with moves.
+  std::map<std::size_t, std::size_t> first_move_line;
+  while (in.getline(line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') {
       line.pop_back();
@@ -166,7 +211,11 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
       header = true;
       continue;
     }
-    const auto fields = split(line, ',');
+    const auto parsed = csv_fields(line);
+    if (!parsed) {
+      reader.fail("a quoted field is not closed, or has text after its closing quote");
+    }
+    const std::vector<std::string>& fields = *parsed;
     if (fields.size() != 10) {
       reader.fail(fmt::format("expected 10 columns, found {}", fields.size()));
     }
@@ -201,6 +250,7 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
       auto& moves = trace.moves[index];
       if (moves.empty()) {
         moves.assign(static_cast<std::size_t>(robots), -1);
+        first_move_line.emplace(index, number);
       }
       if (moves[robot] != -1) {
         reader.fail(fmt::format("robot {} moves twice in cycle {}", robot, t));
@@ -232,17 +282,27 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
       reader.fail(fmt::format("unknown row kind '{}' (arrival, move or order)", fields[0]));
     }
   }
+  // What is missing is known only at the end of the file: those errors name
+  // its last line (line 1 of an empty file), or the first move row of a
+  // cycle that moves some robots but not all.
+  const TraceReader at_end(file.string(), std::max<std::size_t>(number, 1));
+  if (number == 0) {
+    at_end.fail("the file is empty (its first line must be '# mrtasim trace 1')");
+  }
   if (!header) {
-    throw ScenarioError(fmt::format("{}: no column header", file.string()));
+    at_end.fail("no column header before the end of the file");
   }
   for (std::size_t t = 0; t < cycles; ++t) {
-    if (trace.order[t].empty()) {
-      throw ScenarioError(fmt::format("{}: no order row for cycle {}", file.string(), t));
-    }
     const auto& moves = trace.moves[t];
     if (!moves.empty() && std::find(moves.begin(), moves.end(), -1) != moves.end()) {
-      throw ScenarioError(
-          fmt::format("{}: cycle {} moves some robots but not all of them", file.string(), t));
+      const int robot = static_cast<int>(std::find(moves.begin(), moves.end(), -1) - moves.begin());
+      TraceReader(file.string(), first_move_line.at(t))
+          .fail(fmt::format("cycle {} moves some robots but not all of them (no move row for "
+                            "robot {})",
+                            t, robot));
+    }
+    if (trace.order[t].empty()) {
+      at_end.fail(fmt::format("no order row for cycle {} before the end of the file", t));
     }
   }
   return trace;

@@ -52,9 +52,9 @@ case $case_name in
     ;;
 
   bad)
-    # A bad scenario: check and run both exit 2 with the message given in the
-    # file's "# expect:" line (file:line:col: key: reason), and run writes
-    # nothing into --out.
+    # A bad scenario: check, run, trace and sweep all exit 2 with the message
+    # given in the file's "# expect:" line (file:line:col: key: reason; sweep
+    # names the point first), and none writes anything into --out.
     file=$1
     expect=$(sed -n 's/^# expect: //p' "$file")
     [[ -n $expect ]] || fail "$file has no '# expect:' line"
@@ -64,7 +64,148 @@ case $case_name in
     has err "mrtasim: $expect"
     run 2 "$tool" run "$name" --out "$work/results"
     has err "mrtasim: $expect"
-    [[ ! -e $work/results ]] || fail "run wrote $work/results for bad input"
+    run 2 "$tool" trace "$name" --out "$work/results"
+    has err "mrtasim: $expect"
+    run 2 "$tool" sweep "$name" --vary seed=1,2 --out "$work/results"
+    has err "$expect"
+    [[ ! -e $work/results ]] || fail "a command wrote $work/results for bad input"
+    ;;
+
+  allocator_names)
+    # An allocator named like a scenario key or section is bad input for
+    # every command (it used to crash them), from the file or --allocators.
+    echo 'allocators = ["allocators"]' >"$work/one.toml"
+    for command in check "run --out $work/results" "trace --out $work/results" \
+      "sweep --vary seed=1,2 --out $work/results"; do
+      # shellcheck disable=SC2086
+      run 2 "$tool" $command "$work/one.toml"
+      has err "one.toml:1:15: allocators: 'allocators' is a key of the scenario, not an allocator name"
+    done
+    run 2 "$tool" check "$baseline" --allocators local,seed
+    has err "mrtasim: --set: allocators: 'seed' is a key of the scenario, not an allocator name"
+    run 2 "$tool" run "$baseline" --allocators robots --out "$work/results"
+    has err "'robots' is a key of the scenario"
+    [[ ! -e $work/results ]] || fail "a refused allocator name wrote $work/results"
+    # A name with a quote reaches the scenario as that name.
+    run 2 "$tool" check "$baseline" --allocators 'lo"cal'
+    has err "no plugin 'lo\"cal' found"
+    ;;
+
+  input_files)
+    # A scenario or trace file that is not a regular file is bad input for
+    # every command, naming the file (`check .` said ok, `check /dev/zero`
+    # never ended); an oversized one (sparse here) is refused unread.
+    mkfifo "$work/fifo.toml" || fail "cannot make a FIFO"
+    truncate -s 65M "$work/big.toml" || fail "cannot make a sparse file"
+    for entry in ".:a directory" "/dev/zero:a character device" "$work/fifo.toml:a FIFO"; do
+      file=${entry%%:*}
+      for command in check "run --out $work/results" "trace --out $work/results" \
+        "sweep --vary seed=1,2 --out $work/results"; do
+        # shellcheck disable=SC2086
+        run 2 timeout 60 "$tool" $command "$file"
+        has err "mrtasim: $file: the scenario file is ${entry#*:}, not a regular file"
+      done
+    done
+    run 2 "$tool" check "$work/big.toml"
+    has err "big.toml: the scenario file is 68157440 bytes, more than the limit of 64 MiB"
+    { echo 'trace = "."'; echo 'cycles = 10'; echo 'warmup = 0'; } >"$work/dirtrace.toml"
+    for command in check "run --out $work/results" "trace --out $work/results"; do
+      # shellcheck disable=SC2086
+      run 2 timeout 60 "$tool" $command "$work/dirtrace.toml"
+      has err "mrtasim: $work/.: the trace file is a directory, not a regular file"
+    done
+    [[ ! -e $work/results ]] || fail "a refused input file wrote $work/results"
+    ;;
+
+  seeds)
+    # Replication seeds are 64-bit; one from 2^63 up (they used to be
+    # refused) reruns that replication alone with --seed, is written by
+    # `trace --seed`, and goes through a sweep and its manifest.
+    small=(--allocators local,auction --set cycles=40 --set warmup=5 --no-timing --quiet)
+    run 0 "$tool" run "$baseline" "${small[@]}" -r 4 --out "$work/r4"
+    small+=(-r 1)
+    big=
+    while IFS=, read -r seed replication; do
+      if [[ ${#seed} -eq 20 || (${#seed} -eq 19 && $seed > 9223372036854775807) ]]; then
+        big=$seed
+        big_replication=$replication
+        break
+      fi
+    done < <(tail -n +2 "$work/r4/runs.csv" | cut -d, -f2,3)
+    [[ -n $big ]] || fail "no replication seed >= 2^63 in runs.csv (the test needs one)"
+    run 0 "$tool" run "$baseline" "${small[@]}" --seed "$big" --out "$work/alone"
+    # The same rows, but for the replication column.
+    cmp <(awk -F, -v r="$big_replication" '$3 == r' "$work/r4/runs.csv" | cut -d, -f1,2,4-) \
+      <(tail -n +2 "$work/alone/runs.csv" | cut -d, -f1,2,4-) ||
+      fail "--seed $big does not rerun replication $big_replication"
+    grep -qF "\"seed\": $big," "$work/alone/summary.json" || fail "summary.json lacks seed $big"
+    run 0 "$tool" trace "$baseline" --set cycles=40 --set warmup=5 --seed "$big" --out "$work/big.csv"
+    { echo 'trace = "big.csv"'; cat "$baseline"; } >"$work/replay.toml"
+    run 0 "$tool" run "$work/replay.toml" "${small[@]}" --seed "$big" --out "$work/replayed"
+    cmp "$work/alone/cycles.csv" "$work/replayed/cycles.csv" ||
+      fail "the trace written with --seed $big does not replay its run"
+    # The same seed from the file (a decimal string) and from --set.
+    sed "s/^seed = 1\$/seed = \"$big\"/" "$baseline" >"$work/string.toml"
+    grep -q "^seed = \"$big\"$" "$work/string.toml" || fail "the baseline has no 'seed = 1' line"
+    run 0 "$tool" run "$work/string.toml" "${small[@]}" --out "$work/string"
+    cmp "$work/alone/runs.csv" "$work/string/runs.csv" || fail "seed = \"$big\" differs from --seed"
+    run 0 "$tool" run "$baseline" "${small[@]}" --set "seed=$big" --out "$work/set"
+    cmp "$work/alone/runs.csv" "$work/set/runs.csv" || fail "--set seed=$big differs from --seed"
+    # A sweep over it, and its manifest read back by --collect.
+    run 0 "$tool" sweep "$baseline" --allocators local,auction --set cycles=40 --set warmup=5 \
+      --quiet -r 1 --vary "seed=1,$big" --out "$work/sweep"
+    grep -q "^baseline,1,$big,0,$big,[^,]*,local," "$work/sweep/runs.csv" || fail "sweep runs.csv lacks seed $big"
+    cp "$work/sweep/runs.csv" "$work/sweep_runs.csv"
+    run 0 "$tool" sweep --collect "$work/sweep" --quiet
+    cmp "$work/sweep/runs.csv" "$work/sweep_runs.csv" || fail "--collect changed runs.csv"
+    # Negative and too large seeds stay refused, wherever they come from.
+    run 2 "$tool" check "$baseline" --seed -1
+    has err "mrtasim: --seed -1: expected an integer 0..18446744073709551615"
+    run 2 "$tool" check "$baseline" --seed 18446744073709551616
+    has err "--seed 18446744073709551616: expected an integer 0..18446744073709551615"
+    run 2 "$tool" check "$baseline" --set seed=-1
+    has err "mrtasim: --set: seed: -1 is out of range (must be >= 0)"
+    run 2 "$tool" check "$baseline" --set seed=18446744073709551616
+    has err "mrtasim: --set: seed: '18446744073709551616' is not a decimal integer 0..18446744073709551615"
+    ;;
+
+  names)
+    # `name = "../x"` put the default result directory outside results/:
+    # refused, and nothing is made, by run or sweep.
+    mkdir "$work/here"
+    cd "$work/here" || fail "cannot cd"
+    { echo 'name = "../x"'; echo 'cycles = 10'; echo 'warmup = 0'; } >"$work/here/up.toml"
+    run 2 "$tool" run up.toml
+    has err "mrtasim: up.toml:1:8: name: '../x' contains a path separator"
+    run 2 "$tool" sweep up.toml --vary seed=1,2
+    has err "up.toml:1:8: name: '../x' contains a path separator"
+    [[ ! -e $work/here/results && ! -e $work/x && ! -e $work/x-sweep ]] || fail "a refused name made a directory"
+    run 2 "$tool" run "$baseline" --set name=.. --out "$work/results"
+    has err "mrtasim: --set: name: '..' is not a directory name"
+    # A carriage return in a name is refused (it broke runs.csv).
+    run 2 "$tool" check "$baseline" --set "name=\"a\\rb\""
+    has err "mrtasim: --set: name: 'a\\x0Db' contains a control character (U+000D)"
+    [[ ! -e $work/results ]] || fail "a refused name wrote $work/results"
+    ;;
+
+  unlisted_tables)
+    # The table of an allocator left out by --allocators is still checked
+    # (by every command), and one naming its plugin is accepted unlisted.
+    run 2 "$tool" check "$baseline" --allocators local --set dqn.learn=3
+    has err "mrtasim: --set: dqn.learn: expected a boolean"
+    run 2 "$tool" run "$baseline" --allocators local --set dqn.speed=1 --out "$work/results"
+    has err "mrtasim: --set: dqn.speed: unknown parameter of allocator 'dqn'"
+    run 2 "$tool" trace "$baseline" --allocators local --set dqn.learn=3 --out "$work/results"
+    has err "mrtasim: --set: dqn.learn: expected a boolean"
+    run 2 "$tool" sweep "$baseline" --allocators local --set dqn.learn=3 --vary seed=1,2 --out "$work/results"
+    has err "--set: dqn.learn: expected a boolean"
+    [[ ! -e $work/results ]] || fail "a bad unlisted table wrote $work/results"
+    { echo 'allocators = ["local", "fast"]'; echo '[fast]'; echo 'plugin = "local"'; } >"$work/fast.toml"
+    run 0 "$tool" check "$work/fast.toml" --allocators local
+    has out "allocators: local)"
+    echo 'speed = 2' >>"$work/fast.toml"
+    run 2 "$tool" check "$work/fast.toml" --allocators local
+    has err "fast.toml:4:9: fast.speed: unknown parameter of allocator 'local'"
     ;;
 
   set_invalid)

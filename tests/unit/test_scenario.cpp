@@ -7,8 +7,10 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include "input_file.hpp"
 #include "scenario.hpp"
 #include "support.hpp"
 
@@ -249,6 +251,88 @@ TEST_CASE("scenario: a table of an unlisted allocator is accepted only if it nam
   const Scenario s = parse_scenario("[dqn]\nepsilon = 0.1\n", "test.toml", options);
   CHECK(s.allocators.size() == 1);  // still only the default, local
   CHECK(contains(error_of("[dqn]\nepsilon = 0.1\n"), "unknown table"));
+  // Kept, so that the commands check it like a listed one.
+  REQUIRE(s.unlisted_allocators.size() == 1);
+  CHECK(s.unlisted_allocators[0].name == "dqn");
+  CHECK(s.unlisted_allocators[0].plugin == "dqn");
+  REQUIRE(s.unlisted_allocators[0].params.size() == 1);
+  CHECK(s.unlisted_allocators[0].params[0].key == "epsilon");
+  CHECK(s.unlisted_allocators[0].params[0].where == "test.toml:2:11");
+}
+
+TEST_CASE("scenario: a table left out of `allocators` is kept as an unlisted allocator") {
+  // As after --allocators local: the listed table is no longer listed.
+  const Scenario s =
+      parse("allocators = [\"local\", \"fast\"]\n[fast]\nplugin = \"local\"\nspeed = 2\n",
+            {"allocators=[\"local\"]"});
+  REQUIRE(s.allocators.size() == 1);
+  REQUIRE(s.unlisted_allocators.size() == 1);
+  const AllocatorSpec& fast = s.unlisted_allocators[0];
+  CHECK(fast.name == "fast");
+  CHECK(fast.plugin == "local");
+  CHECK(fast.where == "test.toml:3:10");
+  REQUIRE(fast.params.size() == 1);
+  CHECK(fast.params[0].where == "test.toml:4:9");
+  // Listed tables are not repeated as unlisted ones.
+  CHECK(parse("allocators = [\"local\", \"fast\"]\n[fast]\nplugin = \"local\"\n")
+            .unlisted_allocators.empty());
+}
+
+TEST_CASE("scenario: an allocator named like a scenario key or section is refused") {
+  // Its table would be that section (or a plain value): `allocators =
+  // ["allocators"]` used to crash on the array taken for a table.
+  for (const std::string& key : scenario_keys()) {
+    CAPTURE(key);
+    const std::string text = "cycles = 10\nwarmup = 1\nallocators = [\"local\", \"" + key + "\"]\n";
+    CHECK(error_of(text) == "test.toml:3:24: allocators: '" + key +
+                                "' is a key of the scenario, not an allocator name");
+    CHECK(error_of("", {"allocators=[\"" + key + "\"]"}) ==
+          "--set: allocators: '" + key + "' is a key of the scenario, not an allocator name");
+  }
+  CHECK(error_of("allocators = [\"allocators\"]\n") ==
+        "test.toml:1:15: allocators: 'allocators' is a key of the scenario, not an allocator name");
+}
+
+TEST_CASE("scenario: names that would leave results/ or break result files are refused") {
+  // `name` is the default result directory results/<name>.
+  const std::vector<std::pair<std::string, std::string>> names = {
+      {"\"../x\"", "'../x' contains a path separator"},
+      {"\"a/b\"", "'a/b' contains a path separator"},
+      {"'a\\b'", "'a\\b' contains a path separator"},
+      {"\"..\"", "'..' is not a directory name"},
+      {"\".\"", "'.' is not a directory name"},
+      {"\"\"", "'' is empty"},
+      {"\"a\\rb\"", "'a\\x0Db' contains a control character (U+000D)"},
+      {"\"tab\\there\"", "'tab\\x09here' contains a control character (U+0009)"},
+      {"\"del\\u007F\"", "'del\\x7F' contains a control character (U+007F)"},
+  };
+  for (const auto& [value, message] : names) {
+    CAPTURE(value);
+    CHECK(error_of("name = " + value + "\n") == "test.toml:1:8: name: " + message);
+  }
+  CHECK(parse("name = \"baseline-2 (\u00e9t\u00e9)\"\n").name == "baseline-2 (\u00e9t\u00e9)");
+  // Not valid UTF-8 (possible through --set, whose bare text is no TOML).
+  CHECK(error_of("", {"name=bad\xff"}) == "--set: name: 'bad\\xFF' is not valid UTF-8");
+  CHECK(error_of("", {"name=\xc0\xaf"}) == "--set: name: '\\xC0\\xAF' is not valid UTF-8");
+  // Allocator names and task ids: no control characters.
+  CHECK(error_of("allocators = [\"lo\\rcal\"]\n") ==
+        "test.toml:1:15: allocators: 'lo\\x0Dcal' contains a control character (U+000D)");
+  CHECK(error_of("[tasks]\nset = [{id = \"T\\n1\", cpu = 1, mem = 1}]\n") ==
+        "test.toml:2:14: tasks.set.id: 'T\\x0A1' contains a control character (U+000A)");
+  // A name taken from the file name is checked too.
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("mrtasim_test_scenario_name_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "odd\rname.toml";
+  std::ofstream(file) << "cycles = 10\nwarmup = 0\n";
+  CHECK_THROWS_WITH_AS(
+      load_scenario(file),
+      (file.string() + ": name: 'odd\\x0Dname' contains a control character (U+000D) (the name "
+                       "comes from the file name: set `name`)")
+          .c_str(),
+      ScenarioError);
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
 }
 
 TEST_CASE("scenario: load_scenario names the file and resolves paths next to it") {
@@ -280,6 +364,40 @@ TEST_CASE("scenario: load_scenario names the file and resolves paths next to it"
                        ScenarioError);
   CHECK_THROWS_WITH_AS(load_scenario(dir / "missing.toml"),
                        doctest::Contains("cannot open the scenario file"), ScenarioError);
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+}
+
+TEST_CASE("scenario: a scenario file must be a regular file no larger than 64 MiB") {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("mrtasim_test_scenario_files_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  // A directory used to load as an empty scenario; /dev/zero never ended.
+  CHECK_THROWS_WITH_AS(
+      load_scenario(dir),
+      (dir.string() + ": the scenario file is a directory, not a regular file").c_str(),
+      ScenarioError);
+  CHECK_THROWS_WITH_AS(load_scenario("/dev/zero"),
+                       "/dev/zero: the scenario file is a character device, not a regular file",
+                       ScenarioError);
+  const auto fifo = dir / "fifo.toml";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THROWS_WITH_AS(
+      load_scenario(fifo),
+      (fifo.string() + ": the scenario file is a FIFO, not a regular file").c_str(), ScenarioError);
+  // A sparse file of 64 MiB + 1 byte is refused before it is read.
+  const auto big = dir / "big.toml";
+  std::ofstream(big).put('#');
+  std::filesystem::resize_file(big, kMaxScenarioBytes + 1);
+  CHECK_THROWS_WITH_AS(
+      load_scenario(big),
+      (big.string() + ": the scenario file is 67108865 bytes, more than the limit of 64 MiB")
+          .c_str(),
+      ScenarioError);
+  // Exactly at the limit is still read (a comment and NUL bytes: a TOML error, not a size one).
+  std::filesystem::resize_file(big, kMaxScenarioBytes);
+  CHECK_THROWS_WITH_AS(load_scenario(big), doctest::Contains((big.string() + ":1:").c_str()),
+                       ScenarioError);
   std::error_code ignored;
   std::filesystem::remove_all(dir, ignored);
 }
@@ -408,6 +526,31 @@ TEST_CASE("scenario: every validation error names test.toml:LINE:COL and the key
   }
 }
 
+TEST_CASE("scenario: a key or table given twice is a clean 'duplicate' error at the key") {
+  // toml++ quotes the key from its recording buffer, which garbled quoted
+  // keys ('"seseed" ') and pointed at the value.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"seed = 1\nseed = 2\n", "test.toml:2:1: duplicate key 'seed'"},
+      {"seed = 1\n\"seed\" = 2\n", "test.toml:2:1: duplicate key 'seed'"},
+      {"\"seed\" = 1\n  'seed'  =  2\n", "test.toml:2:3: duplicate key 'seed'"},
+      {"[robots]\ncount = 1\ncount = 2\n", "test.toml:3:1: duplicate key 'count'"},
+      {"[dqn]\nx.y = 1\n\"x\" . y = 2\n", "test.toml:3:1: duplicate key 'x.y'"},
+      {"\"a b\" = 1\n\"a b\" = 2\n", "test.toml:2:1: duplicate key '\"a b\"'"},
+      {"\"\u00e9\" = 1\n\"\u00e9\" = 2\n", "test.toml:2:1: duplicate key '\"\u00e9\"'"},
+      // In an inline table, after a string holding a brace.
+      {"a = {s = \"{b = 1\", \"b\" = 1, b = 2}\n", "test.toml:1:29: duplicate key 'b'"},
+      // Columns count code points, not bytes.
+      {"a = {\"\u00e9\" = 1, \"\u00e9\" = 2}\n", "test.toml:1:15: duplicate key '\"\u00e9\"'"},
+      {"[tasks]\n[\"tasks\"]\n", "test.toml:2:1: duplicate table [tasks]"},
+      {"x = 1\n[x]\n", "test.toml:2:1: [x]: 'x' is already an integer"},
+      {"[[x]]\n[x]\n", "test.toml:2:1: [x]: 'x' is already an array"},
+  };
+  for (const auto& [text, message] : cases) {
+    CAPTURE(text);
+    CHECK(error_of(text) == message);
+  }
+}
+
 TEST_CASE("scenario: errors about defaulted keys still name the file and the key") {
   // The key at fault was not written, so there is no line to point at; the
   // message still names the source and the key.
@@ -513,6 +656,29 @@ TEST_CASE("scenario: an allocator parameter given by --set is located at --set")
     CAPTURE(p.key);
     CHECK(p.where == "--set");
   }
+}
+
+TEST_CASE("scenario: seeds cover the unsigned 64-bit range, big ones as decimal strings") {
+  CHECK(parse("seed = 9223372036854775807\n").seed == 9223372036854775807ULL);
+  CHECK(parse("seed = \"18446744073709551615\"\n").seed == 18446744073709551615ULL);
+  CHECK(parse("seed = \"0\"\n").seed == 0);
+  // --set: a number past the TOML range arrives as a bare string.
+  CHECK(parse("", {"seed=18446744073709551615"}).seed == 18446744073709551615ULL);
+  CHECK(parse("", {"seed=\"9223372036854775808\""}).seed == 9223372036854775808ULL);
+  CHECK(error_of("seed = -1\n") == "test.toml:1:8: seed: -1 is out of range (must be >= 0)");
+  CHECK(error_of("seed = \"-1\"\n") ==
+        "test.toml:1:8: seed: '-1' is not a decimal integer 0..18446744073709551615");
+  CHECK(error_of("seed = \"18446744073709551616\"\n") ==
+        "test.toml:1:8: seed: '18446744073709551616' is not a decimal integer "
+        "0..18446744073709551615");
+  CHECK(error_of("seed = \" 1\"\n") ==
+        "test.toml:1:8: seed: ' 1' is not a decimal integer 0..18446744073709551615");
+  CHECK(error_of("seed = 1.5\n") ==
+        "test.toml:1:8: seed: expected an integer or a decimal string, got a float");
+  CHECK(error_of("", {"seed=-2"}) == "--set: seed: -2 is out of range (must be >= 0)");
+  CHECK(parse_seed("+1") == std::nullopt);
+  CHECK(parse_seed("") == std::nullopt);
+  CHECK(parse_seed("12a") == std::nullopt);
 }
 
 TEST_CASE("scenario: replications default to 1 and must be >= 1") {

@@ -129,6 +129,20 @@ TEST_CASE("sweep spec: lists of integers, floats and booleans") {
   CHECK(tomls("my-plugin.n2=5") == std::vector<std::string>{"5"});
 }
 
+TEST_CASE("sweep spec: an integer past the TOML range is a decimal string and a number") {
+  // 64-bit seeds from 2^63 up: `seed` takes them as decimal strings.
+  const Axis seeds = parse_vary("seed=1,18446744073709551615");
+  REQUIRE(seeds.values.size() == 2);
+  CHECK(seeds.values[0].toml == "1");
+  CHECK(seeds.values[1].toml == "\"18446744073709551615\"");
+  CHECK(seeds.values[1].display == "18446744073709551615");
+  CHECK(seeds.values[1].number == doctest::Approx(1.8446744073709552e19));
+  // Past 2^64 - 1 (or signed) it stays a plain string.
+  const Axis past = parse_vary("seed=18446744073709551616,-9223372036854775809");
+  CHECK_FALSE(past.values[0].number);
+  CHECK_FALSE(past.values[1].number);
+}
+
 TEST_CASE("sweep spec: lists of strings, quoted and bare") {
   // Quoted TOML strings: toml as given, display the content.
   const Axis quoted = parse_vary(R"(transfer.range="area",'all')");
@@ -240,6 +254,33 @@ TEST_CASE("sweep spec: --vary errors") {
   CHECK_THROWS_AS(parse_vary("robots"), mrta::ScenarioError);
 }
 
+TEST_CASE("sweep spec: values written differently that are the same point are refused") {
+  // `robots=7,+7` made two points that ran the same scenario.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"robots=7,14,+7", "values 7 and +7"},
+      {"robots=7,7.0", "values 7 and 7.0"},
+      {"g=0.5,5e-1", "values 0.5 and 5e-1"},
+      {"g=0.0,-0.0", "values 0.0 and -0.0"},
+      {"r=area,'area'", "values \"area\" and 'area'"},
+      {"r='area',\"area\"", "values 'area' and \"area\""},
+      {"p=[0.5,0.5],[0.5, 0.5]", "values [0.5,0.5] and [0.5, 0.5]"},
+      {"t={a=1},{ a = 1 }", "values {a=1} and { a = 1 }"},
+  };
+  for (const auto& [argument, values] : cases) {
+    CAPTURE(argument);
+    CHECK_THROWS_WITH_AS(
+        parse_vary(argument),
+        ("--vary '" + argument + "': " + values + " are the same point (duplicates are refused)")
+            .c_str(),
+        SpecError);
+  }
+  // Different values stay apart: integers past 2^53 exactly, strings by content.
+  CHECK(parse_vary("n=9007199254740993,9007199254740992").values.size() == 2);
+  CHECK(parse_vary("r=area,Area,'area '").values.size() == 3);
+  CHECK(parse_vary("f=true,false").values.size() == 2);
+  CHECK(parse_vary("v=1,\"1\"").values.size() == 2);  // a number and a string
+}
+
 TEST_CASE("sweep spec: range errors") {
   CHECK_THROWS_WITH_AS(parse_vary("tasks.max_per_cycle=8..20:0"),
                        "--vary 'tasks.max_per_cycle=8..20:0': the step must be > 0", SpecError);
@@ -286,6 +327,29 @@ TEST_CASE("sweep spec: range errors") {
   CHECK_THROWS_WITH_AS(parse_vary("k=0..1:1e-9"), doctest::Contains("more than the limit"),
                        SpecError);
   CHECK_THROWS_WITH_AS(parse_vary("k=1..2:log2000000"), doctest::Contains("more than the limit"),
+                       SpecError);
+  // Counts past 64 bits or the integer range: the count, not "no values"
+  // or "the stop is out of range".
+  const auto too_many = [](const std::string& range, const std::string& count) {
+    CAPTURE(range);
+    CHECK_THROWS_WITH_AS(parse_vary("k=" + range),
+                         ("--vary 'k=" + range + "': the range has " + count +
+                          " values, more than the limit of 1000000")
+                             .c_str(),
+                         SpecError);
+  };
+  too_many("-9223372036854775808..9223372036854775807", "18446744073709551616");
+  too_many("-9223372036854775807..9223372036854775807", "18446744073709551615");
+  too_many("0..9223372036854775807", "9223372036854775808");
+  too_many("0..9223372036854775807:2", "4611686018427387904");
+  too_many("0..1e300", "about 1e+300");
+  too_many("0..1e300:7", "about 1.43e+299");
+  too_many("1..2:1e-300", "about 1e+300");
+  too_many("1..1e300:*1.0000001", "6907755621");
+  too_many("1..2:log99999999999999999999999", "99999999999999999999999");
+  CHECK_THROWS_WITH_AS(parse_vary("k=-1e308..1e308:1"),
+                       "--vary 'k=-1e308..1e308:1': the range has more values than a double can "
+                       "count (over 1.8e308), the limit is 1000000",
                        SpecError);
   CHECK(parse_vary("k=1..1000000").values.size() == kMaxPoints);
   // Steps finer than the 12 digits shown would repeat values.

@@ -15,6 +15,7 @@
 
 #include <unistd.h>
 
+#include "input_file.hpp"
 #include "support.hpp"
 #include "trace.hpp"
 
@@ -328,6 +329,36 @@ set = [{id = "frac", cpu = 12.5, mem = 0.75}, {id = "int", cpu = 40, mem = 30}]
   CHECK(first.str().rfind("# mrtasim trace 1\n", 0) == 0);
 }
 
+TEST_CASE("trace: task ids with commas and quotes are quoted and read back") {
+  const Scenario scenario = test::scenario_from(R"(
+cycles = 2
+warmup = 0
+robots = 2
+[tasks]
+set = [{id = "a,b", cpu = 10, mem = 10}, {id = 'say "hi"', cpu = 20, mem = 20},
+       {id = '"lead', cpu = 30, mem = 30}]
+)");
+  const Trace trace = generate_trace(scenario, 3);
+  std::ostringstream text;
+  write_trace(trace, text);
+  CHECK(text.str().find(",\"a,b\",") != std::string::npos);
+  CHECK(text.str().find(",\"say \"\"hi\"\"\",") != std::string::npos);
+  TempFile file("quoted.csv");
+  file.write(text.str());
+  CHECK(same_trace(read_trace(file.path(), scenario), trace));
+  // A quote inside an unquoted field is kept as it is (older traces);
+  // an unclosed quoted field is an error naming the line.
+  file.write(std::string(kHeader) +
+             "arrival,0,1,x\"y,10,10,1,4,,\norder,0,,,,,,,,0 1\norder,1,,,,,,,,0 1\n");
+  CHECK(read_trace(file.path(), scenario).arrivals[0].at(0).type == "x\"y");
+  file.write(std::string(kHeader) + "arrival,0,1,\"x,10,10,1,4,,\n");
+  CHECK_THROWS_WITH_AS(read_trace(file.path(), scenario),
+                       (file.path().string() +
+                        ":3: a quoted field is not closed, or has text after its closing quote")
+                           .c_str(),
+                       ScenarioError);
+}
+
 TEST_CASE("trace: scenario_trace reads the scenario's trace file when set") {
   Scenario scenario = test::scenario_from(kSmall);
   TempFile file("given.csv");
@@ -420,21 +451,58 @@ TEST_CASE("trace: read_trace errors name the file and the line") {
   }
 }
 
-TEST_CASE("trace: whole-file errors of read_trace name the file") {
+TEST_CASE("trace: errors found at the end of the file name the file and a line") {
   const Scenario scenario = test::scenario_from(kSmall);
-  // Missing order rows and partial moves are found at the end of the file:
-  // no single line is at fault, so the message names the file and the cycle.
-  std::string message = read_error(std::string(kHeader) + "order,0,,,,,,,,0 1\n", scenario);
-  CHECK(message.find("trace.csv") != std::string::npos);
-  CHECK(message.find("no order row for cycle 1") != std::string::npos);
-  message = read_error(std::string(kHeader) + "move,1,0,,,,,,1,\n" + kOrders, scenario);
-  CHECK(message.find("trace.csv") != std::string::npos);
-  CHECK(message.find("cycle 1 moves some robots but not all") != std::string::npos);
-  message = read_error("# mrtasim trace 1\n", scenario);
-  CHECK(message.find("trace.csv: no column header") != std::string::npos);
+  const auto error = [&](const std::string& text) {
+    TempFile file("trace.csv");
+    file.write(text);
+    try {
+      read_trace(file.path(), scenario);
+    } catch (const ScenarioError& e) {
+      std::string message = e.what();
+      // Without the temporary directory: "trace.csv:LINE: ...".
+      return message.substr(message.find("trace.csv"));
+    }
+    return std::string("no error");
+  };
+  // Missing rows are known only at the end: the last line is named.
+  CHECK(error(std::string(kHeader) + "order,0,,,,,,,,0 1\n") ==
+        "trace.csv:3: no order row for cycle 1 before the end of the file");
+  CHECK(error(std::string(kHeader) + "order,0,,,,,,,,0 1\n# the end\n\n") ==
+        "trace.csv:5: no order row for cycle 1 before the end of the file");
+  // A partial move names the cycle's first move row.
+  CHECK(error(std::string(kHeader) + kOrders + "move,1,1,,,,,,1,\n") ==
+        "trace.csv:6: cycle 1 moves some robots but not all of them (no move row for robot 0)");
+  CHECK(error("# mrtasim trace 1\n") == "trace.csv:1: no column header before the end of the file");
+  CHECK(error("# mrtasim trace 1\n# only comments\n") ==
+        "trace.csv:2: no column header before the end of the file");
+  CHECK(error("") == "trace.csv:1: the file is empty (its first line must be '# mrtasim trace 1')");
   // A file that does not exist.
   CHECK_THROWS_WITH_AS(read_trace("no/such/dir/trace.csv", scenario),
                        doctest::Contains("no/such/dir/trace.csv"), ScenarioError);
+}
+
+TEST_CASE("trace: a trace file must be a regular file no larger than the documented limit") {
+  const Scenario scenario = test::scenario_from(kSmall);
+  TempFile file("trace.csv");
+  std::filesystem::create_directories(file.path());
+  CHECK_THROWS_WITH_AS(
+      read_trace(file.path(), scenario),
+      (file.path().string() + ": the trace file is a directory, not a regular file").c_str(),
+      ScenarioError);
+  // /dev/zero used to be read forever.
+  CHECK_THROWS_WITH_AS(read_trace("/dev/zero", scenario),
+                       "/dev/zero: the trace file is a character device, not a regular file",
+                       ScenarioError);
+  std::filesystem::remove(file.path());
+  // A sparse file: the size is checked before anything is read.
+  file.write("");
+  std::filesystem::resize_file(file.path(), kMaxTraceBytes + 1);
+  CHECK_THROWS_WITH_AS(
+      read_trace(file.path(), scenario),
+      (file.path().string() + ": the trace file is 1073741825 bytes, more than the limit of 1 GiB")
+          .c_str(),
+      ScenarioError);
 }
 
 TEST_CASE("trace: a task that fits only one heterogeneous robot is accepted") {

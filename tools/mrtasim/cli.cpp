@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <new>
 #include <sstream>
 #include <string_view>
@@ -16,14 +17,39 @@
 
 namespace mrtasim {
 
+namespace {
+
+// `text` as a TOML basic string.
+std::string toml_string(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned>(static_cast<unsigned char>(c)));
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
 void add_scenario_options(po::options_description& options, ScenarioArgs& args) {
   options.add_options()(
       "set", po::value(&args.sets)->composing(),
       "override a scenario key: --set key.path=value (repeatable; the value is TOML, or a bare "
-      "string)")("seed", po::value<std::uint64_t>()->notifier([&args](std::uint64_t seed) {
-    args.seed = seed;
+      "string)")("seed", po::value<std::string>()->notifier([&args](const std::string& text) {
+    // Read here, not by program_options, which takes "-1" for 2^64 - 1.
+    args.seed = mrta::parse_seed(text);
+    if (!args.seed) {
+      throw mrta::ScenarioError(
+          fmt::format("--seed {}: expected an integer 0..18446744073709551615", text));
+    }
   }),
-                 "the run's seed (overrides the scenario's `seed`)")(
+                 "the run's seed, 0..2^64-1 (overrides the scenario's `seed`)")(
       "allocators", po::value(&args.allocators),
       "comma-separated allocators to run (overrides the scenario's `allocators`)");
 }
@@ -31,7 +57,12 @@ void add_scenario_options(po::options_description& options, ScenarioArgs& args) 
 std::vector<std::string> scenario_overrides(const ScenarioArgs& args) {
   std::vector<std::string> overrides = args.sets;
   if (args.seed) {
-    overrides.push_back(fmt::format("seed={}", *args.seed));
+    // A TOML integer when it is one (so the override reads as before), else
+    // the decimal string the `seed` key takes for seeds from 2^63 up.
+    overrides.push_back(*args.seed <=
+                                static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())
+                            ? fmt::format("seed={}", *args.seed)
+                            : fmt::format("seed=\"{}\"", *args.seed));
   }
   if (!args.allocators.empty()) {
     std::string list;
@@ -41,7 +72,9 @@ std::vector<std::string> scenario_overrides(const ScenarioArgs& args) {
       if (name.empty()) {
         throw mrta::ScenarioError(fmt::format("--allocators {}: empty name", args.allocators));
       }
-      list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", name);
+      // As a TOML basic string, so that any name
+      // (even one with a quote) reaches the scenario unchanged.
+      list += fmt::format("{}{}", list.empty() ? "" : ", ", toml_string(name));
     }
     overrides.push_back(fmt::format("allocators=[{}]", list));
   }
@@ -64,6 +97,12 @@ mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides) {
 
 mrta::Scenario load(const ScenarioArgs& args) {
   return mrta::load_scenario(args.file, scenario_options(scenario_overrides(args)));
+}
+
+void check_unlisted(const mrta::Scenario& scenario, mrta::PluginCache* cache) {
+  for (const mrta::AllocatorSpec& spec : scenario.unlisted_allocators) {
+    mrta::prepare_allocator(spec, cache);
+  }
 }
 
 std::string scenario_copy(const ScenarioArgs& args, const char* command) {

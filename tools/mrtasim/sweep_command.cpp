@@ -21,6 +21,7 @@
 
 #include "cli.hpp"
 #include "file_lock.hpp"
+#include "input_file.hpp"
 #include "mpi_job.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
@@ -66,6 +67,10 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
   const std::vector<sw::Point> points = sw::expand(axes, zips, condition);
   const std::vector<std::string> base = scenario_overrides(args);
 
+  // The fingerprint reads the scenario file: refuse a directory or a device
+  // (which would be read forever) before that.
+  mrta::read_input_file(args.file, "scenario", mrta::kMaxScenarioBytes);
+
   Campaign campaign;
   sw::Manifest& m = campaign.manifest;
   m.version = mrta::kVersion;
@@ -107,6 +112,7 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
       for (const mrta::PreparedAllocator& prepared : setup.allocators) {
         mrta::probe_allocator(setup.scenario, prepared, &probed);
       }
+      check_unlisted(setup.scenario, &plugins);
       if (p == 0) {
         m.allocators = names;
         m.scenario = setup.scenario.name;
