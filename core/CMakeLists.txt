@@ -33,5 +33,6 @@ add_library(mrtasim_core STATIC
   src/sweep_spec.cpp
   src/sweep.cpp)
 target_include_directories(mrtasim_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt tomlplusplus::tomlplusplus
-                      Boost::headers ${CMAKE_DL_LIBS})
+target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt Boost::headers ${CMAKE_DL_LIBS})
+include(${PROJECT_SOURCE_DIR}/cmake/toml_pin.cmake)
+mrtasim_pin_compiled_toml(mrtasim_core)

@@ -2,8 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <charconv>
 #include <deque>
@@ -14,6 +12,7 @@
 #include "output.hpp"
 #include "random.hpp"
 #include "stats.hpp"
+#include "toml.hpp"
 #include "version.hpp"
 
 namespace mrta::sweep {

@@ -13,8 +13,7 @@
 #include <stdexcept>
 #include <system_error>
 
-#define TOML_EXCEPTIONS 1
-#include <toml++/toml.h>
+#include "toml.hpp"
 
 namespace mrta::sweep {
 namespace {

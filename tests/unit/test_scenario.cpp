@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -529,4 +530,37 @@ TEST_CASE("scenario: areas.count is bounded (each run holds a count x count hop 
   CHECK_THROWS_WITH_AS(mrta::parse_scenario("[areas]\ncount = 5000\n", "test.toml"),
                        "test.toml:2:9: areas.count: 5000 is out of range (must be 1..1024)",
                        mrta::ScenarioError);
+}
+
+// toml++ 3.3's header-only parser executes undefined behaviour on the first
+// two (an unreachable branch of its Unicode whitespace test, reached by any
+// code point U+00A1..U+0499 or U+FEBF after a value) and aborts on an
+// internal assertion on the third; the compiled library mrtasim is pinned
+// to (core/src/toml.hpp) refuses all three as syntax errors. The inputs are
+// the fuzz corpus files of the same names.
+TEST_CASE("scenario: inputs that break toml++'s header-only parser are syntax errors") {
+  struct Case {
+    const char* file;
+    std::size_t size;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"toml-ub-2-bytes", 2,
+       "test.toml:1:1: Error while parsing root table: expected keys, tables, whitespace or "
+       "comments, saw '\xce\x8a'"},
+      {"toml-ub-15-bytes", 15, "test.toml:1:9: Error while parsing date: expected '-', saw '1'"},
+      {"toml-assert-bracket", 5,
+       "test.toml:1:3: Error while parsing key: expected bare key starting character or string "
+       "delimiter, saw '='"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.file);
+    const std::filesystem::path file =
+        std::filesystem::path(MRTASIM_SOURCE_DIR) / "tests/fuzz/corpus/scenario" / c.file;
+    std::ifstream in(file, std::ios::binary);
+    REQUIRE(in);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    CHECK(text.size() == c.size);
+    CHECK(error_of(text) == c.message);
+  }
 }
