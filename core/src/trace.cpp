@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <fstream>
+#include <istream>
 #include <ostream>
 #include <sstream>
 
@@ -138,6 +139,10 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
   if (!in) {
     throw ScenarioError(fmt::format("{}: cannot open the trace file", file.string()));
   }
+  return read_trace(in, file, scenario);
+}
+
+Trace read_trace(std::istream& in, const std::filesystem::path& file, const Scenario& scenario) {
   Trace trace = empty_trace(scenario);
   const auto cycles = static_cast<std::size_t>(scenario.cycles);
   const int robots = trace.n_robots;

@@ -46,6 +46,9 @@ void write_trace(const Trace& trace, std::ostream& out);
 // Reads and validates a trace against the scenario. Throws ScenarioError
 // naming the file and line.
 Trace read_trace(const std::filesystem::path& file, const Scenario& scenario);
+// The same from a stream; `file` only names it in messages (the fuzzer and
+// the tests read traces from memory).
+Trace read_trace(std::istream& in, const std::filesystem::path& file, const Scenario& scenario);
 
 // The scenario's trace: read from `trace` if set, else generated.
 Trace scenario_trace(const Scenario& scenario, std::uint64_t seed);

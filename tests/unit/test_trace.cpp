@@ -328,6 +328,20 @@ set = [{id = "frac", cpu = 12.5, mem = 0.75}, {id = "int", cpu = 40, mem = 30}]
   CHECK(first.str().rfind("# mrtasim trace 1\n", 0) == 0);
 }
 
+TEST_CASE("trace: read_trace also reads a stream, named in errors as given") {
+  const Scenario scenario = test::scenario_from("cycles = 20\nwarmup = 0\nrobots = 3\n");
+  std::ostringstream text;
+  write_trace(generate_trace(scenario, 5), text);
+  std::istringstream in(text.str());
+  CHECK(same_trace(read_trace(in, "memory.csv", scenario), generate_trace(scenario, 5)));
+  std::istringstream bad(
+      "# mrtasim trace 1\nkind,cycle,robot,type,cpu,mem,priority,"
+      "execution_time,area,order\nleave,0,,,,,,,,\n");
+  CHECK_THROWS_WITH_AS(read_trace(bad, "memory.csv", scenario),
+                       "memory.csv:3: unknown row kind 'leave' (arrival, move or order)",
+                       ScenarioError);
+}
+
 TEST_CASE("trace: scenario_trace reads the scenario's trace file when set") {
   Scenario scenario = test::scenario_from(kSmall);
   TempFile file("given.csv");
