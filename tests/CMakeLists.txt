@@ -50,3 +50,29 @@ foreach(form IN ITEMS explicit default)
                        PASS_REGULAR_EXPRESSION "must link the compiled toml\\+\\+ library")
 endforeach()
 
+# The libFuzzer targets (tests/fuzz, a clang project of its own): built, then
+# each run for a bounded number of inputs over its corpus (fuzz_test.sh);
+# skipped (77) without clang++ or libFuzzer. Only in builds without
+# sanitizers: the fuzzers bring their own, so the asan workflow does not
+# build them a second time.
+if(NOT MRTASIM_SANITIZE)
+  find_program(BASH_EXECUTABLE bash REQUIRED)
+  find_program(MRTASIM_FUZZ_CXX NAMES clang++ clang++-14 DOC "clang++ for tests/fuzz")
+  set(fuzz_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_test.sh)
+  set(fuzz_build ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
+  add_test(NAME fuzz.build COMMAND ${fuzz_driver} build ${fuzz_build} ${CMAKE_COMMAND}
+                                   ${CMAKE_GENERATOR} ${MRTASIM_FUZZ_CXX})
+  set_tests_properties(fuzz.build PROPERTIES LABELS fuzz FIXTURES_SETUP fuzz_build
+                                             SKIP_RETURN_CODE 77 TIMEOUT 1200)
+  # Inputs per target: 3 to 15 s of one core each (about 40 s in all); 30 s
+  # at most, then libFuzzer stops and the test passes. The seed is fixed, so
+  # a run repeats the same inputs.
+  foreach(target_runs IN ITEMS scenario:20000 trace:20000 model_file:40000 sweep_spec:10000)
+    string(REPLACE ":" ";" target_runs ${target_runs})
+    list(GET target_runs 0 target)
+    list(GET target_runs 1 runs)
+    add_test(NAME fuzz.${target} COMMAND ${fuzz_driver} run ${fuzz_build} ${target} ${runs} 30)
+    set_tests_properties(fuzz.${target} PROPERTIES LABELS fuzz FIXTURES_REQUIRED fuzz_build
+                                                   SKIP_RETURN_CODE 77 TIMEOUT 300)
+  endforeach()
+endif()

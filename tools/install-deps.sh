@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages mrtasim needs to build, test and benchmark.
+# Installs the Debian packages mrtasim needs to build, test and benchmark
+# (clang and libclang-rt-dev: the libFuzzer targets of tests/fuzz).
 # Run as root (or with sudo). Every library comes from Debian; nothing is
 # downloaded at build time.
 set -euo pipefail
@@ -10,6 +11,7 @@ packages=(
   libeigen3-dev libfmt-dev libtomlplusplus-dev
   doctest-dev libbenchmark-dev
   python3-matplotlib chromium
+  clang libclang-rt-dev
 )
 if [ "$(id -u)" -ne 0 ]; then
   exec sudo "$0" "$@"

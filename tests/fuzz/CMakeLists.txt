@@ -1,0 +1,56 @@
+# The libFuzzer targets: a project of its own, built with clang (libFuzzer
+# and -fsanitize=fuzzer are clang's), from the core sources it needs. The
+# main build configures, builds and runs it through CTest (label `fuzz`,
+# fuzz_test.sh); to fuzz by hand:
+#
+#   cmake -S tests/fuzz -B build/fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++
+#   cmake --build build/fuzz
+#   build/fuzz/fuzz_scenario -dict=tests/fuzz/dict/scenario.dict NEW_DIR tests/fuzz/corpus/scenario
+cmake_minimum_required(VERSION 3.25)
+project(mrtasim_fuzz LANGUAGES CXX)
+
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "tests/fuzz needs clang++ (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+set(MRTASIM_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../..)
+find_package(fmt REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Every object is instrumented for coverage and checked by ASan and UBSan;
+# a UBSan report aborts, so libFuzzer records it as a crash.
+set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+add_compile_options(-Wall -Wextra -Wpedantic -Werror ${sanitizers} -fsanitize=fuzzer-no-link)
+add_link_options(${sanitizers})
+
+# The readers under test, compiled as in the main build (with the compiled
+# toml++ library, cmake/toml_pin.cmake).
+add_library(fuzz_core STATIC
+  ${MRTASIM_ROOT}/core/src/scenario.cpp
+  ${MRTASIM_ROOT}/core/src/trace.cpp
+  ${MRTASIM_ROOT}/core/src/sweep_spec.cpp)
+target_include_directories(fuzz_core PUBLIC ${MRTASIM_ROOT}/core/src ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(fuzz_core PUBLIC fmt::fmt)
+include(${MRTASIM_ROOT}/cmake/toml_pin.cmake)
+mrtasim_pin_compiled_toml(fuzz_core)
+
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/trace_scenario.toml MRTASIM_FUZZ_TRACE_SCENARIO)
+configure_file(trace_scenario.hpp.in trace_scenario.hpp @ONLY)
+
+foreach(target IN ITEMS scenario trace model_file sweep_spec)
+  add_executable(fuzz_${target} ${target}.cpp)
+  target_link_libraries(fuzz_${target} PRIVATE fuzz_core)
+  target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+endforeach()
+target_include_directories(fuzz_model_file PRIVATE ${MRTASIM_ROOT}/plugins/dqn)
+target_link_libraries(fuzz_model_file PRIVATE Eigen3::Eigen)
+# Exact square roots, as in the plugin (plugins/dqn/CMakeLists.txt).
+target_compile_definitions(fuzz_model_file PRIVATE EIGEN_FAST_MATH=0)
