@@ -15,8 +15,10 @@ endif()
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+# Debug, so that Eigen's and libstdc++'s own checks stay on (no NDEBUG),
+# optimised a little (-O1 below) for speed.
 if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+  set(CMAKE_BUILD_TYPE Debug CACHE STRING "Build type" FORCE)
 endif()
 
 set(MRTASIM_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../..)
@@ -27,7 +29,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # Every object is instrumented for coverage and checked by ASan and UBSan;
 # a UBSan report aborts, so libFuzzer records it as a crash.
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-add_compile_options(-Wall -Wextra -Wpedantic -Werror ${sanitizers} -fsanitize=fuzzer-no-link)
+add_compile_options(-O1 -g -D_GLIBCXX_ASSERTIONS -Wall -Wextra -Wpedantic -Werror ${sanitizers}
+                    -fsanitize=fuzzer-no-link)
 add_link_options(${sanitizers})
 
 # The readers under test, compiled as in the main build (with the compiled
