@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "csv.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
 
@@ -74,9 +75,6 @@ std::string estimate_fields(const std::vector<double>& sample);
 // the paired differences a[i] - b[i] (same replications), "0,,,,,," when
 // empty: the statistics columns of paired.csv.
 std::string paired_fields(const std::vector<double>& a, const std::vector<double>& b);
-// A CSV field, quoted (RFC 4180) when it holds a comma, a quote, a carriage
-// return or a line feed; as is otherwise.
-std::string csv_field(std::string_view text);
 
 // `replications`, when given with more than one replication, adds the
 // "replications", "aggregate" and "paired" blocks.

@@ -9,8 +9,7 @@
 #include <optional>
 #include <set>
 
-#define TOML_EXCEPTIONS 1
-#include <toml++/toml.h>
+#include "toml.hpp"
 
 #include "input_file.hpp"
 

@@ -4,13 +4,15 @@
 
 #include <algorithm>
 #include <charconv>
+#include <functional>
+#include <istream>
 #include <map>
 #include <optional>
 #include <ostream>
 #include <sstream>
 
 #include "input_file.hpp"
-#include "output.hpp"
+#include "csv.hpp"
 #include "random.hpp"
 
 namespace mrta {
@@ -177,10 +179,28 @@ class TraceReader {
   std::size_t line_;
 };
 
+// The trace format's reader over a source of lines (a file or a stream);
+// `file` names the source in errors.
+Trace parse_trace(const std::function<bool(std::string&)>& next_line,
+                  const std::filesystem::path& file, const Scenario& scenario);
+
 }  // namespace
 
 Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
   InputFile in(file, "trace", kMaxTraceBytes);
+  return parse_trace([&in](std::string& line) { return in.getline(line); }, file, scenario);
+}
+
+Trace read_trace(std::istream& in, const std::filesystem::path& file, const Scenario& scenario) {
+  return parse_trace(
+      [&in](std::string& line) { return static_cast<bool>(std::getline(in, line)); }, file,
+      scenario);
+}
+
+namespace {
+
+Trace parse_trace(const std::function<bool(std::string&)>& next_line,
+                  const std::filesystem::path& file, const Scenario& scenario) {
   Trace trace = empty_trace(scenario);
   const auto cycles = static_cast<std::size_t>(scenario.cycles);
   const int robots = trace.n_robots;
@@ -189,7 +209,7 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
   bool header = false;
   // The line of the first move row of each cycle with moves.
   std::map<std::size_t, std::size_t> first_move_line;
-  while (in.getline(line)) {
+  while (next_line(line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') {
       line.pop_back();
@@ -307,6 +327,8 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
   }
   return trace;
 }
+
+}  // namespace
 
 Trace scenario_trace(const Scenario& scenario, std::uint64_t seed) {
   if (scenario.trace_file) {
