@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "isolation.hpp"
 #include "kernel.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
@@ -15,7 +16,7 @@ const std::string kBaseline = std::string(MRTASIM_SOURCE_DIR) + "/scenarios/base
 
 // One whole baseline run (800 cycles, 7 robots) of one allocator, without
 // wall-clock timing of the decisions. The trace is drawn once.
-void BM_BaselineRun(benchmark::State& state, const char* allocator) {
+void baseline_run(benchmark::State& state, const char* allocator, mrta::Isolation isolation) {
   const mrta::Scenario scenario = mrta::load_scenario(kBaseline);
   const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
   mrta::AllocatorSpec spec;
@@ -26,13 +27,23 @@ void BM_BaselineRun(benchmark::State& state, const char* allocator) {
   options.timing = false;
   options.check_invariants = false;
   for (auto _ : state) {
-    auto result = mrta::simulate(scenario, trace, prepared, scenario.seed, options);
+    auto result = mrta::simulate(scenario, trace, prepared, scenario.seed, options, isolation);
     benchmark::DoNotOptimize(result);
   }
   state.SetItemsProcessed(state.iterations() * scenario.cycles);
 }
+void BM_BaselineRun(benchmark::State& state, const char* allocator) {
+  baseline_run(state, allocator, mrta::Isolation::InProcess);
+}
 BENCHMARK_CAPTURE(BM_BaselineRun, local, "local")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
+// The same in a child process, as `mrtasim run` does it by default: the
+// difference is the cost of the isolation (a fork, a pipe, a wait).
+void BM_BaselineRunContained(benchmark::State& state, const char* allocator) {
+  baseline_run(state, allocator, mrta::Isolation::ChildProcess);
+}
+BENCHMARK_CAPTURE(BM_BaselineRunContained, local, "local")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRunContained, dqn, "dqn")->Unit(benchmark::kMillisecond);
 
 // One run of a sweep of the baseline as a worker does it (docs/sweeps.md):
 // draw the replication's trace, run the allocator(s), serialize the run

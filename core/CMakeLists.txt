@@ -28,6 +28,7 @@ add_library(mrtasim_core STATIC
   src/metrics.cpp
   src/plugin.cpp
   src/simulation.cpp
+  src/isolation.cpp
   src/output.cpp
   src/stats.cpp
   src/sweep_spec.cpp

@@ -11,6 +11,7 @@
 
 #include "kernel.hpp"
 #include "random.hpp"
+#include "run_position.hpp"
 #include "world.hpp"
 
 // The opaque handles of mrta/policy.h, defined by the host.
@@ -100,6 +101,7 @@ class Simulation final : public WorldObserver {
 
   ~Simulation() override {
     if (self_ != nullptr) {
+      const PositionScope at(options_.position, RunPosition::Phase::Destroy, now());
       table_.destroy(self_);
     }
   }
@@ -111,6 +113,7 @@ class Simulation final : public WorldObserver {
         throw SimulationError(
             fmt::format("allocator '{}': the plugin cannot load state ('load' key)", name()));
       }
+      const PositionScope at(options_.position, RunPosition::Phase::LoadState, now());
       call_plugin("load_state", table_.load_state(self_, allocator_.spec.load_state->c_str()));
     }
     schedule_cycle(0);
@@ -120,6 +123,7 @@ class Simulation final : public WorldObserver {
         throw SimulationError(
             fmt::format("allocator '{}': the plugin cannot save state ('save' key)", name()));
       }
+      const PositionScope at(options_.position, RunPosition::Phase::SaveState, now());
       call_plugin("save_state", table_.save_state(self_, allocator_.spec.save_state->c_str()));
     }
     AllocatorResult result;
@@ -224,6 +228,8 @@ class Simulation final : public WorldObserver {
       for (const int receiver : world_.robots_in_range(t->robot)) {
         mrta_turn answer_turn{this, mrta_turn::Kind::Answer, receiver, world_.robot(receiver).area};
         mrta_answer answer{};
+        const PositionScope at(options_.position, RunPosition::Phase::Answer, now(), receiver,
+                               answer_turn.area, t->robot);
         const mrta_status status = table_.answer(self_, &answer_turn, &info, t->robot, &answer);
         if (status != MRTA_OK) {
           fatal(fmt::format("answer of robot {} to an offer of task {} failed: {}", receiver, id,
@@ -368,6 +374,7 @@ class Simulation final : public WorldObserver {
     info.transfer_at_deadline = scenario_.transfer_at_deadline ? 1 : 0;
     info.seed = stream_seed_;
     std::array<char, 1024> error{};
+    const PositionScope at(options_.position, RunPosition::Phase::Create, now());
     self_ = table_.create(&host_table(), &params, &info, error.data(), error.size());
     if (self_ == nullptr) {
       error.back() = '\0';
@@ -490,6 +497,7 @@ class Simulation final : public WorldObserver {
     event.robot = task.robot;
     event.time = world_.now();
     event.task = to_c(task);
+    const PositionScope at(options_.position, RunPosition::Phase::OnEvent, now(), task.robot);
     table_.on_event(self_, &event);
   }
 
@@ -518,11 +526,15 @@ class Simulation final : public WorldObserver {
     if (table_.coordinator_turn != nullptr) {
       for (int area = 0; area < world_.area_count(); ++area) {
         mrta_turn turn{this, mrta_turn::Kind::Coordinator, -1, area};
+        const PositionScope at(options_.position, RunPosition::Phase::CoordinatorTurn, now(), -1,
+                               area);
         timed_call("coordinator_turn", [&] { return table_.coordinator_turn(self_, &turn); });
       }
     }
     for (const int robot : trace_.order[index]) {
       mrta_turn turn{this, mrta_turn::Kind::Robot, robot, world_.robot(robot).area};
+      const PositionScope at(options_.position, RunPosition::Phase::RobotTurn, now(), robot,
+                             turn.area);
       timed_call("robot_turn", [&] { return table_.robot_turn(self_, &turn); });
       if (open_offer_) {
         metrics_.transfer_failed();
@@ -559,6 +571,7 @@ class Simulation final : public WorldObserver {
       }
     }
     if (table_.end_cycle != nullptr) {
+      const PositionScope at(options_.position, RunPosition::Phase::EndCycle, t);
       table_.end_cycle(self_, t);
     }
     if (t + 1 < scenario_.cycles) {

@@ -16,6 +16,8 @@
 
 namespace mrta {
 
+struct RunPosition;  // run_position.hpp
+
 // A run that could not finish: the plugin reported an error, or an invariant
 // of the model broke. The message names the allocator and the cycle.
 class SimulationError : public std::runtime_error {
@@ -33,6 +35,9 @@ struct RunOptions {
   // When set, one line per task event is appended, e.g.
   // "t=3 start task=5 robot=2 prio=1" (see docs/scenarios.md, "Event log").
   std::vector<std::string>* event_log = nullptr;
+  // When set, kept up to date with the cycle and the plugin call in
+  // progress (a run in a child process reports where it died from it).
+  RunPosition* position = nullptr;
 };
 
 // An allocator whose plugin is found, loaded and whose parameters were

@@ -382,7 +382,7 @@ std::filesystem::path run_file(const std::filesystem::path& dir, const std::stri
 }
 
 RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t point,
-                  std::size_t replication, const RunOptions& options) {
+                  std::size_t replication, const RunOptions& options, Isolation isolation) {
   RunRecord record;
   record.version = kVersion;
   record.fingerprint = manifest.points.at(point).fingerprint;
@@ -399,10 +399,12 @@ RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t
     outcome.allocator = allocator.spec.name;
     try {
       const AllocatorResult result =
-          simulate(setup.scenario, trace, allocator, record.seed, options);
+          simulate(setup.scenario, trace, allocator, record.seed, options, isolation);
       outcome.ok = true;
       outcome.timed = result.summary.timed;
       outcome.values = metric_values(result.summary);
+    } catch (const RunKilled&) {
+      throw;
     } catch (const SimulationError& error) {
       outcome.error = error.what();
     }

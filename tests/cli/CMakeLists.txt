@@ -4,7 +4,8 @@ find_program(BASH_EXECUTABLE bash REQUIRED)
 set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
 
 foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace_roundtrip
-                      determinism plugins replications jobs_invariance replications_bad)
+                      determinism plugins replications jobs_invariance replications_bad
+                      isolation_identical)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
@@ -38,6 +39,13 @@ if(TARGET mrtasim_fixtures)
            COMMAND ${cli_driver} invalid_actions $<TARGET_FILE:mrtasim_fixture_impossible>)
   add_test(NAME cli.sweep.failed_run
            COMMAND ${sweep_driver} failed_run $<TARGET_FILE:mrtasim_fixture_failing>)
+  # Plugins that crash, abort or exit (tests/fixtures/crash.c).
+  foreach(case IN ITEMS run_crash run_in_process)
+    add_test(NAME cli.${case} COMMAND ${cli_driver} ${case} $<TARGET_FILE:mrtasim_fixture_crash>)
+  endforeach()
+  add_test(NAME cli.sweep.crashed_run
+           COMMAND ${sweep_driver} crashed_run $<TARGET_FILE:mrtasim_fixture_crash>)
+  set_tests_properties(cli.sweep.crashed_run PROPERTIES TIMEOUT 600)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})

@@ -23,6 +23,7 @@ case $case_name in
     run 0 "$tool" run --help
     has out "usage: mrtasim run SCENARIO"
     has out "--no-timing"
+    has out "--in-process"
     ;;
 
   version)
@@ -237,6 +238,72 @@ case $case_name in
     has err "mrtasim: allocator 'failing' at cycle 3: robot_turn failed: failing fixture: deliberate error at cycle 3"
     [[ -s $work/results/summary.json ]] || fail "no summary.json after a failed allocator"
     grep -q '"local"' "$work/results/summary.json" || fail "summary.json lacks local's results"
+    ;;
+
+  run_crash)
+    # A plugin that crashes, aborts or calls exit() fails its own run: exit
+    # 1, the message names the signal (or exit), the allocator, the cycle and
+    # the robot, and the other allocators' results are written, the same as
+    # those of a run without the broken one.
+    plugin=$1
+    crash_reference "$work/reference.toml"
+    run 0 "$tool" run "$work/reference.toml" --no-timing --out "$work/reference"
+    ref=$work/reference
+    for entry in "segv:robot_turn of robot 1 crashed: SIGSEGV (segmentation fault)" \
+      "abort:robot_turn of robot 1 crashed: SIGABRT (aborted)" \
+      "exit0:robot_turn of robot 1 called exit(0)" \
+      "exit3:robot_turn of robot 1 called exit(3)"; do
+      how=${entry%%:*}
+      crash_scenario "$plugin" "$how" "$work/$how.toml"
+      run 1 "$tool" run "$work/$how.toml" --no-timing --out "$work/$how"
+      has err "mrtasim: allocator 'crash' at cycle 5: ${entry#*:} (to debug it: --in-process"
+      got=$work/$how
+      for f in cycles.csv runs.csv; do
+        cmp -s "$ref/$f" "$got/$f" || fail "$how: $f differs from the run without crash"
+      done
+      for f in aggregate.csv paired.csv; do
+        diff <(grep -v ',crash,' "$got/$f") "$ref/$f" >/dev/null ||
+          fail "$how: $f (without crash's rows) differs from the run without crash"
+      done
+      # summary.json: the same, and crash under "errors".
+      lines=$(wc -l <"$ref/summary.json")
+      diff <(sed '$d' "$ref/summary.json") \
+        <(head -n $((lines - 1)) "$got/summary.json" | sed '$s/},$/}/') >/dev/null ||
+        fail "$how: summary.json differs from the run without crash"
+      grep -qF '"crash": "allocator '"'crash'"' at cycle 5: robot_turn of robot 1' "$got/summary.json" ||
+        fail "$how: summary.json does not list crash's error"
+    done
+    # A crash in `answer` names the robot answering and the one offering.
+    crash_scenario "$plugin" answer_segv "$work/answer.toml"
+    run 1 "$tool" run "$work/answer.toml" --no-timing --out "$work/answer"
+    matches err "^mrtasim: allocator 'crash' at cycle [0-9]+: answer of robot 1 to an offer of robot [02] crashed: SIGSEGV \(segmentation fault\)"
+    cmp -s "$ref/runs.csv" "$work/answer/runs.csv" || fail "answer: runs.csv differs"
+    # With replications, the failing replication is named too.
+    run 1 "$tool" run "$work/segv.toml" --no-timing -r 2 -j 2 --out "$work/replicated"
+    has err "mrtasim: replication 1 (seed "
+    has err "): allocator 'crash' at cycle 5: robot_turn of robot 1 crashed: SIGSEGV"
+    [[ $(grep -c ',local,' "$work/replicated/runs.csv") -eq 2 ]] || fail "local's runs are missing"
+    ;;
+
+  run_in_process)
+    # --in-process runs in mrtasim's own process, as before: a plugin's
+    # abort() ends mrtasim (SIGABRT, 128 + 6) and nothing is written.
+    plugin=$1
+    crash_scenario "$plugin" abort "$work/abort.toml"
+    run 134 "$tool" run "$work/abort.toml" --no-timing --in-process --out "$work/results"
+    [[ ! -e $work/results/summary.json ]] || fail "a run that died wrote summary.json"
+    ;;
+
+  isolation_identical)
+    # A run in child processes gives the bytes of one in mrtasim's own
+    # process, every file, whatever --jobs.
+    run 0 "$tool" run "$baseline" --no-timing -q -r 2 -j 2 --out "$work/child"
+    run 0 "$tool" run "$baseline" --no-timing -q -r 2 -j 1 --in-process --out "$work/inside"
+    for f in "$work/inside"/*; do
+      cmp -s "$f" "$work/child/${f##*/}" || fail "${f##*/} differs with --in-process"
+    done
+    [[ $(ls "$work/child" | wc -l) -eq $(ls "$work/inside" | wc -l) ]] ||
+      fail "not the same files with --in-process"
     ;;
 
   invalid_actions)

@@ -51,3 +51,34 @@ allocators = ["local", "failing"]
 plugin = "$1"
 EOF
 }
+
+# crash_scenario PLUGIN HOW FILE: local and auction beside the crash fixture
+# (tests/fixtures/crash.c), which fails as HOW says from cycle 5 in robot 1's
+# turn (or answer). Named "crash" whatever FILE is called, so its results
+# compare with those of a run of local and auction alone (crash_reference).
+crash_scenario() {
+  cat >"$3" <<EOF2
+name = "crash"
+cycles = 12
+warmup = 0
+robots = 3
+allocators = ["local", "auction", "crash"]
+[transfer]
+range = "all"
+[crash]
+plugin = "$1"
+how = "$2"
+robot = 1
+EOF2
+}
+crash_reference() {
+  cat >"$1" <<EOF2
+name = "crash"
+cycles = 12
+warmup = 0
+robots = 3
+allocators = ["local", "auction"]
+[transfer]
+range = "all"
+EOF2
+}

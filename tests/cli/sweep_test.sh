@@ -52,6 +52,7 @@ case $case_name in
     has out "--collect"
     has out "--shard"
     has out "--dry-run"
+    has out "--in-process"
     run 0 "$tool" --help
     has out "sweep SCENARIO"
     ;;
@@ -332,6 +333,37 @@ case $case_name in
     # A failed run is a finished result: it is not run again.
     run 1 "$tool" sweep "$work/failing.toml" --vary robots=2,3 --out "$work/f"
     has out "0 runs done now, 2 were already done"
+    ;;
+
+  crashed_run)
+    # A plugin that crashes is recorded as a failed run (the campaign goes
+    # on); running again does not run it again. One killed from outside
+    # (SIGKILL: out of memory, a user) is not a result: the sweep stops,
+    # records nothing, and runs it when resumed.
+    plugin=$1
+    crash_scenario "$plugin" segv "$work/crash.toml"
+    run 1 "$tool" sweep "$work/crash.toml" --vary robots=2,3 --out "$work/c"
+    has err "mrtasim: failed: point 0 (robots=2) replication 0: crash: allocator 'crash' at cycle 5: robot_turn of robot 1 crashed: SIGSEGV (segmentation fault)"
+    has err "mrtasim: failed: point 1 (robots=3) replication 0: crash: allocator 'crash' at cycle 5: robot_turn of robot 1 crashed: SIGSEGV (segmentation fault)"
+    [[ $(grep -c ',local,' "$work/c/runs.csv") -eq 2 ]] || fail "local's rows are missing"
+    [[ $(grep -c ',auction,' "$work/c/runs.csv") -eq 2 ]] || fail "auction's rows are missing"
+    [[ $(grep -l '^failed crash$' "$work/c/runs/"*.run | wc -l) -eq 2 ]] ||
+      fail "the run files do not record crash as failed"
+    run 1 "$tool" sweep "$work/crash.toml" --vary robots=2,3 --out "$work/c"
+    has out "0 runs done now, 2 were already done"
+    has err "crashed: SIGSEGV (segmentation fault)"
+
+    crash_scenario "$plugin" kill "$work/kill.toml"
+    run 1 "$tool" sweep "$work/kill.toml" --vary robots=2,3 --out "$work/k"
+    has err "robot_turn of robot 1 was interrupted: its process was killed by SIGKILL"
+    has err "they are kept: run the same command again to resume"
+    ls "$work/k/runs/"*.run >/dev/null 2>&1 && fail "a killed run was recorded"
+    run 0 "$tool" sweep "$work/kill.toml" --vary robots=2,3 --out "$work/k" --dry-run
+    has out "0 of these runs are done, 2 to run"
+
+    # --in-process: the crash ends the sweep itself, as before (134: SIGABRT).
+    crash_scenario "$plugin" abort "$work/abort.toml"
+    run 134 "$tool" sweep "$work/abort.toml" --vary robots=2 --in-process -q --out "$work/a"
     ;;
 
   *)

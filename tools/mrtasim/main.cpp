@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "isolation.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
 #include "progress.hpp"
@@ -77,7 +78,7 @@ RunSlots run_all(const mrta::Scenario& scenario,
                  const std::vector<mrta::PreparedAllocator>& allocators,
                  const std::vector<std::uint64_t>& seeds,
                  const std::optional<mrta::Trace>& file_trace, const mrta::RunOptions& run_options,
-                 std::size_t jobs, mrtasim::Progress& progress) {
+                 mrta::Isolation isolation, std::size_t jobs, mrtasim::Progress& progress) {
   const std::size_t n_allocators = allocators.size();
   const std::size_t n_replications = seeds.size();
   const std::size_t total = n_allocators * n_replications;
@@ -120,7 +121,8 @@ RunSlots run_all(const mrta::Scenario& scenario,
         }
         const mrta::PreparedAllocator& allocator = r == 0 ? allocators[a] : no_save[a];
         try {
-          slots.results[job] = mrta::simulate(scenario, *trace, allocator, seeds[r], run_options);
+          slots.results[job] =
+              mrta::simulate(scenario, *trace, allocator, seeds[r], run_options, isolation);
         } catch (const mrta::SimulationError& error) {
           slots.errors[job] = error.what();
         }
@@ -160,6 +162,7 @@ int command_run(const std::vector<std::string>& argv) {
   std::string out;
   bool no_timing = false;
   bool check_invariants = false;
+  bool in_process = false;
   bool quiet = false;
   po::options_description options("run options");
   options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)")(
@@ -169,6 +172,7 @@ int command_run(const std::vector<std::string>& argv) {
       "then byte-identical for the same scenario and seed")(
       "check-invariants", po::bool_switch(&check_invariants),
       "check the model's invariants after every cycle (always on in debug builds)")(
+      "in-process", po::bool_switch(&in_process), mrtasim::kInProcessHelp)(
       "quiet,q", po::bool_switch(&quiet), "print nothing but errors (and no progress)");
   add_replications_option(options);
   add_jobs_option(options,
@@ -225,7 +229,9 @@ int command_run(const std::vector<std::string>& argv) {
   // RunOptions.event_log stays null: runs share nothing mutable.
   mrtasim::Progress progress(seeds.size() * allocators.size(), !quiet,
                              {static_cast<double>(scenario.cycles), "cycles"});
-  RunSlots slots = run_all(scenario, allocators, seeds, file_trace, run_options, jobs, progress);
+  RunSlots slots = run_all(scenario, allocators, seeds, file_trace, run_options,
+                           in_process ? mrta::Isolation::InProcess : mrta::Isolation::ChildProcess,
+                           jobs, progress);
 
   const bool replicated = seeds.size() > 1;
   mrta::Replications replications;

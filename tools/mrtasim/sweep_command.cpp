@@ -369,6 +369,7 @@ struct SweepOptions {
   bool force = false;
   bool timing = false;
   bool check_invariants = false;
+  bool in_process = false;
   bool quiet = false;
   std::size_t jobs = 1;
   std::optional<std::int64_t> replications;
@@ -408,6 +409,7 @@ int command_sweep(const std::vector<std::string>& argv) {
       "machine, and every other output is byte-identical)")(
       "check-invariants", po::bool_switch(&o.check_invariants),
       "check the model's invariants after every cycle (always on in debug builds)")(
+      "in-process", po::bool_switch(&o.in_process), kInProcessHelp)(
       "quiet,q", po::bool_switch(&o.quiet), "print nothing but errors (and no progress)");
   add_replications_option(options);
   add_jobs_option(options,
@@ -500,10 +502,12 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   mrta::RunOptions run_options;
   run_options.timing = o.timing;
   run_options.check_invariants = run_options.check_invariants || o.check_invariants;
+  const mrta::Isolation isolation =
+      o.in_process ? mrta::Isolation::InProcess : mrta::Isolation::ChildProcess;
   const auto compute = [&](std::size_t run) {
     const std::size_t point = run / replications;
-    return sw::serialize(
-        sw::execute(campaign.setups.at(point), manifest, point, run % replications, run_options));
+    return sw::serialize(sw::execute(campaign.setups.at(point), manifest, point, run % replications,
+                                     run_options, isolation));
   };
   if (mpi && !leader) {
     mpi->work(compute);

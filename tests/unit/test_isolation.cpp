@@ -1,0 +1,237 @@
+// Runs in a child process (isolation.hpp): the same results as in the
+// process itself, bit for bit; a plugin that crashes, aborts or exits fails
+// its own run with a message naming the signal, allocator, cycle and robot.
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <new>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "isolation.hpp"
+#include "output.hpp"
+#include "plugin.hpp"
+#include "support.hpp"
+#include "sweep.hpp"
+
+using namespace mrta;
+
+namespace {
+
+std::string fixture(const std::string& name) {
+  return (std::filesystem::path(MRTASIM_FIXTURE_DIR) / plugin_file_name(name)).string();
+}
+
+// A short scenario of three robots in one area, offers reaching all of them.
+Scenario small_scenario(const std::string& allocators, const std::string& tables = "",
+                        int cycles = 40) {
+  return test::scenario_from("cycles = " + std::to_string(cycles) +
+                             "\nwarmup = 0\nrobots = 3\nseed = 7\nallocators = " + allocators +
+                             "\n[transfer]\nrange = \"all\"\n" + tables);
+}
+
+// The crash fixture (tests/fixtures/crash.c), failing as `how` says.
+Scenario crash_scenario(const std::string& how, int robot) {
+  return small_scenario(R"(["crash"])",
+                        "[crash]\nplugin = \"" + fixture("crash") + "\"\nhow = \"" + how +
+                            "\"\ncycle = 5\nrobot = " + std::to_string(robot) + "\n");
+}
+
+RunOptions options_with(std::vector<std::string>* log) {
+  RunOptions options;
+  options.timing = false;
+  options.event_log = log;
+  return options;
+}
+
+void check_same(const AllocatorResult& a, const AllocatorResult& b) {
+  CHECK(a.name == b.name);
+  REQUIRE(a.cycles.size() == b.cycles.size());
+  CHECK(std::memcmp(a.cycles.data(), b.cycles.data(), a.cycles.size() * sizeof(CycleRecord)) == 0);
+  // Field by field: Summary has padding, whose bytes mean nothing.
+  CHECK(metric_values(a.summary) == metric_values(b.summary));
+  CHECK(a.summary.timed == b.summary.timed);
+  CHECK(a.summary.decision_calls == b.summary.decision_calls);
+}
+
+// The message of the SimulationError that a contained run of `scenario`'s
+// only allocator throws.
+std::string contained_failure(const Scenario& scenario) {
+  const Trace trace = scenario_trace(scenario, scenario.seed);
+  const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+  try {
+    (void)simulate_contained(scenario, trace, prepared, scenario.seed, options_with(nullptr));
+  } catch (const SimulationError& error) {
+    return error.what();
+  }
+  FAIL("the run did not fail");
+  return {};
+}
+
+bool has(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+}  // namespace
+
+TEST_CASE("a contained run gives the in-process result, bit for bit, event log included") {
+  const Scenario scenario = small_scenario(R"(["local", "auction", "central"])", "", 200);
+  const Trace trace = scenario_trace(scenario, scenario.seed);
+  for (const AllocatorSpec& spec : scenario.allocators) {
+    CAPTURE(spec.name);
+    const PreparedAllocator prepared = prepare_allocator(spec);
+    std::vector<std::string> log_in;
+    std::vector<std::string> log_out{"a line from before"};
+    const AllocatorResult in =
+        simulate(scenario, trace, prepared, scenario.seed, options_with(&log_in));
+    const AllocatorResult out =
+        simulate_contained(scenario, trace, prepared, scenario.seed, options_with(&log_out));
+    check_same(in, out);
+    REQUIRE(!log_in.empty());
+    // Appended after what the log held, as in the process itself.
+    REQUIRE(log_out.size() == log_in.size() + 1);
+    CHECK(std::equal(log_in.begin(), log_in.end(), log_out.begin() + 1));
+  }
+}
+
+TEST_CASE("a result larger than a pipe's buffer comes back whole") {
+  // 20,000 cycle records are about 3 MB: the parent must read while the
+  // child writes, or both would wait for ever.
+  const Scenario scenario = small_scenario(R"(["local"])", "", 20'000);
+  const Trace trace = scenario_trace(scenario, scenario.seed);
+  const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+  const AllocatorResult in = simulate(scenario, trace, prepared, scenario.seed, options_with({}));
+  const AllocatorResult out =
+      simulate(scenario, trace, prepared, scenario.seed, options_with({}), Isolation::ChildProcess);
+  CHECK(out.cycles.size() == 20'000);
+  check_same(in, out);
+}
+
+TEST_CASE("a plugin's reported error comes back as the same SimulationError") {
+  const Scenario scenario =
+      small_scenario(R"(["failing"])", "[failing]\nplugin = \"" + fixture("failing") + "\"\n");
+  const Trace trace = scenario_trace(scenario, scenario.seed);
+  const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
+  std::string in_process;
+  try {
+    (void)simulate(scenario, trace, prepared, scenario.seed, options_with({}));
+  } catch (const SimulationError& error) {
+    in_process = error.what();
+  }
+  REQUIRE(has(in_process, "deliberate error at cycle 3"));
+  CHECK(contained_failure(scenario) == in_process);
+}
+
+TEST_CASE("a segmentation fault in robot_turn names the signal, allocator, cycle and robot") {
+  const std::string message = contained_failure(crash_scenario("segv", 2));
+  CAPTURE(message);
+  CHECK(has(message,
+            "allocator 'crash' at cycle 5: robot_turn of robot 2 crashed: SIGSEGV (segmentation "
+            "fault)"));
+  CHECK(has(message, "--in-process"));
+}
+
+TEST_CASE("a segmentation fault in answer names the answering robot and the offering one") {
+  const std::string message = contained_failure(crash_scenario("answer_segv", 1));
+  CAPTURE(message);
+  // Robot 0 or 2 offers (whichever first has a task from cycle 5 on).
+  const bool from_0 = has(message, ": answer of robot 1 to an offer of robot 0 crashed: SIGSEGV");
+  const bool from_2 = has(message, ": answer of robot 1 to an offer of robot 2 crashed: SIGSEGV");
+  CHECK(has(message, "allocator 'crash' at cycle "));
+  CHECK((from_0 || from_2));
+}
+
+TEST_CASE("abort() and exit() in a plugin fail its run, naming what it did") {
+  CHECK(has(contained_failure(crash_scenario("abort", 0)),
+            "allocator 'crash' at cycle 5: robot_turn of robot 0 crashed: SIGABRT (aborted)"));
+  CHECK(has(contained_failure(crash_scenario("exit0", 1)),
+            "allocator 'crash' at cycle 5: robot_turn of robot 1 called exit(0)"));
+  CHECK(has(contained_failure(crash_scenario("exit3", 2)),
+            "allocator 'crash' at cycle 5: robot_turn of robot 2 called exit(3)"));
+}
+
+TEST_CASE("a run killed from outside is RunKilled, which a sweep does not record") {
+  const Scenario scenario = crash_scenario("kill", 0);
+  const std::string message = contained_failure(scenario);
+  CHECK(has(message, "robot_turn of robot 0 was interrupted: its process was killed by SIGKILL"));
+
+  sweep::PointSetup setup;
+  setup.scenario = scenario;
+  setup.allocators.push_back(prepare_allocator(scenario.allocators.at(0)));
+  sweep::Manifest manifest;
+  manifest.replications = 1;
+  manifest.points.push_back({"0000000000000000", {}, {}, scenario.seed, "0"});
+  CHECK_THROWS_AS(sweep::execute(setup, manifest, 0, 0, options_with(nullptr)), RunKilled);
+}
+
+TEST_CASE("a sweep records a crashed run as a failed outcome, the others as results") {
+  const Scenario scenario = small_scenario(
+      R"(["local", "crash"])", "[crash]\nplugin = \"" + fixture("crash") + "\"\nhow = \"abort\"\n");
+  sweep::PointSetup setup;
+  setup.scenario = scenario;
+  for (const AllocatorSpec& spec : scenario.allocators) {
+    setup.allocators.push_back(prepare_allocator(spec));
+  }
+  sweep::Manifest manifest;
+  manifest.replications = 1;
+  manifest.points.push_back({"0000000000000000", {}, {}, scenario.seed, "0"});
+  const sweep::RunRecord contained = sweep::execute(setup, manifest, 0, 0, options_with(nullptr));
+  REQUIRE(contained.outcomes.size() == 2);
+  CHECK(contained.outcomes[0].ok);
+  CHECK_FALSE(contained.outcomes[1].ok);
+  CHECK(has(contained.outcomes[1].error, "crashed: SIGABRT (aborted)"));
+  // local's outcome is the one of a run in the process itself.
+  setup.allocators.pop_back();
+  const sweep::RunRecord in_process =
+      sweep::execute(setup, manifest, 0, 0, options_with(nullptr), Isolation::InProcess);
+  CHECK(in_process.outcomes[0].values == contained.outcomes[0].values);
+}
+
+TEST_CASE("contained runs from several threads at once, one of them crashing, all come back") {
+  // A child must not keep another run's pipe open (that run's parent would
+  // wait for it), and each result must reach its own caller.
+  const Scenario good = small_scenario(R"(["local"])", "", 300);
+  const Scenario bad = crash_scenario("abort", -1);
+  const Trace good_trace = scenario_trace(good, good.seed);
+  const Trace bad_trace = scenario_trace(bad, bad.seed);
+  const PreparedAllocator local = prepare_allocator(good.allocators.at(0));
+  const PreparedAllocator crash = prepare_allocator(bad.allocators.at(0));
+  const AllocatorResult expected = simulate(good, good_trace, local, good.seed, options_with({}));
+  constexpr int kThreads = 4;
+  constexpr int kRuns = 6;
+  std::vector<std::vector<AllocatorResult>> results(kThreads);
+  std::vector<int> failures(kThreads, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < kRuns; ++i) {
+        if ((t + i) % 3 == 0) {
+          try {
+            (void)simulate_contained(bad, bad_trace, crash, bad.seed, options_with({}));
+          } catch (const SimulationError&) {
+            ++failures[static_cast<std::size_t>(t)];
+          }
+        } else {
+          results[static_cast<std::size_t>(t)].push_back(
+              simulate_contained(good, good_trace, local, good.seed, options_with({})));
+        }
+      }
+    });
+  }
+  for (std::thread& thread : threads) {
+    thread.join();
+  }
+  for (int t = 0; t < kThreads; ++t) {
+    int crashes = 0;
+    for (int i = 0; i < kRuns; ++i) {
+      crashes += (t + i) % 3 == 0 ? 1 : 0;
+    }
+    CHECK(failures[static_cast<std::size_t>(t)] == crashes);
+    CHECK(results[static_cast<std::size_t>(t)].size() == static_cast<std::size_t>(kRuns - crashes));
+    for (const AllocatorResult& result : results[static_cast<std::size_t>(t)]) {
+      check_same(expected, result);
+    }
+  }
+}
