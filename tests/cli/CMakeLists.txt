@@ -10,9 +10,18 @@ foreach(case IN ITEMS help version usage_errors check_baseline set_invalid trace
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
 set(sweep_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:mrtasim>)
+# mpi also runs the crash fixture on the ranks when the fixtures are built.
+set(mpi_crash_fixture "")
+if(TARGET mrtasim_fixtures)
+  set(mpi_crash_fixture $<TARGET_FILE:mrtasim_fixture_crash>)
+endif()
 foreach(case IN ITEMS help dry_run grammar_errors jobs_invariance resume interrupt changed shards
                       mpi)
-  add_test(NAME cli.sweep.${case} COMMAND ${sweep_driver} ${case})
+  set(extra "")
+  if(case STREQUAL "mpi")
+    set(extra ${mpi_crash_fixture})
+  endif()
+  add_test(NAME cli.sweep.${case} COMMAND ${sweep_driver} ${case} ${extra})
   set_tests_properties(cli.sweep.${case} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 if(MRTASIM_MPI)

@@ -314,6 +314,18 @@ case $case_name in
     [[ $got -ne 0 ]] || fail "a bad campaign under mpirun exited 0"
     has err "sweep point 1 (robots=0)"
     [[ -e $work/bad ]] && fail "a refused MPI sweep wrote $work/bad"
+    # A plugin that crashes on a worker rank (in the rank's child process)
+    # fails its outcome there; the run files are the threaded ones.
+    if [[ $# -ge 1 ]]; then
+      crash_scenario "$1" segv "$work/crash.toml"
+      run 1 "$tool" sweep "$work/crash.toml" --vary robots=2,3 -q --out "$work/crash-threads"
+      "$mpirun" -np 3 "${flags[@]}" "$tool" sweep "$work/crash.toml" --vary robots=2,3 \
+        --out "$work/crash-mpi" >"$work/out" 2>"$work/err"
+      got=$?
+      [[ $got -ne 0 ]] || fail "an MPI sweep with a crashed run exited 0"
+      has err "mrtasim: failed: point 1 (robots=3) replication 0: crash: allocator 'crash' at cycle 5: robot_turn of robot 1 crashed: SIGSEGV (segmentation fault)"
+      same_tables "$work/crash-threads" "$work/crash-mpi"
+    fi
     true
     ;;
 
