@@ -1,6 +1,8 @@
 // Google Benchmark suite: `mrtasim_bench --benchmark_filter=...`.
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
+#include <optional>
 #include <string>
 
 #include "isolation.hpp"
@@ -14,9 +16,20 @@ namespace {
 
 const std::string kBaseline = std::string(MRTASIM_SOURCE_DIR) + "/scenarios/baseline.toml";
 
+// CPU time of the reaped child processes so far, in milliseconds.
+double children_cpu_ms() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  const auto ms = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_usec) * 1e-3;
+  };
+  return ms(usage.ru_utime) + ms(usage.ru_stime);
+}
+
 // One whole baseline run (800 cycles, 7 robots) of one allocator, without
 // wall-clock timing of the decisions. The trace is drawn once.
-void baseline_run(benchmark::State& state, const char* allocator, mrta::Isolation isolation) {
+enum class Where { InProcess, Contained, Forked };
+void baseline_run(benchmark::State& state, const char* allocator, Where where) {
   const mrta::Scenario scenario = mrta::load_scenario(kBaseline);
   const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
   mrta::AllocatorSpec spec;
@@ -26,24 +39,49 @@ void baseline_run(benchmark::State& state, const char* allocator, mrta::Isolatio
   mrta::RunOptions options;
   options.timing = false;
   options.check_invariants = false;
+  const double children_before = children_cpu_ms();
+  std::optional<mrta::ContainedRunner> runner;
+  runner.emplace();
   for (auto _ : state) {
-    auto result = mrta::simulate(scenario, trace, prepared, scenario.seed, options, isolation);
+    auto result = where == Where::InProcess
+                      ? mrta::simulate(scenario, trace, prepared, scenario.seed, options)
+                  : where == Where::Contained
+                      ? runner->simulate(scenario, &trace, 0, prepared, scenario.seed, options)
+                      : mrta::simulate_contained(scenario, trace, prepared, scenario.seed, options);
     benchmark::DoNotOptimize(result);
   }
+  runner.reset();  // reaps the child: its CPU time counts from now
   state.SetItemsProcessed(state.iterations() * scenario.cycles);
+  if (where != Where::InProcess) {
+    // The CPU column is this process's; the simulation ran in the child.
+    state.counters["child_cpu_ms"] = benchmark::Counter((children_cpu_ms() - children_before) /
+                                                        static_cast<double>(state.iterations()));
+  }
 }
 void BM_BaselineRun(benchmark::State& state, const char* allocator) {
-  baseline_run(state, allocator, mrta::Isolation::InProcess);
+  baseline_run(state, allocator, Where::InProcess);
 }
 BENCHMARK_CAPTURE(BM_BaselineRun, local, "local")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
-// The same in a child process, as `mrtasim run` does it by default: the
-// difference is the cost of the isolation (a fork, a pipe, a wait).
+// The same in a runner's child process, as `mrtasim run` and `sweep` do it
+// by default: the difference is the cost of the isolation (the result sent
+// back through a socket). Wall time: the CPU time is the child's.
 void BM_BaselineRunContained(benchmark::State& state, const char* allocator) {
-  baseline_run(state, allocator, mrta::Isolation::ChildProcess);
+  baseline_run(state, allocator, Where::Contained);
 }
-BENCHMARK_CAPTURE(BM_BaselineRunContained, local, "local")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_BaselineRunContained, dqn, "dqn")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRunContained, local, "local")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_BaselineRunContained, dqn, "dqn")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+// A fork per run (simulate_contained): why a runner keeps its child.
+void BM_BaselineRunForked(benchmark::State& state, const char* allocator) {
+  baseline_run(state, allocator, Where::Forked);
+}
+BENCHMARK_CAPTURE(BM_BaselineRunForked, local, "local")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // One run of a sweep of the baseline as a worker does it (docs/sweeps.md):
 // draw the replication's trace, run the allocator(s), serialize the run
@@ -68,20 +106,22 @@ void BM_SweepRun(benchmark::State& state, const char* allocator) {
   run_options.timing = false;
   run_options.check_invariants = false;
   std::size_t replication = 0;
+  // As a sweep's thread does it: the runs in the thread's child process.
+  mrta::ContainedRunner runner;
   for (auto _ : state) {
     // A new replication each time: each run draws its own trace.
     const std::string text = mrta::sweep::serialize(
-        mrta::sweep::execute(setup, manifest, 0, replication++, run_options));
+        mrta::sweep::execute(setup, manifest, 0, replication++, run_options, &runner));
     benchmark::DoNotOptimize(text.data());
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK_CAPTURE(BM_SweepRun, local, "local")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SweepRun, auction, "auction")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SweepRun, pauction, "pauction")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SweepRun, central, "central")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SweepRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SweepRun, all, "all")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SweepRun, local, "local")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SweepRun, auction, "auction")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SweepRun, pauction, "pauction")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SweepRun, central, "central")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SweepRun, dqn, "dqn")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_SweepRun, all, "all")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Drawing the environment trace of the baseline.
 void BM_BaselineTrace(benchmark::State& state) {

@@ -1,10 +1,11 @@
 #include "isolation.hpp"
 
-#include <fcntl.h>
+#include <malloc.h>
 #include <signal.h>
 #include <stdio_ext.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "run_position.hpp"
+#include "trace.hpp"
 
 namespace mrta {
 namespace {
@@ -32,14 +34,15 @@ namespace {
 // records are sent as their bytes, and the header checks their sizes.
 static_assert(std::is_trivially_copyable_v<CycleRecord>);
 static_assert(std::is_trivially_copyable_v<Summary>);
-// A new member of AllocatorResult must be sent over the pipe as well
-// (run_child and receive below); this stops the build until it is.
+// A new member of AllocatorResult must be sent to the parent as well
+// (serve and receive below); this stops the build until it is.
 static_assert(sizeof(AllocatorResult) ==
                   sizeof(std::string) + sizeof(std::vector<CycleRecord>) + sizeof(Summary),
               "send the new member of AllocatorResult in isolation.cpp");
 
-constexpr std::uint64_t kMagic = 0x3153455241544d52;    // "MRTARES1"
-constexpr std::uint64_t kTrailer = 0x31444e4541544d52;  // "MRTAEND1"
+constexpr std::uint64_t kJobMagic = 0x31424f4a41544d52;  // "MRTAJOB1"
+constexpr std::uint64_t kMagic = 0x3153455241544d52;     // "MRTARES1"
+constexpr std::uint64_t kTrailer = 0x31444e4541544d52;   // "MRTAEND1"
 // Bounds on what the parent accepts, far above real values: a damaged
 // header must not make it allocate without limit.
 constexpr std::uint64_t kMaxName = 1U << 16;
@@ -60,17 +63,33 @@ struct Header {
   std::uint64_t message_size = 0;
 };
 
-// Every fork happens with fork_mutex held, and every pipe end of a run in
-// progress is listed in open_pipe_ends while it is open: a child closes the
-// ends of the other runs' pipes (a child holding another run's write end
-// would keep that run's parent from seeing the end of its result).
+// A run in the child: pointers into the memory the child shares with the
+// parent as of the fork (ContainedRunner's contract).
+struct Job {
+  std::uint64_t magic = kJobMagic;
+  const Scenario* scenario = nullptr;
+  const Trace* trace = nullptr;  // null: generate_trace(*scenario, trace_seed)
+  std::uint64_t trace_seed = 0;
+  const PreparedAllocator* allocator = nullptr;
+  std::uint64_t seed = 0;
+  RunOptions options;  // event_log only says whether to keep one
+};
+// A new member of RunOptions that is not a plain value (a string, a
+// container) must be sent another way.
+static_assert(std::is_trivially_copyable_v<RunOptions>);
+
+// Every fork happens with fork_mutex held, and every socket end of a runner
+// is listed in open_ends while it is open: a child closes the ends of the
+// other runners (a child holding another runner's end would keep that
+// runner's child from seeing the end of its jobs, or its parent the end of
+// a result).
 std::mutex fork_mutex;
-std::vector<int> open_pipe_ends;  // guarded by fork_mutex
+std::vector<int> open_ends;  // guarded by fork_mutex
 
 void close_end(int fd) {
   const std::lock_guard lock(fork_mutex);
   ::close(fd);
-  open_pipe_ends.erase(std::find(open_pipe_ends.begin(), open_pipe_ends.end(), fd));
+  open_ends.erase(std::find(open_ends.begin(), open_ends.end(), fd));
 }
 
 // Set in the child only: a plugin's exit() ends the child at once with its
@@ -87,10 +106,12 @@ void on_child_exit(int status, void* /*unused*/) {
   }
 }
 
-bool write_all(int fd, const void* data, std::size_t size) {
+// In the parent, a child that died gives EPIPE, not a SIGPIPE that would
+// end mrtasim; in the child, the parent's death does end it.
+bool write_all(int fd, const void* data, std::size_t size, int flags = 0) {
   const auto* bytes = static_cast<const char*>(data);
   while (size > 0) {
-    const ssize_t n = ::write(fd, bytes, size);
+    const ssize_t n = ::send(fd, bytes, size, flags);
     if (n < 0 && errno == EINTR) {
       continue;
     }
@@ -103,7 +124,7 @@ bool write_all(int fd, const void* data, std::size_t size) {
   return true;
 }
 
-// False at the end of the pipe (or an error) before `size` bytes.
+// False at the end of the stream (or an error) before `size` bytes.
 bool read_all(int fd, void* data, std::size_t size) {
   auto* bytes = static_cast<char*>(data);
   while (size > 0) {
@@ -152,67 +173,96 @@ void default_crash_signals() {
   }
 }
 
-// The child: only the simulation and the pipe. It is a copy of a process
+// The child: only simulations and its socket. It is a copy of a process
 // that may have other threads, so it takes no lock another thread may have
 // held at the fork (glibc's malloc and stdio are reset for the child).
-[[noreturn]] void run_child(int fd, pid_t parent, RunPosition* position, const Scenario& scenario,
-                            const Trace& trace, const PreparedAllocator& allocator,
-                            std::uint64_t seed, RunOptions options) noexcept {
+[[noreturn]] void serve(int fd, pid_t parent, RunPosition* position) noexcept {
   child_position = position;
-  for (const int end : open_pipe_ends) {
+  for (const int end : open_ends) {
     if (end != fd) {
       ::close(end);
     }
   }
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   if (::getppid() != parent) {
-    ::_exit(1);  // the parent is gone already: nobody reads the result
+    ::_exit(1);  // the parent is gone already: nobody reads the results
   }
   ignore_stop_signals();
   default_crash_signals();
   // Output the parent had not flushed yet is the parent's to write.
   ::__fpurge(stdout);
+  // The child's heap holds nothing but the current run, so glibc would give
+  // it back to the system at the end of every run (and map large vectors
+  // afresh), and the next run would fault every page in again; in mrtasim's
+  // own process other data keep the heap in place. Keep up to 64 MiB.
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 64 << 20);
 
-  Header header;
-  std::optional<AllocatorResult> result;
-  std::vector<std::string> log;
-  std::string message;
-  options.event_log = options.event_log != nullptr ? &log : nullptr;
-  options.position = position;
-  try {
-    result = simulate(scenario, trace, allocator, seed, options);
-  } catch (const SimulationError& error) {
-    header.kind = Kind::SimulationError;
-    message = error.what();
-  } catch (const std::bad_alloc&) {
-    header.kind = Kind::OutOfMemory;
-  } catch (const std::exception& error) {
-    header.kind = Kind::OtherError;
-    message = error.what();
-  } catch (...) {
-    header.kind = Kind::OtherError;
-    message = "unknown exception";
+  std::optional<Trace> generated;
+  const Scenario* generated_for = nullptr;
+  std::uint64_t generated_seed = 0;
+  for (;;) {
+    Job job;
+    if (!read_all(fd, &job, sizeof job)) {
+      ::_exit(0);  // the runner is done
+    }
+    if (job.magic != kJobMagic) {
+      ::_exit(1);
+    }
+    Header header;
+    std::optional<AllocatorResult> result;
+    std::vector<std::string> log;
+    std::string message;
+    RunOptions options = job.options;
+    options.event_log = options.event_log != nullptr ? &log : nullptr;
+    options.position = position;
+    try {
+      const Trace* trace = job.trace;
+      if (trace == nullptr) {
+        if (!generated || generated_for != job.scenario || generated_seed != job.trace_seed) {
+          generated.reset();
+          generated = generate_trace(*job.scenario, job.trace_seed);
+          generated_for = job.scenario;
+          generated_seed = job.trace_seed;
+        }
+        trace = &*generated;
+      }
+      result = simulate(*job.scenario, *trace, *job.allocator, job.seed, options);
+    } catch (const SimulationError& error) {
+      header.kind = Kind::SimulationError;
+      message = error.what();
+    } catch (const std::bad_alloc&) {
+      header.kind = Kind::OutOfMemory;
+    } catch (const std::exception& error) {
+      header.kind = Kind::OtherError;
+      message = error.what();
+    } catch (...) {
+      header.kind = Kind::OtherError;
+      message = "unknown exception";
+    }
+    std::fflush(stdout);  // what the plugin printed
+    if (result) {
+      header.name_size = result->name.size();
+      header.n_cycles = result->cycles.size();
+    }
+    header.n_log_lines = log.size();
+    header.message_size = message.size();
+    bool ok = write_all(fd, &header, sizeof header);
+    if (result) {
+      ok = ok && write_all(fd, result->name.data(), result->name.size()) &&
+           write_all(fd, result->cycles.data(), result->cycles.size() * sizeof(CycleRecord)) &&
+           write_all(fd, &result->summary, sizeof(Summary));
+    }
+    for (const std::string& line : log) {
+      const std::uint64_t size = line.size();
+      ok = ok && write_all(fd, &size, sizeof size) && write_all(fd, line.data(), line.size());
+    }
+    ok = ok && write_all(fd, message.data(), message.size()) &&
+         write_all(fd, &kTrailer, sizeof kTrailer);
+    if (!ok) {
+      ::_exit(1);
+    }
   }
-  std::fflush(stdout);  // what the plugin printed
-  if (result) {
-    header.name_size = result->name.size();
-    header.n_cycles = result->cycles.size();
-  }
-  header.n_log_lines = log.size();
-  header.message_size = message.size();
-  bool ok = write_all(fd, &header, sizeof header);
-  if (result) {
-    ok = ok && write_all(fd, result->name.data(), result->name.size()) &&
-         write_all(fd, result->cycles.data(), result->cycles.size() * sizeof(CycleRecord)) &&
-         write_all(fd, &result->summary, sizeof(Summary));
-  }
-  for (const std::string& line : log) {
-    const std::uint64_t size = line.size();
-    ok = ok && write_all(fd, &size, sizeof size) && write_all(fd, line.data(), line.size());
-  }
-  ok = ok && write_all(fd, message.data(), message.size()) &&
-       write_all(fd, &kTrailer, sizeof kTrailer);
-  ::_exit(ok ? 0 : 1);
 }
 
 // What came back: a complete frame, or nothing usable.
@@ -325,55 +375,103 @@ class SharedPosition {
 
 }  // namespace
 
-AllocatorResult simulate_contained(const Scenario& scenario, const Trace& trace,
-                                   const PreparedAllocator& allocator, std::uint64_t seed,
-                                   const RunOptions& options) {
+struct ContainedRunner::Child {
+  SharedPosition position;
+  pid_t pid = -1;
+  int fd = -1;  // the parent's end of the socket pair
+};
+
+ContainedRunner::ContainedRunner() = default;
+
+ContainedRunner::~ContainedRunner() {
+  stop(false);
+}
+
+void ContainedRunner::start() {
   std::call_once(exit_hook, [] { ::on_exit(on_child_exit, nullptr); });
-  const SharedPosition position;
+  auto child = std::make_unique<Child>();
+  const std::lock_guard lock(fork_mutex);
   int ends[2] = {-1, -1};
-  pid_t child = -1;
-  {
-    const std::lock_guard lock(fork_mutex);
-    // Close-on-exec: a program another thread starts gets none of them.
-    if (::pipe2(ends, O_CLOEXEC) != 0) {
-      throw std::system_error(errno, std::generic_category(), "pipe for a run");
-    }
-    open_pipe_ends.push_back(ends[0]);
-    open_pipe_ends.push_back(ends[1]);
-    const pid_t parent = ::getpid();
-    child = ::fork();
-    if (child == 0) {
-      run_child(ends[1], parent, position.get(), scenario, trace, allocator, seed, options);
-    }
-    const int fork_error = errno;
-    for (const int end : {ends[1], child < 0 ? ends[0] : -1}) {
-      if (end >= 0) {
-        ::close(end);
-        open_pipe_ends.erase(std::find(open_pipe_ends.begin(), open_pipe_ends.end(), end));
-      }
-    }
-    if (child < 0) {
-      throw std::system_error(fork_error, std::generic_category(), "fork for a run");
+  // Close-on-exec: a program another thread starts gets neither end.
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0) {
+    throw std::system_error(errno, std::generic_category(), "socket pair for a run");
+  }
+  open_ends.push_back(ends[0]);
+  open_ends.push_back(ends[1]);
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    serve(ends[1], parent, child->position.get());
+  }
+  const int fork_error = errno;
+  for (const int end : {ends[1], pid < 0 ? ends[0] : -1}) {
+    if (end >= 0) {
+      ::close(end);
+      open_ends.erase(std::find(open_ends.begin(), open_ends.end(), end));
     }
   }
-  // Read while the child writes: a result larger than the pipe's buffer
+  if (pid < 0) {
+    throw std::system_error(fork_error, std::generic_category(), "fork for a run");
+  }
+  child->pid = pid;
+  child->fd = ends[0];
+  child_ = std::move(child);
+}
+
+// Ends the child (at once, or when it has read the end of its
+// jobs) and reaps it.
+void ContainedRunner::stop(bool at_once) {
+  if (!child_) {
+    return;
+  }
+  if (at_once) {
+    ::kill(child_->pid, SIGKILL);
+  }
+  close_end(child_->fd);
+  int status = 0;
+  wait_for(child_->pid, status);
+  child_.reset();
+}
+
+AllocatorResult ContainedRunner::simulate(const Scenario& scenario, const Trace* trace,
+                                          std::uint64_t trace_seed,
+                                          const PreparedAllocator& allocator, std::uint64_t seed,
+                                          const RunOptions& options) {
+  Job job;
+  job.scenario = &scenario;
+  job.trace = trace;
+  job.trace_seed = trace_seed;
+  job.allocator = &allocator;
+  job.seed = seed;
+  job.options = options;
+  job.options.position = nullptr;
+  // A child that died between runs (killed from outside) lost no run: a
+  // new one takes the job.
+  for (int attempt = 0;; ++attempt) {
+    if (!child_) {
+      start();
+    }
+    RunPosition* position = child_->position.get();
+    position->store({0, RunPosition::Phase::Host, -1, -1, -1});
+    position->exit_called.store(0, std::memory_order_relaxed);
+    if (write_all(child_->fd, &job, sizeof job, MSG_NOSIGNAL)) {
+      break;
+    }
+    stop(true);
+    if (attempt > 0) {
+      throw std::runtime_error("cannot hand a run to a child process (it dies at once)");
+    }
+  }
+  // Read while the child writes: a result larger than the socket's buffer
   // cannot block it.
   std::optional<Received> received;
   try {
-    received = receive(ends[0], scenario);
+    received = receive(child_->fd, scenario);
   } catch (...) {
-    close_end(ends[0]);  // the child, if still writing, gets SIGPIPE
-    int ignored = 0;
-    wait_for(child, ignored);
+    stop(true);
     throw;
   }
-  close_end(ends[0]);
-  int status = 0;
-  const bool waited = wait_for(child, status);
-
-  const std::string& name = allocator.spec.name;
   if (received) {
-    // Complete: whatever ended the child afterwards, the result is whole.
     if (options.event_log != nullptr) {
       options.event_log->insert(options.event_log->end(),
                                 std::make_move_iterator(received->log.begin()),
@@ -386,7 +484,17 @@ AllocatorResult simulate_contained(const Scenario& scenario, const Trace& trace,
       case Kind::OtherError: throw std::runtime_error(received->message);
     }
   }
-  const RunPosition::Snapshot at = position.get()->load();
+  // The child died in the run. (Had it sent something broken instead, it
+  // ends when it reads the end of its jobs or writes to the closed socket.)
+  const pid_t pid = child_->pid;
+  close_end(child_->fd);
+  int status = 0;
+  const bool waited = wait_for(pid, status);
+  const RunPosition::Snapshot at = child_->position.get()->load();
+  const bool called_exit = child_->position.get()->exit_called.load(std::memory_order_relaxed) != 0;
+  child_.reset();
+
+  const std::string& name = allocator.spec.name;
   if (waited && WIFSIGNALED(status)) {
     const int signal = WTERMSIG(status);
     const std::string text = signal_text(signal);
@@ -399,7 +507,7 @@ AllocatorResult simulate_contained(const Scenario& scenario, const Trace& trace,
     throw SimulationError(fmt::format("{} crashed: {}{}", where(name, at), text, kHint));
   }
   if (waited && WIFEXITED(status)) {
-    if (position.get()->exit_called.load(std::memory_order_relaxed) != 0) {
+    if (called_exit) {
       throw SimulationError(
           fmt::format("{} called exit({}){}", where(name, at), WEXITSTATUS(status), kHint));
     }
@@ -412,12 +520,20 @@ AllocatorResult simulate_contained(const Scenario& scenario, const Trace& trace,
       fmt::format("{}: the run's process ended without a result{}", where(name, at), kHint));
 }
 
-AllocatorResult simulate(const Scenario& scenario, const Trace& trace,
-                         const PreparedAllocator& allocator, std::uint64_t seed,
-                         const RunOptions& options, Isolation isolation) {
-  return isolation == Isolation::InProcess
-             ? simulate(scenario, trace, allocator, seed, options)
-             : simulate_contained(scenario, trace, allocator, seed, options);
+ContainedRunner& RunnerPool::local() {
+  const std::lock_guard lock(mutex_);
+  std::unique_ptr<ContainedRunner>& runner = runners_[std::this_thread::get_id()];
+  if (!runner) {
+    runner = std::make_unique<ContainedRunner>();
+  }
+  return *runner;
+}
+
+AllocatorResult simulate_contained(const Scenario& scenario, const Trace& trace,
+                                   const PreparedAllocator& allocator, std::uint64_t seed,
+                                   const RunOptions& options) {
+  ContainedRunner runner;
+  return runner.simulate(scenario, &trace, 0, allocator, seed, options);
 }
 
 }  // namespace mrta

@@ -1,10 +1,16 @@
-// One allocator's simulation in a child process, so that a plugin that
-// crashes, aborts or calls exit() fails its own run only (docs/scenarios.md,
-// "A plugin that crashes").
+// Simulations in a child process, so that a plugin that crashes, aborts or
+// calls exit() fails its own run only (docs/scenarios.md, "A plugin that
+// crashes").
 #ifndef MRTA_ISOLATION_HPP
 #define MRTA_ISOLATION_HPP
 
+#include <sys/types.h>
+
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
 
 #include "simulation.hpp"
 
@@ -24,23 +30,56 @@ class RunKilled : public SimulationError {
   using SimulationError::SimulationError;
 };
 
-// simulate() in a forked child that sends the result back over a pipe; the
-// plugin libraries are already loaded, so the child needs nothing but
-// memory. The result is the same as simulate()'s, bit for bit. When the
-// child dies (a signal, exit() or _exit() from a plugin, a broken result),
-// throws SimulationError naming the signal or exit status, the allocator,
-// the cycle and the plugin call (the robot whose turn it was, the answering
-// robot, the coordinator's area). Other errors of the child's simulation
-// come back as their type (SimulationError, std::bad_alloc) or as
-// std::runtime_error with their message. Safe to call from several threads.
+// Runs simulations one after another in a child process of its own, forked
+// at the first one (and again after a child died). The child is a copy of
+// this process as it was then, so a run costs one message each way, not a
+// fork: every scenario, allocator and trace given to simulate() must exist,
+// unchanged, from the first call to the runner's destruction. The results
+// are simulate()'s, bit for bit. One thread at a time may use a runner.
+class ContainedRunner {
+ public:
+  ContainedRunner();
+  ~ContainedRunner();
+  ContainedRunner(const ContainedRunner&) = delete;
+  ContainedRunner& operator=(const ContainedRunner&) = delete;
+
+  // simulate(scenario, *trace, allocator, seed, options) in the child; with
+  // `trace` null, on generate_trace(scenario, trace_seed), which the child
+  // draws itself (and keeps for the next run of the same scenario and seed).
+  // When the child dies (a signal, exit() or _exit() from a plugin, a broken
+  // result), throws SimulationError naming the signal or exit status, the
+  // allocator, the cycle and the plugin call (the robot whose turn it was,
+  // the answering robot, the coordinator's area); RunKilled when it was
+  // killed from outside. Other errors of the simulation come back as their
+  // type (SimulationError, std::bad_alloc) or as std::runtime_error with
+  // their message, and the child goes on serving.
+  AllocatorResult simulate(const Scenario& scenario, const Trace* trace, std::uint64_t trace_seed,
+                           const PreparedAllocator& allocator, std::uint64_t seed,
+                           const RunOptions& options);
+
+ private:
+  struct Child;
+  void start();
+  void stop(bool at_once);
+  std::unique_ptr<Child> child_;
+};
+
+// A runner for each thread that asks, made on first use; for threads that
+// share a campaign. Destroying the pool ends the children.
+class RunnerPool {
+ public:
+  ContainedRunner& local();
+
+ private:
+  std::mutex mutex_;
+  std::map<std::thread::id, std::unique_ptr<ContainedRunner>> runners_;
+};
+
+// One simulation in a child process of its own (a runner used once: a fork
+// per call).
 AllocatorResult simulate_contained(const Scenario& scenario, const Trace& trace,
                                    const PreparedAllocator& allocator, std::uint64_t seed,
                                    const RunOptions& options = {});
-
-// simulate_contained() or simulate(), as `isolation` says.
-AllocatorResult simulate(const Scenario& scenario, const Trace& trace,
-                         const PreparedAllocator& allocator, std::uint64_t seed,
-                         const RunOptions& options, Isolation isolation);
 
 }  // namespace mrta
 

@@ -382,7 +382,7 @@ std::filesystem::path run_file(const std::filesystem::path& dir, const std::stri
 }
 
 RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t point,
-                  std::size_t replication, const RunOptions& options, Isolation isolation) {
+                  std::size_t replication, const RunOptions& options, ContainedRunner* runner) {
   RunRecord record;
   record.version = kVersion;
   record.fingerprint = manifest.points.at(point).fingerprint;
@@ -390,16 +390,18 @@ RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t
   record.replication = replication;
   record.seed = replication_seed(setup.scenario.seed, replication);
   std::optional<Trace> generated;
-  if (!setup.file_trace) {
+  if (!setup.file_trace && runner == nullptr) {
     generated = generate_trace(setup.scenario, record.seed);
   }
-  const Trace& trace = setup.file_trace ? *setup.file_trace : *generated;
+  const Trace* trace = setup.file_trace ? &*setup.file_trace : generated ? &*generated : nullptr;
   for (const PreparedAllocator& allocator : setup.allocators) {
     Outcome outcome;
     outcome.allocator = allocator.spec.name;
     try {
       const AllocatorResult result =
-          simulate(setup.scenario, trace, allocator, record.seed, options, isolation);
+          runner != nullptr ? runner->simulate(setup.scenario, trace, record.seed, allocator,
+                                               record.seed, options)
+                            : simulate(setup.scenario, *trace, allocator, record.seed, options);
       outcome.ok = true;
       outcome.timed = result.summary.timed;
       outcome.values = metric_values(result.summary);

@@ -109,13 +109,13 @@ std::optional<RunRecord> parse_run(std::string_view text, std::string* why = nul
 std::filesystem::path run_file(const std::filesystem::path& dir, const std::string& point,
                                std::size_t replication);
 
-// Runs every allocator of the point on replication r's trace, each in a
-// child process unless `isolation` says otherwise. Failed runs
-// (SimulationError: an error, a crash) become failed outcomes; anything else
-// propagates, RunKilled included (a run killed from outside is not a result).
+// Runs every allocator of the point on replication r's trace, in the child
+// process of `runner` (which draws the trace itself), or in this process
+// when it is null. Failed runs (SimulationError: an error, a crash) become
+// failed outcomes; anything else propagates, RunKilled included (a run
+// killed from outside is not a result).
 RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t point,
-                  std::size_t replication, const RunOptions& options,
-                  Isolation isolation = Isolation::ChildProcess);
+                  std::size_t replication, const RunOptions& options, ContainedRunner* runner);
 
 // The state of one run's file in the directory.
 enum class RunState { Missing, Done, Stale, Broken };

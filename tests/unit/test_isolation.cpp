@@ -96,16 +96,17 @@ TEST_CASE("a contained run gives the in-process result, bit for bit, event log i
   }
 }
 
-TEST_CASE("a result larger than a pipe's buffer comes back whole") {
-  // 20,000 cycle records are about 3 MB: the parent must read while the
-  // child writes, or both would wait for ever.
-  const Scenario scenario = small_scenario(R"(["local"])", "", 20'000);
+TEST_CASE("a result larger than a socket's buffer comes back whole") {
+  // 4,000 cycle records are about 670 kB, three times the default buffer of
+  // a Unix socket: the parent must read while the child writes, or both
+  // would wait for ever.
+  const Scenario scenario = small_scenario(R"(["local"])", "", 4'000);
   const Trace trace = scenario_trace(scenario, scenario.seed);
   const PreparedAllocator prepared = prepare_allocator(scenario.allocators.at(0));
   const AllocatorResult in = simulate(scenario, trace, prepared, scenario.seed, options_with({}));
   const AllocatorResult out =
-      simulate(scenario, trace, prepared, scenario.seed, options_with({}), Isolation::ChildProcess);
-  CHECK(out.cycles.size() == 20'000);
+      simulate_contained(scenario, trace, prepared, scenario.seed, options_with({}));
+  CHECK(out.cycles.size() == 4'000);
   check_same(in, out);
 }
 
@@ -163,7 +164,8 @@ TEST_CASE("a run killed from outside is RunKilled, which a sweep does not record
   sweep::Manifest manifest;
   manifest.replications = 1;
   manifest.points.push_back({"0000000000000000", {}, {}, scenario.seed, "0"});
-  CHECK_THROWS_AS(sweep::execute(setup, manifest, 0, 0, options_with(nullptr)), RunKilled);
+  ContainedRunner runner;
+  CHECK_THROWS_AS(sweep::execute(setup, manifest, 0, 0, options_with(nullptr), &runner), RunKilled);
 }
 
 TEST_CASE("a sweep records a crashed run as a failed outcome, the others as results") {
@@ -177,7 +179,9 @@ TEST_CASE("a sweep records a crashed run as a failed outcome, the others as resu
   sweep::Manifest manifest;
   manifest.replications = 1;
   manifest.points.push_back({"0000000000000000", {}, {}, scenario.seed, "0"});
-  const sweep::RunRecord contained = sweep::execute(setup, manifest, 0, 0, options_with(nullptr));
+  ContainedRunner runner;
+  const sweep::RunRecord contained =
+      sweep::execute(setup, manifest, 0, 0, options_with(nullptr), &runner);
   REQUIRE(contained.outcomes.size() == 2);
   CHECK(contained.outcomes[0].ok);
   CHECK_FALSE(contained.outcomes[1].ok);
@@ -185,13 +189,47 @@ TEST_CASE("a sweep records a crashed run as a failed outcome, the others as resu
   // local's outcome is the one of a run in the process itself.
   setup.allocators.pop_back();
   const sweep::RunRecord in_process =
-      sweep::execute(setup, manifest, 0, 0, options_with(nullptr), Isolation::InProcess);
+      sweep::execute(setup, manifest, 0, 0, options_with(nullptr), nullptr);
   CHECK(in_process.outcomes[0].values == contained.outcomes[0].values);
 }
 
-TEST_CASE("contained runs from several threads at once, one of them crashing, all come back") {
-  // A child must not keep another run's pipe open (that run's parent would
-  // wait for it), and each result must reach its own caller.
+TEST_CASE("a runner's child serves run after run, draws traces, and is replaced after a crash") {
+  const Scenario good = small_scenario(R"(["local", "auction"])", "", 150);
+  const Scenario bad = crash_scenario("segv", 1);
+  const Scenario failing =
+      small_scenario(R"(["failing"])", "[failing]\nplugin = \"" + fixture("failing") + "\"\n");
+  std::vector<PreparedAllocator> allocators;
+  for (const AllocatorSpec& spec : good.allocators) {
+    allocators.push_back(prepare_allocator(spec));
+  }
+  const PreparedAllocator crash = prepare_allocator(bad.allocators.at(0));
+  const PreparedAllocator fails = prepare_allocator(failing.allocators.at(0));
+  const Trace bad_trace = scenario_trace(bad, bad.seed);
+  const Trace failing_trace = scenario_trace(failing, failing.seed);
+  ContainedRunner runner;
+  for (const std::uint64_t seed : {11U, 12U}) {
+    const Trace trace = generate_trace(good, seed);
+    for (const PreparedAllocator& allocator : allocators) {
+      CAPTURE(allocator.spec.name);
+      const AllocatorResult expected = simulate(good, trace, allocator, seed, options_with({}));
+      // The child draws the same trace from the seed.
+      check_same(expected, runner.simulate(good, nullptr, seed, allocator, seed, options_with({})));
+      // A reported error leaves the child serving; a crash replaces it.
+      CHECK_THROWS_AS(
+          runner.simulate(failing, &failing_trace, 0, fails, failing.seed, options_with({})),
+          SimulationError);
+      CHECK_THROWS_WITH_AS(runner.simulate(bad, &bad_trace, 0, crash, bad.seed, options_with({})),
+                           doctest::Contains("robot_turn of robot 1 crashed: SIGSEGV"),
+                           SimulationError);
+      check_same(expected, runner.simulate(good, nullptr, seed, allocator, seed, options_with({})));
+    }
+  }
+}
+
+TEST_CASE("contained runs from several threads at once, some crashing, all come back") {
+  // A child must not keep another runner's socket open (that runner's
+  // parent or child would wait for it), and each result must reach its own
+  // caller.
   const Scenario good = small_scenario(R"(["local"])", "", 300);
   const Scenario bad = crash_scenario("abort", -1);
   const Trace good_trace = scenario_trace(good, good.seed);
@@ -203,26 +241,33 @@ TEST_CASE("contained runs from several threads at once, one of them crashing, al
   constexpr int kRuns = 6;
   std::vector<std::vector<AllocatorResult>> results(kThreads);
   std::vector<int> failures(kThreads, 0);
-  std::vector<std::thread> threads;
-  for (int t = 0; t < kThreads; ++t) {
-    threads.emplace_back([&, t] {
-      for (int i = 0; i < kRuns; ++i) {
-        if ((t + i) % 3 == 0) {
-          try {
-            (void)simulate_contained(bad, bad_trace, crash, bad.seed, options_with({}));
-          } catch (const SimulationError&) {
-            ++failures[static_cast<std::size_t>(t)];
+  {
+    RunnerPool pool;
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t) {
+      threads.emplace_back([&, t] {
+        for (int i = 0; i < kRuns; ++i) {
+          // Half of the threads fork for each run, the others keep a child.
+          if ((t + i) % 3 == 0) {
+            try {
+              (void)simulate_contained(bad, bad_trace, crash, bad.seed, options_with({}));
+            } catch (const SimulationError&) {
+              ++failures[static_cast<std::size_t>(t)];
+            }
+          } else {
+            results[static_cast<std::size_t>(t)].push_back(
+                t % 2 == 0
+                    ? simulate_contained(good, good_trace, local, good.seed, options_with({}))
+                    : pool.local().simulate(good, &good_trace, 0, local, good.seed,
+                                            options_with({})));
           }
-        } else {
-          results[static_cast<std::size_t>(t)].push_back(
-              simulate_contained(good, good_trace, local, good.seed, options_with({})));
         }
-      }
-    });
-  }
-  for (std::thread& thread : threads) {
-    thread.join();
-  }
+      });
+    }
+    for (std::thread& thread : threads) {
+      thread.join();
+    }
+  }  // the pool ends its children: none may wait for another's socket
   for (int t = 0; t < kThreads; ++t) {
     int crashes = 0;
     for (int i = 0; i < kRuns; ++i) {

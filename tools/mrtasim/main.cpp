@@ -104,6 +104,12 @@ RunSlots run_all(const mrta::Scenario& scenario,
   std::exception_ptr failure;
 
   const auto worker = [&] {
+    // Each thread's simulations run in its child process, which draws the
+    // generated traces itself (everything else it needs exists by now).
+    std::optional<mrta::ContainedRunner> runner;
+    if (isolation == mrta::Isolation::ChildProcess) {
+      runner.emplace();
+    }
     for (;;) {
       const std::size_t job = next.fetch_add(1);
       if (job >= total) {
@@ -115,14 +121,15 @@ RunSlots run_all(const mrta::Scenario& scenario,
         const mrta::Trace* trace = nullptr;
         if (file_trace) {
           trace = &*file_trace;
-        } else {
+        } else if (!runner) {
           std::call_once(made[r], [&] { traces[r] = mrta::generate_trace(scenario, seeds[r]); });
           trace = &*traces[r];
         }
         const mrta::PreparedAllocator& allocator = r == 0 ? allocators[a] : no_save[a];
         try {
           slots.results[job] =
-              mrta::simulate(scenario, *trace, allocator, seeds[r], run_options, isolation);
+              runner ? runner->simulate(scenario, trace, seeds[r], allocator, seeds[r], run_options)
+                     : mrta::simulate(scenario, *trace, allocator, seeds[r], run_options);
         } catch (const mrta::SimulationError& error) {
           slots.errors[job] = error.what();
         }

@@ -502,12 +502,16 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   mrta::RunOptions run_options;
   run_options.timing = o.timing;
   run_options.check_invariants = run_options.check_invariants || o.check_invariants;
-  const mrta::Isolation isolation =
-      o.in_process ? mrta::Isolation::InProcess : mrta::Isolation::ChildProcess;
+  // A child process per thread (or MPI worker) runs its simulations, made
+  // after the campaign it runs, ended before it.
+  std::optional<mrta::RunnerPool> runners;
+  if (!o.in_process) {
+    runners.emplace();
+  }
   const auto compute = [&](std::size_t run) {
     const std::size_t point = run / replications;
     return sw::serialize(sw::execute(campaign.setups.at(point), manifest, point, run % replications,
-                                     run_options, isolation));
+                                     run_options, runners ? &runners->local() : nullptr));
   };
   if (mpi && !leader) {
     mpi->work(compute);
