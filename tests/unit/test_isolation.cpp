@@ -144,6 +144,15 @@ TEST_CASE("a segmentation fault in answer names the answering robot and the offe
   CHECK((from_0 || from_2));
 }
 
+TEST_CASE("a crash in on_event, coordinator_turn or end_cycle names that call") {
+  CHECK(has(contained_failure(crash_scenario("event_segv", 1)),
+            ": on_event (an event of robot 1) crashed: SIGSEGV (segmentation fault)"));
+  CHECK(has(contained_failure(crash_scenario("coordinator_segv", -1)),
+            "allocator 'crash' at cycle 5: coordinator_turn of area 0 crashed: SIGSEGV"));
+  CHECK(has(contained_failure(crash_scenario("end_cycle_segv", -1)),
+            "allocator 'crash' at cycle 5: end_cycle crashed: SIGSEGV"));
+}
+
 TEST_CASE("abort() and exit() in a plugin fail its run, naming what it did") {
   CHECK(has(contained_failure(crash_scenario("abort", 0)),
             "allocator 'crash' at cycle 5: robot_turn of robot 0 crashed: SIGABRT (aborted)"));

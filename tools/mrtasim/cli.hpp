@@ -56,8 +56,8 @@ std::optional<std::int64_t> replications_option(const po::variables_map& vm);
 
 // The help of --in-process (run and sweep).
 inline constexpr const char* kInProcessHelp =
-    "run each simulation in the mrtasim process itself, not in a child process of its own: for "
-    "a debugger (gdb, valgrind); a plugin that crashes or calls exit() then ends mrtasim";
+    "run the simulations in the mrtasim process itself, not in child processes: for a debugger "
+    "(gdb, valgrind); a plugin that crashes or calls exit() then ends mrtasim";
 
 // `mrtasim sweep` (sweep_command.cpp).
 int command_sweep(const std::vector<std::string>& argv);
