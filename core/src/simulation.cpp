@@ -18,6 +18,7 @@
 
 #include "kernel.hpp"
 #include "random.hpp"
+#include "run_position.hpp"
 #include "world.hpp"
 
 // The opaque handles of mrta/policy.h, defined by the host.
@@ -194,6 +195,7 @@ class Simulation final : public WorldObserver {
     // Only after a failure (run() destroys the instance itself): the run's
     // error is already on its way, so a second one from destroy is dropped.
     if (self_ != nullptr) {
+      const PositionScope at(options_.position, RunPosition::Phase::Destroy, now());
       try {
         table_.destroy(self_);
       } catch (...) {  // NOLINT(bugprone-empty-catch): see above
@@ -209,6 +211,7 @@ class Simulation final : public WorldObserver {
         throw SimulationError(
             fmt::format("allocator '{}': the plugin cannot load state ('load' key)", name()));
       }
+      const PositionScope at(options_.position, RunPosition::Phase::LoadState, now());
       call_plugin("load_state", invoke("load_state", [&] {
                     return table_.load_state(self_, allocator_.spec.load_state->c_str());
                   }));
@@ -221,6 +224,7 @@ class Simulation final : public WorldObserver {
         throw SimulationError(
             fmt::format("allocator '{}': the plugin cannot save state ('save' key)", name()));
       }
+      const PositionScope at(options_.position, RunPosition::Phase::SaveState, now());
       call_plugin("save_state", invoke("save_state", [&] {
                     return table_.save_state(self_, allocator_.spec.save_state->c_str());
                   }));
@@ -355,6 +359,8 @@ class Simulation final : public WorldObserver {
         const TurnScope answer_turn(*this, 1, TurnState::Kind::Answer, receiver,
                                     world_.robot(receiver).area);
         mrta_answer answer{};
+        const PositionScope at(options_.position, RunPosition::Phase::Answer, now(), receiver,
+                               world_.robot(receiver).area, from);
         const mrta_status status = invoke("answer", [&] {
           return table_.answer(self_, answer_turn.handle(), &info, from, &answer);
         });
@@ -601,6 +607,7 @@ class Simulation final : public WorldObserver {
     const mrta_params params{&allocator_.spec.params};
     const mrta_run_info info = run_info(scenario_, stream_seed_);
     std::array<char, 1024> error{};
+    const PositionScope at(options_.position, RunPosition::Phase::Create, now());
     try {
       self_ = table_.create(&host_table(), &params, &info, error.data(), error.size());
     } catch (const std::exception& thrown) {
@@ -778,6 +785,7 @@ class Simulation final : public WorldObserver {
     event.robot = task.robot;
     event.time = world_.now();
     event.task = to_c(task);
+    const PositionScope at(options_.position, RunPosition::Phase::OnEvent, now(), task.robot);
     const mrta_status status = invoke("on_event", [&] {
       if (table_.on_event_checked != nullptr) {
         return table_.on_event_checked(self_, &event);
@@ -817,12 +825,16 @@ class Simulation final : public WorldObserver {
     if (table_.coordinator_turn != nullptr) {
       for (int area = 0; area < world_.area_count(); ++area) {
         const TurnScope turn(*this, 0, TurnState::Kind::Coordinator, -1, area);
+        const PositionScope at(options_.position, RunPosition::Phase::CoordinatorTurn, now(), -1,
+                               area);
         timed_call("coordinator_turn",
                    [&] { return table_.coordinator_turn(self_, turn.handle()); });
       }
     }
     for (const int robot : trace_.order[index]) {
       const TurnScope turn(*this, 0, TurnState::Kind::Robot, robot, world_.robot(robot).area);
+      const PositionScope at(options_.position, RunPosition::Phase::RobotTurn, now(), robot,
+                             world_.robot(robot).area);
       timed_call("robot_turn", [&] { return table_.robot_turn(self_, turn.handle()); });
       if (open_offer_) {
         metrics_.transfer_failed();
@@ -859,6 +871,7 @@ class Simulation final : public WorldObserver {
         throw SimulationError(fmt::format("allocator '{}': {}", name(), error.what()));
       }
     }
+    const PositionScope at(options_.position, RunPosition::Phase::EndCycle, t);
     if (table_.end_cycle_checked != nullptr) {
       call_plugin("end_cycle",
                   invoke("end_cycle", [&] { return table_.end_cycle_checked(self_, t); }));

@@ -6,14 +6,23 @@ set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 foreach(case IN ITEMS help version usage_errors check_baseline allocator_names input_files
                       set_invalid trace_roundtrip determinism plugins replications
                       jobs_invariance replications_bad seeds names unlisted_tables exit_codes
-                      param_limits state_keys)
+                      param_limits state_keys isolation_identical)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
 set(sweep_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:mrtasim>)
+# mpi also runs the crash fixture on the ranks when the fixtures are built.
+set(mpi_crash_fixture "")
+if(TARGET mrtasim_fixtures)
+  set(mpi_crash_fixture $<TARGET_FILE:mrtasim_fixture_crash>)
+endif()
 foreach(case IN ITEMS help dry_run grammar_errors jobs_invariance resume interrupt changed shards
                       two_campaigns mpi)
-  add_test(NAME cli.sweep.${case} COMMAND ${sweep_driver} ${case})
+  set(extra "")
+  if(case STREQUAL "mpi")
+    set(extra ${mpi_crash_fixture})
+  endif()
+  add_test(NAME cli.sweep.${case} COMMAND ${sweep_driver} ${case} ${extra})
   set_tests_properties(cli.sweep.${case} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 if(MRTASIM_MPI)
@@ -49,6 +58,13 @@ if(TARGET mrtasim_fixtures)
                    ${CMAKE_SHARED_MODULE_SUFFIX})
   add_test(NAME cli.stale_turn
            COMMAND ${cli_driver} stale_turn $<TARGET_FILE:mrtasim_fixture_stale_turn>)
+  # Plugins that crash, abort or exit (tests/fixtures/crash.c).
+  foreach(case IN ITEMS run_crash run_in_process)
+    add_test(NAME cli.${case} COMMAND ${cli_driver} ${case} $<TARGET_FILE:mrtasim_fixture_crash>)
+  endforeach()
+  add_test(NAME cli.sweep.crashed_run
+           COMMAND ${sweep_driver} crashed_run $<TARGET_FILE:mrtasim_fixture_crash>)
+  set_tests_properties(cli.sweep.crashed_run PROPERTIES TIMEOUT 600)
   add_test(NAME cli.plugin_errors
            COMMAND ${cli_driver} plugin_errors $<TARGET_FILE_DIR:mrtasim_fixture_failing>
                    ${CMAKE_SHARED_MODULE_SUFFIX})

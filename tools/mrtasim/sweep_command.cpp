@@ -383,6 +383,7 @@ struct SweepOptions {
   bool force = false;
   bool timing = false;
   bool check_invariants = false;
+  bool in_process = false;
   bool quiet = false;
   std::size_t jobs = 1;
   std::optional<std::int64_t> replications;
@@ -422,6 +423,7 @@ int command_sweep(const std::vector<std::string>& argv) {
       "machine, and every other output is byte-identical)")(
       "check-invariants", po::bool_switch(&o.check_invariants),
       "check the model's invariants after every cycle (always on in debug builds)")(
+      "in-process", po::bool_switch(&o.in_process), kInProcessHelp)(
       "quiet,q", po::bool_switch(&o.quiet), "print nothing but errors (and no progress)");
   add_replications_option(options);
   add_jobs_option(options,
@@ -515,10 +517,16 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   mrta::RunOptions run_options;
   run_options.timing = o.timing;
   run_options.check_invariants = run_options.check_invariants || o.check_invariants;
+  // A child process per thread (or MPI worker) runs its simulations, made
+  // after the campaign it runs, ended before it.
+  std::optional<mrta::RunnerPool> runners;
+  if (!o.in_process) {
+    runners.emplace();
+  }
   const auto compute = [&](std::size_t run) {
     const std::size_t point = run / replications;
-    return sw::serialize(
-        sw::execute(campaign.setups.at(point), manifest, point, run % replications, run_options));
+    return sw::serialize(sw::execute(campaign.setups.at(point), manifest, point, run % replications,
+                                     run_options, runners ? &runners->local() : nullptr));
   };
   if (mpi && !leader) {
     mpi->work(compute);
