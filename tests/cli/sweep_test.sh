@@ -407,8 +407,10 @@ case $case_name in
     has out "0 runs done now, 2 were already done"
     has err "crashed: SIGSEGV (segmentation fault)"
 
+    # A run killed from outside is no result: the campaign stops (exit 3, as
+    # for any reason the campaign could not go on) and the run stays to do.
     crash_scenario "$plugin" kill "$work/kill.toml"
-    run 1 "$tool" sweep "$work/kill.toml" --vary robots=2,3 --out "$work/k"
+    run 3 "$tool" sweep "$work/kill.toml" --vary robots=2,3 --out "$work/k"
     has err "robot_turn of robot 1 was interrupted: its process was killed by SIGKILL"
     has err "they are kept: run the same command again to resume"
     ls "$work/k/runs/"*.run >/dev/null 2>&1 && fail "a killed run was recorded"
