@@ -24,6 +24,7 @@ add_library(mrtasim_core STATIC
   src/kernel.cpp
   src/scenario.cpp
   src/input_file.cpp
+  src/memory_estimate.cpp
   src/trace.cpp
   src/world.cpp
   src/metrics.cpp

@@ -851,6 +851,21 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
     scenario.trace_file = base / reader.string(node, "trace");
   }
   read_allocators(reader, root, scenario, options, base);
+  const auto at = [&](std::string_view section, std::string_view key) -> const toml::node* {
+    const toml::node* node = root.get(section);
+    if (node != nullptr && !key.empty()) {
+      node = node->is_table() ? node->as_table()->get(key) : nullptr;
+    }
+    return node;
+  };
+  scenario.locations = {
+      {"cycles", reader.where(at("cycles", ""))},
+      {"replications", reader.where(at("replications", ""))},
+      {"robots",
+       reader.where(root["robots"].is_table() ? at("robots", "count") : at("robots", ""))},
+      {"tasks.max_per_cycle", reader.where(at("tasks", "max_per_cycle"))},
+      {"areas.count", reader.where(at("areas", "count"))},
+  };
   return scenario;
 }
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -90,6 +91,10 @@ struct Scenario {
   // `--allocators local`): not run, but checked like the listed ones, so a
   // bad parameter is found before it is listed again.
   std::vector<AllocatorSpec> unlisted_allocators;
+  // Where the sizes that drive a run's memory were given ("file:line:col",
+  // "--set", or the file when defaulted), by key: cycles, replications,
+  // robots, tasks.max_per_cycle, areas.count.
+  std::map<std::string, std::string, std::less<>> locations;
 };
 
 struct ScenarioOptions {

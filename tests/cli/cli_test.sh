@@ -208,6 +208,45 @@ case $case_name in
     has err "fast.toml:4:9: fast.speed: unknown parameter of allocator 'local'"
     ;;
 
+  memory)
+    # Sizes that pass every range check but would exhaust the memory are bad
+    # input naming the key, what the run would need and the limit; nothing
+    # is written and no result directory is made (cycles = 1e9 ended in
+    # std::bad_alloc and left an empty folder; replications = 1e12 grew
+    # until the machine ran out).
+    mkdir "$work/here"
+    cd "$work/here" || fail "cannot cd"
+    printf 'name = "huge"\ncycles = 1000000000\n' >huge.toml
+    for command in check run trace "sweep --vary seed=1,2"; do
+      # shellcheck disable=SC2086
+      run 2 "$tool" $command huge.toml
+      matches err "^mrtasim: (sweep point 0 \(seed=1\): )?huge.toml:2:10: cycles: 1000000000 would make the (run|trace|sweep) need about [0-9.]+ [KMGTPE]iB of memory, more than the limit of [0-9.]+ [KMGTPE]iB \(--max-memory\)$"
+    done
+    printf 'name = "many"\nreplications = 1000000000000\n' >many.toml
+    run 2 "$tool" run many.toml
+    matches err "^mrtasim: many.toml:2:16: replications: 1000000000000 would make the run need about [0-9.]+ PiB"
+    run 2 "$tool" run "$baseline" --replications 1000000000000 --allocators local
+    has err "mrtasim: --replications: replications: 1000000000000 would make the run need about"
+    [[ ! -e $work/here/results ]] || fail "a refused run made $work/here/results"
+    # --max-memory sets the limit.
+    run 2 "$tool" run "$baseline" --max-memory 1M --out "$work/results"
+    matches err "baseline.toml:11:16: replications: 30 would make the run need about [0-9.]+ MiB of memory, more than the limit of 1 MiB \(--max-memory\)$"
+    run 2 "$tool" run "$baseline" --max-memory lots --out "$work/results"
+    has err "--max-memory lots: expected a size such as 8G, 512M or 1048576 (bytes)"
+    [[ ! -e $work/results ]] || fail "a refused run wrote $work/results"
+    run 0 "$tool" run "$baseline" --allocators local -r 2 --set cycles=50 --set warmup=5 \
+      --max-memory 64M -q --out "$work/results"
+    # Out of memory all the same (an address-space limit below the estimate
+    # that passed): exit 2, and the directory it made is removed again.
+    if ! ldd "$tool" 2>/dev/null | grep -q libasan; then
+      (ulimit -v 400000 && exec "$tool" run huge.toml --allocators local --set cycles=30000000 \
+        --max-memory 1T --out "$work/nested/out") >"$work/out" 2>"$work/err"
+      [[ $? -eq 2 ]] || fail "running out of memory did not exit 2"
+      has err "mrtasim: out of memory"
+      [[ ! -e $work/nested ]] || fail "running out of memory left $work/nested"
+    fi
+    ;;
+
   set_invalid)
     # Bad --set overrides are bad input naming --set; nothing is written.
     run 2 "$tool" check "$baseline" --set robots=abc

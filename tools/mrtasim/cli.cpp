@@ -11,6 +11,7 @@
 #include <string_view>
 #include <thread>
 
+#include "input_file.hpp"
 #include "plugin.hpp"
 
 namespace mrtasim {
@@ -159,6 +160,75 @@ std::optional<std::int64_t> replications_option(const po::variables_map& vm) {
         fmt::format("--replications: {} is out of range (must be >= 1)", value));
   }
   return value;
+}
+
+}  // namespace mrtasim
+
+namespace mrtasim {
+
+void add_memory_option(po::options_description& options) {
+  options.add_options()(
+      "max-memory", po::value<std::string>(),
+      "refuse a run whose estimated memory is above SIZE, e.g. 8G, 512M (binary units; default: "
+      "half the physical memory)");
+}
+
+std::uint64_t memory_limit(const po::variables_map& vm) {
+  if (vm.count("max-memory") == 0) {
+    return mrta::default_memory_limit().value_or(std::numeric_limits<std::uint64_t>::max());
+  }
+  const auto& text = vm["max-memory"].as<std::string>();
+  const auto limit = mrta::parse_memory_size(text);
+  if (!limit) {
+    throw mrta::ScenarioError(
+        fmt::format("--max-memory {}: expected a size such as 8G, 512M or 1048576 (bytes)", text));
+  }
+  return *limit;
+}
+
+mrta::MemoryPlan run_plan(const mrta::Scenario& scenario, std::int64_t replications,
+                          std::size_t jobs) {
+  mrta::MemoryPlan plan;
+  plan.command = mrta::MemoryPlan::Command::Run;
+  plan.replications = static_cast<std::uint64_t>(replications);
+  plan.allocators = scenario.allocators.size();
+  plan.concurrent = jobs;
+  if (scenario.trace_file) {
+    // A missing file is reported when it is read.
+    std::error_code error;
+    const auto size = std::filesystem::file_size(*scenario.trace_file, error);
+    plan.trace_file_bytes = error ? 0 : std::min<std::uint64_t>(size, mrta::kMaxTraceBytes);
+  }
+  return plan;
+}
+
+void check_memory(const mrta::Scenario& scenario, mrta::MemoryPlan plan, std::uint64_t limit,
+                  const std::string& replications_where) {
+  const std::uint64_t need = mrta::estimate_memory(scenario, plan);
+  if (need <= limit) {
+    return;
+  }
+  const std::string key = mrta::memory_key(scenario, plan);
+  std::string where = scenario.locations.contains(key) ? scenario.locations.at(key) : "";
+  if (key == "replications" && !replications_where.empty()) {
+    where = replications_where;
+  }
+  const std::uint64_t value = key == "cycles"         ? static_cast<std::uint64_t>(scenario.cycles)
+                              : key == "replications" ? plan.replications
+                              : key == "robots"       ? scenario.robots.size()
+                              : key == "areas.count"
+                                  ? static_cast<std::uint64_t>(scenario.n_areas)
+                                  : static_cast<std::uint64_t>(scenario.max_per_cycle);
+  throw mrta::ScenarioError(fmt::format(
+      "{}{}: {} would make the {} need about {} of memory, more than the limit of {} "
+      "(--max-memory)",
+      where.empty() ? "" : where + ": ", key, value,
+      plan.command == mrta::MemoryPlan::Command::Sweep   ? "sweep"
+      : plan.command == mrta::MemoryPlan::Command::Trace ? "trace"
+                                                         : "run",
+      need == std::numeric_limits<std::uint64_t>::max() ? std::string("more than 16 EiB")
+                                                        : mrta::size_text(need),
+      mrta::size_text(limit)));
 }
 
 }  // namespace mrtasim

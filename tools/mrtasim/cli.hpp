@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "memory_estimate.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
 
@@ -59,6 +60,20 @@ void add_jobs_option(po::options_description& options, const char* what);
 std::size_t jobs_option(const po::variables_map& vm);
 void add_replications_option(po::options_description& options);
 std::optional<std::int64_t> replications_option(const po::variables_map& vm);
+
+// --max-memory SIZE (default: half the physical memory), and the check
+// that a run's estimated memory (mrta::estimate_memory) stays within it.
+void add_memory_option(po::options_description& options);
+std::uint64_t memory_limit(const po::variables_map& vm);
+// Throws ScenarioError naming the key that drives the estimate (at its
+// place in the scenario, or `replications_where` for the replications when
+// given on the command line), what the run would need and the limit.
+void check_memory(const mrta::Scenario& scenario, mrta::MemoryPlan plan, std::uint64_t limit,
+                  const std::string& replications_where = "");
+// The plan of `run`/`check` for a scenario: its replications (or
+// `replications`), allocators, threads and trace file size.
+mrta::MemoryPlan run_plan(const mrta::Scenario& scenario, std::int64_t replications,
+                          std::size_t jobs);
 
 // `mrtasim sweep` (sweep_command.cpp).
 int command_sweep(const std::vector<std::string>& argv);

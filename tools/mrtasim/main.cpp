@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <new>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -71,6 +72,39 @@ global options:
 struct RunSlots {
   std::vector<std::optional<mrta::AllocatorResult>> results;  // [r * allocators + a]
   std::vector<std::string> errors;                            // "" when the run finished
+};
+
+// Creates a directory and its missing parents; unless keep() is called,
+// removes again those it made that are still empty, so that a run that
+// fails with an exception (out of memory, a full disk) leaves no empty
+// result directory behind.
+class NewDirectory {
+ public:
+  explicit NewDirectory(const fs::path& dir) {
+    for (fs::path p = dir; !p.empty() && !fs::exists(p); p = p.parent_path()) {
+      made_.push_back(p);
+      if (p == p.parent_path()) {
+        break;
+      }
+    }
+    fs::create_directories(dir);
+  }
+  NewDirectory(const NewDirectory&) = delete;
+  NewDirectory& operator=(const NewDirectory&) = delete;
+  ~NewDirectory() {
+    if (kept_) {
+      return;
+    }
+    for (const fs::path& p : made_) {
+      std::error_code ignored;
+      fs::remove(p, ignored);  // only if empty
+    }
+  }
+  void keep() { kept_ = true; }
+
+ private:
+  std::vector<fs::path> made_;  // innermost first
+  bool kept_ = false;
 };
 
 RunSlots run_all(const mrta::Scenario& scenario,
@@ -174,13 +208,14 @@ int command_run(const std::vector<std::string>& argv) {
   add_jobs_option(options,
                   "simulations run in parallel (default: the number of hardware threads); the "
                   "results do not depend on it");
+  mrtasim::add_memory_option(options);
   add_scenario_options(options, args);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
   if (!parse(argv,
              "usage: mrtasim run SCENARIO [--set K=V]... [--seed N] [--allocators a,b] "
-             "[--replications N] [--jobs J] [--out DIR]",
+             "[--replications N] [--jobs J] [--max-memory SIZE] [--out DIR]",
              options, positional, vm)) {
     return kExitOk;
   }
@@ -200,6 +235,11 @@ int command_run(const std::vector<std::string>& argv) {
     }
   }
   mrtasim::check_unlisted(scenario);
+  // Before anything is sized by the scenario (the trace, the seeds, the
+  // result slots): a run that would exhaust the memory is bad input.
+  mrtasim::check_memory(scenario, mrtasim::run_plan(scenario, n_replications, jobs),
+                        mrtasim::memory_limit(vm),
+                        vm.count("replications") != 0 ? "--replications" : "");
   // A trace file is read (and checked) once, before anything is written.
   std::optional<mrta::Trace> file_trace;
   if (scenario.trace_file) {
@@ -218,7 +258,7 @@ int command_run(const std::vector<std::string>& argv) {
   // The result directory is made before the long work, so a bad --out is
   // reported at once.
   const fs::path dir = out.empty() ? fs::path("results") / scenario.name : fs::path(out);
-  fs::create_directories(dir);
+  NewDirectory made(dir);
 
   mrta::RunOptions run_options;
   run_options.timing = !no_timing;
@@ -280,6 +320,7 @@ int command_run(const std::vector<std::string>& argv) {
   for (const auto& [path, content] : files) {
     mrta::write_atomically(path, content);
   }
+  made.keep();
   if (!quiet) {
     std::cout << (replicated ? mrta::replications_table(replications)
                              : mrta::results_table(report));
@@ -312,12 +353,14 @@ int command_check(const std::vector<std::string>& argv) {
   ScenarioArgs args;
   po::options_description options("check options");
   options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)");
+  mrtasim::add_memory_option(options);
   add_scenario_options(options, args);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!parse(argv, "usage: mrtasim check SCENARIO [--set K=V]... [--allocators a,b]", options,
-             positional, vm)) {
+  if (!parse(argv,
+             "usage: mrtasim check SCENARIO [--set K=V]... [--allocators a,b] [--max-memory SIZE]",
+             options, positional, vm)) {
     return kExitOk;
   }
   const mrta::Scenario scenario = load(args);
@@ -325,6 +368,10 @@ int command_check(const std::vector<std::string>& argv) {
     mrta::prepare_allocator(spec);
   }
   mrtasim::check_unlisted(scenario);
+  // As `run` would, with the scenario's replications and the default --jobs.
+  mrtasim::check_memory(scenario,
+                        mrtasim::run_plan(scenario, scenario.replications, jobs_option(vm)),
+                        mrtasim::memory_limit(vm));
   if (scenario.trace_file) {
     mrta::read_trace(*scenario.trace_file, scenario);
   }
@@ -343,12 +390,15 @@ int command_trace(const std::vector<std::string>& argv) {
   po::options_description options("trace options");
   options.add_options()("scenario", po::value(&args.file)->required(), "scenario file (TOML)")(
       "out,o", po::value(&out), "trace file to write (default: standard output)");
+  mrtasim::add_memory_option(options);
   add_scenario_options(options, args);
   po::positional_options_description positional;
   positional.add("scenario", 1);
   po::variables_map vm;
-  if (!parse(argv, "usage: mrtasim trace SCENARIO [--set K=V]... [--seed N] [--out FILE]", options,
-             positional, vm)) {
+  if (!parse(argv,
+             "usage: mrtasim trace SCENARIO [--set K=V]... [--seed N] [--max-memory SIZE] "
+             "[--out FILE]",
+             options, positional, vm)) {
     return kExitOk;
   }
   const mrta::Scenario scenario = load(args);
@@ -359,6 +409,9 @@ int command_trace(const std::vector<std::string>& argv) {
     mrta::prepare_allocator(spec, &plugins);
   }
   mrtasim::check_unlisted(scenario, &plugins);
+  mrta::MemoryPlan plan = mrtasim::run_plan(scenario, 1, 1);
+  plan.command = mrta::MemoryPlan::Command::Trace;
+  mrtasim::check_memory(scenario, plan, mrtasim::memory_limit(vm));
   const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
   std::ostringstream text;
   mrta::write_trace(trace, text);
@@ -540,6 +593,11 @@ int main(int argc, char** argv) {
     std::cerr << "mrtasim: " << error.what() << "\n";
   } catch (const mrta::PluginError& error) {
     std::cerr << "mrtasim: " << error.what() << "\n";
+  } catch (const std::bad_alloc&) {
+    // The estimate of --max-memory is only an estimate (and leaves out the
+    // allocators' own memory).
+    std::cerr << "mrtasim: out of memory (the run needed more than the estimate that "
+                 "--max-memory checks; see docs/scenarios.md, \"Memory\")\n";
   } catch (const std::exception& error) {
     std::cerr << "mrtasim: " << error.what() << "\n";
   }

@@ -48,7 +48,8 @@ struct CampaignTooLarge : std::runtime_error {
 
 Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::string>& varies,
                           const std::vector<std::string>& zips, const std::string& where,
-                          std::optional<std::int64_t> replications) {
+                          std::optional<std::int64_t> replications, std::size_t jobs,
+                          std::uint64_t memory) {
   std::vector<sw::Axis> axes;
   axes.reserve(varies.size());
   for (const std::string& vary : varies) {
@@ -121,6 +122,12 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
             "its allocators differ from point 0's: every point must run the same allocators "
             "(vary their parameters instead)");
       }
+      // Before the point's trace is read or anything is sized by it.
+      mrta::MemoryPlan plan = run_plan(setup.scenario, 1, jobs);
+      plan.command = mrta::MemoryPlan::Command::Sweep;
+      plan.replications = m.replications;
+      plan.points = points.size();
+      check_memory(setup.scenario, plan, memory, replications ? "--replications" : "");
       if (setup.scenario.trace_file) {
         setup.file_trace = mrta::read_trace(*setup.scenario.trace_file, setup.scenario);
       }
@@ -348,7 +355,8 @@ int collect(const fs::path& dir, bool quiet) {
 constexpr const char* kSynopsis =
     "usage: mrtasim sweep SCENARIO --vary KEY=VALUES... [--zip K1,K2]... [--where EXPR]\n"
     "                     [--set K=V]... [--seed N] [--allocators a,b] [--replications N]\n"
-    "                     [--jobs J] [--shard K/N] [--out DIR] [--dry-run] [--force]\n"
+    "                     [--jobs J] [--max-memory SIZE] [--shard K/N] [--out DIR] [--dry-run]\n"
+    "                     [--force]\n"
     "       mrtasim sweep --collect DIR\n"
     "\n"
     "Runs every point of the campaign (the product of the --vary values, filtered by --where)\n"
@@ -377,6 +385,7 @@ struct SweepOptions {
   bool check_invariants = false;
   bool quiet = false;
   std::size_t jobs = 1;
+  std::uint64_t memory = 0;  // --max-memory
   std::optional<std::int64_t> replications;
   std::optional<Shard> shard;
 };
@@ -416,6 +425,7 @@ int command_sweep(const std::vector<std::string>& argv) {
       "check the model's invariants after every cycle (always on in debug builds)")(
       "quiet,q", po::bool_switch(&o.quiet), "print nothing but errors (and no progress)");
   add_replications_option(options);
+  add_memory_option(options);
   add_jobs_option(options,
                   "runs in parallel on this machine (default: the number of hardware threads); the "
                   "results do not depend on it");
@@ -441,6 +451,7 @@ int command_sweep(const std::vector<std::string>& argv) {
         "sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
   }
   o.jobs = jobs_option(vm);
+  o.memory = memory_limit(vm);
   o.replications = replications_option(vm);
   o.shard = shard_option(o.shard_text);
   if (!started_as_mpi_rank()) {
@@ -474,7 +485,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   Campaign campaign;
   std::exception_ptr prepare_error;
   try {
-    campaign = prepare_campaign(args, o.varies, o.zips, o.where, o.replications);
+    campaign = prepare_campaign(args, o.varies, o.zips, o.where, o.replications, o.jobs, o.memory);
   } catch (...) {
     prepare_error = std::current_exception();
   }
