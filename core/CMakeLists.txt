@@ -36,7 +36,8 @@ add_library(mrtasim_core STATIC
   src/sweep_spec.cpp
   src/sweep.cpp
   src/file_lock.cpp
-  src/csv.cpp)
+  src/csv.cpp
+  src/child_call.cpp)
 target_include_directories(mrtasim_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt Boost::headers ${CMAKE_DL_LIBS})
 include(${PROJECT_SOURCE_DIR}/cmake/toml_pin.cmake)

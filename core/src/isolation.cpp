@@ -24,6 +24,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "child_call.hpp"
 #include "run_position.hpp"
 #include "trace.hpp"
 
@@ -281,8 +282,8 @@ std::optional<Received> receive(int fd, const Scenario& scenario) {
   Header header;
   if (!read_all(fd, &header, sizeof header) || header.magic != kMagic ||
       header.cycle_record_size != sizeof(CycleRecord) || header.summary_size != sizeof(Summary) ||
-      header.diagnostics_size != sizeof(Diagnostics) ||
-      header.kind > Kind::OtherError || header.name_size > kMaxName ||
+      header.diagnostics_size != sizeof(Diagnostics) || header.kind > Kind::OtherError ||
+      header.name_size > kMaxName ||
       header.n_cycles > static_cast<std::uint64_t>(std::max<Time>(scenario.cycles, 0)) ||
       header.message_size > kMaxMessage) {
     return std::nullopt;
@@ -316,20 +317,6 @@ std::optional<Received> receive(int fd, const Scenario& scenario) {
     return std::nullopt;
   }
   return in;
-}
-
-// "SIGSEGV (segmentation fault)"
-std::string signal_text(int signal) {
-  const char* abbreviation = ::sigabbrev_np(signal);
-  const char* description = ::sigdescr_np(signal);
-  if (abbreviation == nullptr || description == nullptr) {
-    return fmt::format("signal {}", signal);
-  }
-  std::string text = description;
-  if (!text.empty()) {
-    text[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(text[0])));
-  }
-  return fmt::format("SIG{} ({})", abbreviation, text);
 }
 
 // "allocator 'x' at cycle 5: robot_turn of robot 2", from where the child was.

@@ -16,6 +16,7 @@
 #include <tuple>
 #include <utility>
 
+#include "child_call.hpp"
 #include "kernel.hpp"
 #include "random.hpp"
 #include "run_position.hpp"
@@ -1266,7 +1267,7 @@ void check_allocator_state(const PreparedAllocator& allocator, std::int64_t repl
 }
 
 void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
-                     ProbeCache* cache) {
+                     ProbeCache* cache, bool in_process) {
   const AllocatorSpec& spec = allocator.spec;
   const mrta_policy& table = allocator.library->table();
   // Replication 0's seed: the others differ only in it.
@@ -1289,53 +1290,60 @@ void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocato
       return;
     }
   }
-  const mrta_params params{&spec.params};
   const std::string who = (spec.where.empty() ? "" : spec.where + ": ") + spec.name;
-  // The plugin's calls are guarded as in a run: an exception that escapes
-  // through the C ABI is the allocator's failure, not the host's.
-  const auto guarded = [&](const char* what, const auto& call) {
+  const auto probe = [&] {
+    const mrta_params params{&spec.params};
+    // The plugin's calls are guarded as in a run: an exception that escapes
+    // through the C ABI is the allocator's failure, not the host's.
+    const auto guarded = [&](const char* what, const auto& call) {
+      try {
+        return call();
+      } catch (const std::exception& thrown) {
+        throw ScenarioError(fmt::format("{}: {} threw a C++ exception through the C ABI: {}", who,
+                                        what, thrown.what()));
+      } catch (...) {
+        throw ScenarioError(fmt::format(
+            "{}: {} threw a C++ exception (not a std::exception) through the C ABI", who, what));
+      }
+    };
+    std::array<char, 1024> error{};
+    void* self = guarded("create", [&] {
+      return table.create(&Simulation::host_table(), &params, &info, error.data(), error.size());
+    });
+    if (self == nullptr) {
+      error.back() = '\0';
+      throw ScenarioError(fmt::format("{}: create failed: {}", who,
+                                      error[0] != '\0' ? error.data() : "no message"));
+    }
+    std::string load_failure;
     try {
-      return call();
-    } catch (const std::exception& thrown) {
-      throw ScenarioError(fmt::format("{}: {} threw a C++ exception through the C ABI: {}", who,
-                                      what, thrown.what()));
+      if (spec.load_state && table.load_state != nullptr &&
+          guarded("load_state", [&] { return table.load_state(self, spec.load_state->c_str()); }) !=
+              MRTA_OK) {
+        const char* message = guarded("last_error", [&] { return table.last_error(self); });
+        load_failure = fmt::format(
+            "{}{}.load: {}", spec.load_where.empty() ? "" : spec.load_where + ": ", spec.name,
+            message != nullptr && *message != '\0' ? message : "load_state failed");
+      }
     } catch (...) {
-      throw ScenarioError(fmt::format(
-          "{}: {} threw a C++ exception (not a std::exception) through the C ABI", who, what));
+      guarded("destroy", [&] {
+        table.destroy(self);
+        return 0;
+      });
+      throw;
     }
-  };
-  std::array<char, 1024> error{};
-  void* self = guarded("create", [&] {
-    return table.create(&Simulation::host_table(), &params, &info, error.data(), error.size());
-  });
-  if (self == nullptr) {
-    error.back() = '\0';
-    throw ScenarioError(fmt::format("{}: create failed: {}", who,
-                                    error[0] != '\0' ? error.data() : "no message"));
-  }
-  std::string load_failure;
-  try {
-    if (spec.load_state && table.load_state != nullptr &&
-        guarded("load_state", [&] { return table.load_state(self, spec.load_state->c_str()); }) !=
-            MRTA_OK) {
-      const char* message = guarded("last_error", [&] { return table.last_error(self); });
-      load_failure = fmt::format(
-          "{}{}.load: {}", spec.load_where.empty() ? "" : spec.load_where + ": ", spec.name,
-          message != nullptr && *message != '\0' ? message : "load_state failed");
-    }
-  } catch (...) {
     guarded("destroy", [&] {
       table.destroy(self);
       return 0;
     });
-    throw;
-  }
-  guarded("destroy", [&] {
-    table.destroy(self);
-    return 0;
-  });
-  if (!load_failure.empty()) {
-    throw ScenarioError(load_failure);
+    if (!load_failure.empty()) {
+      throw ScenarioError(load_failure);
+    }
+  };
+  if (in_process) {
+    probe();
+  } else {
+    call_in_child(probe, who, "create");
   }
   if (cache != nullptr) {
     cache->insert(std::move(key));

@@ -82,11 +82,12 @@ using ProbeCache = std::set<std::string>;
 // (of its parameters, of the state file) fail here, before anything runs or
 // is written. With `cache`, an allocator already probed with the same
 // plugin, parameters, state file and run info (the seed aside) is not
-// created again. Throws
-// ScenarioError naming the allocator (and its table's file:line:col, or the
-// `load` key's).
+// created again. The plugin's calls run in a child process (call_in_child)
+// unless `in_process`, so a plugin that crashes or calls exit() while being
+// created is refused too. Throws ScenarioError naming the allocator (and
+// its table's file:line:col, or the `load` key's).
 void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
-                     ProbeCache* cache = nullptr);
+                     ProbeCache* cache = nullptr, bool in_process = false);
 
 // The name of a status code of mrta/policy.h ("MRTA_E_NO_FIT"), or its
 // number for one the header does not define.

@@ -11,8 +11,8 @@
 #include <ostream>
 #include <sstream>
 
-#include "input_file.hpp"
 #include "csv.hpp"
+#include "input_file.hpp"
 #include "random.hpp"
 
 namespace mrta {
@@ -192,9 +192,8 @@ Trace read_trace(const std::filesystem::path& file, const Scenario& scenario) {
 }
 
 Trace read_trace(std::istream& in, const std::filesystem::path& file, const Scenario& scenario) {
-  return parse_trace(
-      [&in](std::string& line) { return static_cast<bool>(std::getline(in, line)); }, file,
-      scenario);
+  return parse_trace([&in](std::string& line) { return static_cast<bool>(std::getline(in, line)); },
+                     file, scenario);
 }
 
 namespace {

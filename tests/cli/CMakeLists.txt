@@ -6,7 +6,7 @@ set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 foreach(case IN ITEMS help version usage_errors check_baseline allocator_names input_files
                       set_invalid trace_roundtrip determinism plugins replications
                       jobs_invariance replications_bad seeds names unlisted_tables exit_codes
-                      param_limits state_keys isolation_identical memory)
+                      param_limits state_keys isolation_identical memory determinism_save)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
@@ -59,7 +59,7 @@ if(TARGET mrtasim_fixtures)
   add_test(NAME cli.stale_turn
            COMMAND ${cli_driver} stale_turn $<TARGET_FILE:mrtasim_fixture_stale_turn>)
   # Plugins that crash, abort or exit (tests/fixtures/crash.c).
-  foreach(case IN ITEMS run_crash run_in_process)
+  foreach(case IN ITEMS run_crash run_in_process probe_crash)
     add_test(NAME cli.${case} COMMAND ${cli_driver} ${case} $<TARGET_FILE:mrtasim_fixture_crash>)
   endforeach()
   add_test(NAME cli.sweep.crashed_run

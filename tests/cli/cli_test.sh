@@ -565,6 +565,42 @@ case $case_name in
     grep -q '"local"' "$work/results/summary.json" || fail "summary.json lacks local's results"
     ;;
 
+  probe_crash)
+    # A plugin that crashes or calls exit() while it is created is refused
+    # by the probe before anything runs (exit 2, nothing written), in check,
+    # run and sweep; it never ends mrtasim or passes as a success.
+    plugin=$1
+    for entry in "create_segv:create crashed: SIGSEGV (segmentation fault)" \
+      "create_exit0:the plugin called exit(0) during create"; do
+      how=${entry%%:*}
+      crash_scenario "$plugin" "$how" "$work/$how.toml"
+      run 2 "$tool" check "$work/$how.toml"
+      has err "$how.toml:9:10: crash: ${entry#*:}"
+      run 2 "$tool" run "$work/$how.toml" --out "$work/$how"
+      has err "crash: ${entry#*:}"
+      [[ ! -e $work/$how ]] || fail "$how: a refused run wrote $work/$how"
+      run 2 "$tool" sweep "$work/$how.toml" --vary robots=2,3 --out "$work/$how-sweep"
+      has err "crash: ${entry#*:}"
+      [[ ! -e $work/$how-sweep ]] || fail "$how: a refused sweep wrote $work/$how-sweep"
+    done
+    ;;
+
+  determinism_save)
+    # check --determinism writes nothing: an allocator's `save` file stays
+    # as it was.
+    cat >"$work/save.toml" <<EOF
+cycles = 40
+warmup = 0
+allocators = ["dqn"]
+[dqn]
+save = "model.dqn"
+EOF
+    echo "not a model" >"$work/model.dqn"
+    run 0 "$tool" check "$work/save.toml" --determinism --determinism-cycles 20
+    has out "determinism: dqn ok"
+    [[ $(cat "$work/model.dqn") == "not a model" ]] || fail "check --determinism wrote the save file"
+    ;;
+
   run_crash)
     # A plugin that crashes, aborts or calls exit() fails its own run: exit
     # 1, the message names the signal (or exit), the allocator, the cycle and

@@ -235,6 +235,14 @@ case $case_name in
     run 2 "$tool" sweep "${other[@]}" --force --out "$work/d"
     has err "another sweep of a different campaign is running into this directory"
     run 0 "$tool" sweep "${campaign[@]}" --shard 2/3 --out "$work/d"
+    # Other points or replications of the same scenario are another
+    # campaign too: its sweep.toml would replace the running one's.
+    for changed in "--vary robots=4,7 --replications 2" "--vary robots=4,7,10 --replications 3"; do
+      # shellcheck disable=SC2086 # the words of $changed are options
+      run 2 "$tool" sweep "$baseline" --set cycles=120 --set warmup=40 --allocators local,auction \
+        --vary tasks.max_per_cycle=8..12:4 $changed --quiet --out "$work/d"
+      has err "another sweep of a different campaign is running into this directory"
+    done
     kill "$holder"
     wait "$holder" 2>/dev/null
     same_tables "$work/ref" "$work/d"

@@ -204,7 +204,8 @@ RunSlots run_all(const mrta::Scenario& scenario,
 // of each created and destroyed, so whatever a plugin refuses is bad input
 // found before anything runs (the same checks for check and run).
 std::vector<mrta::PreparedAllocator> prepare_allocators(const mrta::Scenario& scenario,
-                                                        std::int64_t replications) {
+                                                        std::int64_t replications,
+                                                        bool in_process = false) {
   std::vector<mrta::PreparedAllocator> allocators;
   for (const mrta::AllocatorSpec& spec : scenario.allocators) {
     allocators.push_back(mrta::prepare_allocator(spec));
@@ -213,7 +214,7 @@ std::vector<mrta::PreparedAllocator> prepare_allocators(const mrta::Scenario& sc
     mrta::check_allocator_state(allocator, replications);
   }
   for (const mrta::PreparedAllocator& allocator : allocators) {
-    mrta::probe_allocator(scenario, allocator);
+    mrta::probe_allocator(scenario, allocator, nullptr, in_process);
   }
   return allocators;
 }
@@ -256,7 +257,7 @@ int command_run(const std::vector<std::string>& argv) {
   // Every plugin is loaded, checked and created once before anything runs
   // or is written.
   const std::vector<mrta::PreparedAllocator> allocators =
-      prepare_allocators(scenario, n_replications);
+      prepare_allocators(scenario, n_replications, in_process);
   mrtasim::check_unlisted(scenario);
   // Before anything is sized by the scenario (the trace, the seeds, the
   // result slots): a run that would exhaust the memory is bad input.
@@ -415,6 +416,12 @@ int check_determinism(const mrta::Scenario& scenario,
     shortened.warmup = std::min(scenario.warmup, max_cycles / 2);
   }
   const mrta::Trace trace = mrta::scenario_trace(shortened, shortened.seed);
+  // A check writes nothing: not the allocators' `save` files either (and
+  // two runs at once would race on them).
+  std::vector<mrta::PreparedAllocator> unsaved = allocators;
+  for (mrta::PreparedAllocator& allocator : unsaved) {
+    allocator.spec.save_state.reset();
+  }
   mrta::RunOptions options;
   options.timing = false;
   options.check_invariants = true;
@@ -433,7 +440,7 @@ int check_determinism(const mrta::Scenario& scenario,
     }
   };
   int status = kExitOk;
-  for (const mrta::PreparedAllocator& allocator : allocators) {
+  for (const mrta::PreparedAllocator& allocator : unsaved) {
     const std::string& name = allocator.spec.name;
     Run first;
     Run again;

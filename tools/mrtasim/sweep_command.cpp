@@ -50,7 +50,7 @@ struct CampaignTooLarge : std::runtime_error {
 Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::string>& varies,
                           const std::vector<std::string>& zips, const std::string& where,
                           std::optional<std::int64_t> replications, std::size_t jobs,
-                          std::uint64_t memory) {
+                          std::uint64_t memory, bool in_process) {
   std::vector<sw::Axis> axes;
   axes.reserve(varies.size());
   for (const std::string& vary : varies) {
@@ -111,7 +111,7 @@ Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::strin
       // Every point's allocators are created once before any run starts or
       // anything is written (also for --dry-run), each distinct one once.
       for (const mrta::PreparedAllocator& prepared : setup.allocators) {
-        mrta::probe_allocator(setup.scenario, prepared, &probed);
+        mrta::probe_allocator(setup.scenario, prepared, &probed, in_process);
       }
       check_unlisted(setup.scenario, &plugins);
       if (p == 0) {
@@ -496,7 +496,8 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   Campaign campaign;
   std::exception_ptr prepare_error;
   try {
-    campaign = prepare_campaign(args, o.varies, o.zips, o.where, o.replications, o.jobs, o.memory);
+    campaign = prepare_campaign(args, o.varies, o.zips, o.where, o.replications, o.jobs, o.memory,
+                                o.in_process);
   } catch (...) {
     prepare_error = std::current_exception();
   }
@@ -642,8 +643,11 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
         fmt::format("{}: {} finished runs of this campaign were {}; --force redoes them",
                     (dir / "runs").string(), stale, stale_detail));
   }
-  const bool same_campaign = previous && previous->version == manifest.version &&
-                             previous->fingerprint == manifest.fingerprint;
+  // The same campaign (shards of one job, a resume) has the same manifest to
+  // the byte: other points, replications or --where are another campaign,
+  // whose sweep.toml would replace the one a running sweep builds on.
+  const bool same_campaign =
+      previous && sw::manifest_toml(*previous) == sw::manifest_toml(manifest);
   // Under the manifest lock nobody else is between these two steps, so the
   // exclusive probe and the shared lock cannot let a rival in.
   if (!same_campaign && !running_lock->try_acquire(mrta::FileLock::Mode::Exclusive)) {
