@@ -36,6 +36,17 @@ class RunKilled : public SimulationError {
 // fork: every scenario, allocator and trace given to simulate() must exist,
 // unchanged, from the first call to the runner's destruction. The results
 // are simulate()'s, bit for bit. One thread at a time may use a runner.
+// GCC 12's AddressSanitizer has no fork handlers for its allocator: a fork
+// while another thread allocates leaves the allocator's lock held in the
+// child, which then hangs at its first allocation. Builds with it run
+// contained simulations on one thread (the results do not depend on the
+// number of threads).
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kContainedRunsNeedOneThread = true;
+#else
+inline constexpr bool kContainedRunsNeedOneThread = false;
+#endif
+
 class ContainedRunner {
  public:
   ContainedRunner();

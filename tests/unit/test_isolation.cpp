@@ -235,7 +235,11 @@ TEST_CASE("a runner's child serves run after run, draws traces, and is replaced 
   }
 }
 
-TEST_CASE("contained runs from several threads at once, some crashing, all come back") {
+// Not in AddressSanitizer builds, whose allocator cannot fork from several
+// threads (isolation.hpp, kContainedRunsNeedOneThread): the release build
+// runs it.
+TEST_CASE("contained runs from several threads at once, some crashing, all come back" *
+          doctest::skip(kContainedRunsNeedOneThread)) {
   // A child must not keep another runner's socket open (that runner's
   // parent or child would wait for it), and each result must reach its own
   // caller.

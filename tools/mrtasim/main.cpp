@@ -184,7 +184,10 @@ RunSlots run_all(const mrta::Scenario& scenario,
     }
   };
   std::vector<std::thread> threads;
-  const std::size_t n_threads = std::min(jobs, total);
+  const std::size_t n_threads =
+      isolation == mrta::Isolation::ChildProcess && mrta::kContainedRunsNeedOneThread
+          ? 1
+          : std::min(jobs, total);
   for (std::size_t i = 1; i < n_threads; ++i) {
     threads.emplace_back(worker);
   }

@@ -22,6 +22,7 @@
 #include "cli.hpp"
 #include "file_lock.hpp"
 #include "input_file.hpp"
+#include "isolation.hpp"
 #include "mpi_job.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
@@ -461,6 +462,9 @@ int command_sweep(const std::vector<std::string>& argv) {
         "sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
   }
   o.jobs = jobs_option(vm);
+  if (!o.in_process && mrta::kContainedRunsNeedOneThread) {
+    o.jobs = 1;  // see isolation.hpp
+  }
   o.memory = memory_limit(vm);
   o.replications = replications_option(vm);
   o.shard = shard_option(o.shard_text);
