@@ -18,30 +18,40 @@ option(MRTASIM_BUILD_BENCH "Build the benchmarks (needs Google Benchmark)" ON)
 option(MRTASIM_WERROR "Treat warnings as errors" OFF)
 set(MRTASIM_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 
-add_compile_options(-Wall -Wextra -Wpedantic)
+# Warnings for this project's own targets only (MRTASIM_WARNINGS, set on
+# each target): a consumer of the installed package gets none of them.
+set(MRTASIM_WARNINGS -Wall -Wextra -Wpedantic)
 # GCC 12 at -O3 reports false -Wrestrict overlaps inside libstdc++'s
 # std::string assignment (GCC bug 105329, fixed in GCC 13); every other
 # warning stays on.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options(-Wno-restrict)
+  list(APPEND MRTASIM_WARNINGS -Wno-restrict)
 endif()
 if(MRTASIM_WERROR)
-  add_compile_options(-Werror)
+  list(APPEND MRTASIM_WARNINGS -Werror)
 endif()
 if(MRTASIM_SANITIZE)
   add_compile_options(-fsanitize=${MRTASIM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${MRTASIM_SANITIZE})
 endif()
 
-# Everything runnable lands in one directory, so the tool finds the plugins
-# next to itself (the first entry of the plugin search path).
-set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-# One RUNPATH for the build and the install: only the absolute folders of
+include(GNUInstallDirs)
+set(MRTASIM_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/mrtasim/plugins)
+# The build tree has the install layout: programs in bin/, the library in
+# <libdir>/, the plugins in <libdir>/mrtasim/plugins, where the library
+# looks for them (relative to itself) in both.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_BINDIR})
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR})
+set(MRTASIM_PLUGIN_BUILD_DIR ${PROJECT_BINARY_DIR}/${MRTASIM_PLUGIN_INSTALL_DIR})
+# One RUNPATH for the build and the install: the programs find libmrtasim
+# relative to themselves ($ORIGIN/../<libdir>), plus the absolute folders of
 # the libraries linked from outside the system's (e.g. Open MPI's). Without
 # this, CMake pads the build tree's RUNPATH with an empty entry (room for the
 # install step to rewrite it), and an empty entry makes the loader search the
 # current directory. tests/cli (case `runpath`) reads every RUNPATH.
+file(RELATIVE_PATH MRTASIM_LIBDIR_FROM_BINDIR ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}
+     ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR})
+set(CMAKE_INSTALL_RPATH "$ORIGIN/${MRTASIM_LIBDIR_FROM_BINDIR}")
 set(CMAKE_BUILD_WITH_INSTALL_RPATH ON)
 set(CMAKE_INSTALL_RPATH_USE_LINK_PATH ON)
 
@@ -49,9 +59,6 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(fmt REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-
-include(GNUInstallDirs)
-set(MRTASIM_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/mrtasim/plugins)
 
 add_subdirectory(core)
 add_subdirectory(plugins)
@@ -62,8 +69,14 @@ if(MRTASIM_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(MRTASIM_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
-  add_subdirectory(bench)
+  # Optional: without Google Benchmark (Debian: libbenchmark-dev) the rest
+  # builds and the benchmarks are left out.
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "Google Benchmark not found: the benchmarks (bench/) are not built")
+  endif()
 endif()
 
 # The package third parties build plugins against: find_package(mrtasim).
@@ -76,7 +89,10 @@ configure_package_config_file(cmake/mrtasimConfig.cmake.in
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/mrtasimConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/mrtasimConfig.cmake ${PROJECT_BINARY_DIR}/mrtasimConfigVersion.cmake
+  cmake/mrtasimPlugin.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mrtasim)
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/scenarios)
 install(PROGRAMS tools/plot/report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/plot)
+install(FILES README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY third_party_notices/ DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/mrtasim/third_party_notices)

@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include <cstdlib>
 #include <optional>
 #include <string>
 
@@ -150,4 +151,20 @@ BENCHMARK(BM_KernelEvents);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// The benchmarks link the library statically, so its default plugin folder
+// (relative to the library file, here this binary) is not the build's: the
+// in-tree plugins are put first on MRTASIM_PLUGIN_PATH.
+int main(int argc, char** argv) {
+  std::string path = MRTASIM_PLUGIN_BUILD_DIR;
+  if (const char* extra = std::getenv("MRTASIM_PLUGIN_PATH")) {
+    path += std::string(":") + extra;
+  }
+  setenv("MRTASIM_PLUGIN_PATH", path.c_str(), 1);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) {
+    return 1;
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -10,35 +10,75 @@ target_compile_features(mrtasim_policy INTERFACE cxx_std_20)
 target_compile_options(mrtasim_policy INTERFACE $<$<CXX_COMPILER_ID:GNU>:-fno-gnu-unique>)
 set_target_properties(mrtasim_policy PROPERTIES EXPORT_NAME policy)
 install(TARGETS mrtasim_policy EXPORT mrtasimTargets)
-install(DIRECTORY include/mrta DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/mrta DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "*.in" EXCLUDE)
 
-file(RELATIVE_PATH MRTASIM_PLUGIN_DIR_FROM_BINARY
-  ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${MRTASIM_PLUGIN_INSTALL_DIR})
-file(RELATIVE_PATH MRTASIM_PLOT_SCRIPT_FROM_BINARY
-  ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/mrtasim/plot/report.py)
-configure_file(src/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+set(generated ${CMAKE_CURRENT_BINARY_DIR}/generated)
+configure_file(include/mrta/version.hpp.in ${generated}/include/mrta/version.hpp @ONLY)
+install(FILES ${generated}/include/mrta/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mrta)
+file(RELATIVE_PATH MRTASIM_PLUGIN_DIR_FROM_LIBRARY
+  ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR} ${CMAKE_INSTALL_PREFIX}/${MRTASIM_PLUGIN_INSTALL_DIR})
+configure_file(src/version.hpp.in ${generated}/private/version.hpp @ONLY)
 
-# The simulator itself: kernel, world, mechanics, scenario, trace, metrics,
-# plugin loader. Private headers; the tools and tests link it statically.
-add_library(mrtasim_core STATIC
-  src/kernel.cpp
-  src/scenario.cpp
-  src/input_file.cpp
-  src/memory_estimate.cpp
-  src/trace.cpp
-  src/world.cpp
-  src/metrics.cpp
-  src/plugin.cpp
-  src/simulation.cpp
-  src/isolation.cpp
-  src/output.cpp
-  src/stats.cpp
-  src/sweep_spec.cpp
-  src/sweep.cpp
-  src/file_lock.cpp
-  src/csv.cpp
-  src/child_call.cpp)
-target_include_directories(mrtasim_core PUBLIC src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(mrtasim_core PUBLIC mrtasim_policy fmt::fmt Boost::headers ${CMAKE_DL_LIBS})
+# The library, one layer per folder of src/ (docs/architecture.md, "Layers").
+# A layer sees its own folder and those of the layers below it, nothing
+# above: a kernel file that includes an engine header does not compile.
+#   base -> scenario -> kernel -> host -> results -> formats -> engine -> api
+# Every layer sees the public headers (include/mrta), which name no type of
+# the kernel, the world, toml++ or Boost.
+set(MRTASIM_LAYERS base scenario kernel host results formats engine api)
+set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/csv.cpp src/base/input_file.cpp
+    src/base/file_lock.cpp)
+set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp)
+set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
+    src/kernel/trace.cpp)
+set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/simulation.cpp src/host/isolation.cpp
+    src/host/child_call.cpp)
+set(MRTASIM_results_SOURCES src/results/stats.cpp)
+set(MRTASIM_formats_SOURCES src/formats/output.cpp)
+set(MRTASIM_engine_SOURCES src/engine/sweep_spec.cpp src/engine/sweep.cpp
+    src/engine/memory_estimate.cpp)
+set(MRTASIM_api_SOURCES src/api/version.cpp)
+
 include(${PROJECT_SOURCE_DIR}/cmake/toml_pin.cmake)
-mrtasim_pin_compiled_toml(mrtasim_core)
+set(below "")
+foreach(layer IN LISTS MRTASIM_LAYERS)
+  add_library(mrtasim_${layer} OBJECT ${MRTASIM_${layer}_SOURCES})
+  target_include_directories(mrtasim_${layer} PUBLIC src/${layer})
+  if(below)
+    target_link_libraries(mrtasim_${layer} PUBLIC mrtasim_${below})
+  else()
+    target_include_directories(mrtasim_${layer} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                               ${generated}/include ${generated}/private)
+    target_link_libraries(mrtasim_${layer} PUBLIC mrtasim_policy fmt::fmt Boost::headers
+                          ${CMAKE_DL_LIBS})
+    target_compile_features(mrtasim_${layer} PUBLIC cxx_std_20)
+  endif()
+  target_compile_options(mrtasim_${layer} PRIVATE ${MRTASIM_WARNINGS})
+  mrtasim_pin_compiled_toml(mrtasim_${layer})
+  set(below ${layer})
+endforeach()
+
+# mrtasim_core: every layer in one static library, for the unit tests and
+# the benchmarks, which test the private parts. Nothing installed links it.
+add_library(mrtasim_core STATIC)
+foreach(layer IN LISTS MRTASIM_LAYERS)
+  target_link_libraries(mrtasim_core PUBLIC mrtasim_${layer})
+endforeach()
+
+# mrtasim::mrtasim: the shared library of the public API. Built with hidden
+# visibility, it exports only what the public headers mark MRTA_API.
+add_library(mrtasim SHARED)
+add_library(mrtasim::mrtasim ALIAS mrtasim)
+foreach(layer IN LISTS MRTASIM_LAYERS)
+  target_link_libraries(mrtasim PRIVATE mrtasim_${layer})
+endforeach()
+target_include_directories(mrtasim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${generated}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(mrtasim PUBLIC cxx_std_20)
+set_target_properties(mrtasim PROPERTIES
+  OUTPUT_NAME mrtasim VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+  EXPORT_NAME mrtasim)
+install(TARGETS mrtasim EXPORT mrtasimTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -1,14 +1,17 @@
-# mrtasim_plugin(<name> <sources>...): one allocator = one shared library
-# mrta_<name>.so that links only the public policy headers.
-function(mrtasim_plugin name)
-  add_library(mrta_${name} MODULE ${ARGN})
-  target_link_libraries(mrta_${name} PRIVATE mrtasim_policy)
-  set_target_properties(mrta_${name} PROPERTIES PREFIX "")
-  install(TARGETS mrta_${name} LIBRARY DESTINATION ${MRTASIM_PLUGIN_INSTALL_DIR})
-endfunction()
+# The published allocators, one plugin each (mrtasim_add_plugin, the same
+# function the installed package gives third parties).
+include(${PROJECT_SOURCE_DIR}/cmake/mrtasimPlugin.cmake)
 
-add_subdirectory(local)
-add_subdirectory(auction)
-add_subdirectory(pauction)
-add_subdirectory(central)
-add_subdirectory(dqn)
+# Code the market-based plugins share: the bid function of model 6.2.
+add_library(mrtasim_plugin_common INTERFACE)
+target_include_directories(mrtasim_plugin_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(mrtasim_plugin_common INTERFACE mrtasim_policy)
+
+set(MRTASIM_PLUGINS local auction pauction central dqn)
+foreach(plugin IN LISTS MRTASIM_PLUGINS)
+  add_subdirectory(${plugin})
+  # In the build tree where the library looks for them, as once installed.
+  set_target_properties(mrta_${plugin} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${MRTASIM_PLUGIN_BUILD_DIR})
+  target_compile_options(mrta_${plugin} PRIVATE ${MRTASIM_WARNINGS})
+  install(TARGETS mrta_${plugin} LIBRARY DESTINATION ${MRTASIM_PLUGIN_INSTALL_DIR})
+endforeach()

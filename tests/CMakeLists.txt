@@ -9,7 +9,9 @@ target_link_libraries(mrtasim_tests PRIVATE mrtasim_core doctest::doctest)
 target_include_directories(mrtasim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mrtasim_tests PRIVATE
   MRTASIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  MRTASIM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures")
+  MRTASIM_FIXTURE_DIR="${CMAKE_CURRENT_BINARY_DIR}/fixtures"
+  MRTASIM_PLUGIN_BUILD_DIR="${MRTASIM_PLUGIN_BUILD_DIR}")
+target_compile_options(mrtasim_tests PRIVATE ${MRTASIM_WARNINGS})
 # The tests load the in-tree plugins and the fixtures.
 add_dependencies(mrtasim_tests mrta_local mrta_auction mrta_pauction mrta_central)
 target_link_libraries(mrtasim_tests PRIVATE mrtasim_nn)

@@ -1,1 +1,2 @@
-mrtasim_plugin(auction auction.cpp)
+mrtasim_add_plugin(auction auction.cpp)
+target_link_libraries(mrta_auction PRIVATE mrtasim_plugin_common)

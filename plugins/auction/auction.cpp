@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "../common/bid.hpp"
+#include "bid.hpp"
 
 namespace {
 

@@ -1,1 +1,1 @@
-mrtasim_plugin(central central.cpp)
+mrtasim_add_plugin(central central.cpp)

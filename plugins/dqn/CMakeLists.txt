@@ -9,5 +9,5 @@ target_compile_definitions(mrtasim_nn INTERFACE EIGEN_FAST_MATH=0)
 target_compile_features(mrtasim_nn INTERFACE cxx_std_20)
 
 # The `dqn` allocator (model 6.5).
-mrtasim_plugin(dqn dqn.cpp)
+mrtasim_add_plugin(dqn dqn.cpp)
 target_link_libraries(mrta_dqn PRIVATE mrtasim_nn)

@@ -1,1 +1,1 @@
-mrtasim_plugin(local local.cpp)
+mrtasim_add_plugin(local local.cpp)

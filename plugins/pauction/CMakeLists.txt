@@ -1,1 +1,2 @@
-mrtasim_plugin(pauction pauction.cpp)
+mrtasim_add_plugin(pauction pauction.cpp)
+target_link_libraries(mrta_pauction PRIVATE mrtasim_plugin_common)

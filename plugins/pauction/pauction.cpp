@@ -29,7 +29,7 @@
 #include <unordered_set>
 #include <vector>
 
-#include "../common/bid.hpp"
+#include "bid.hpp"
 
 namespace {
 

@@ -1,7 +1,7 @@
 # Command-line tests: CTest runs the built tool through cli_test.sh, one
 # named test per case (see the cases in cli_test.sh).
 find_program(BASH_EXECUTABLE bash REQUIRED)
-set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim>)
+set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:mrtasim_tool>)
 
 foreach(case IN ITEMS help version usage_errors check_baseline allocator_names input_files
                       set_invalid trace_roundtrip determinism plugins replications
@@ -10,7 +10,7 @@ foreach(case IN ITEMS help version usage_errors check_baseline allocator_names i
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
-set(sweep_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:mrtasim>)
+set(sweep_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:mrtasim_tool>)
 # mpi also runs the crash fixture on the ranks when the fixtures are built.
 set(mpi_crash_fixture "")
 if(TARGET mrtasim_fixtures)

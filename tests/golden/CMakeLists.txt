@@ -4,5 +4,5 @@
 # Allocators pinned by the baseline golden run.
 set(MRTASIM_GOLDEN_ALLOCATORS "local,auction,pauction,central")
 add_test(NAME golden.baseline
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check.sh $<TARGET_FILE:mrtasim> ${PROJECT_SOURCE_DIR}
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check.sh $<TARGET_FILE:mrtasim_tool> ${PROJECT_SOURCE_DIR}
           baseline ${MRTASIM_GOLDEN_ALLOCATORS} ${CMAKE_CURRENT_SOURCE_DIR}/baseline)

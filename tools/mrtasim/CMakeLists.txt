@@ -1,6 +1,14 @@
 find_package(Threads REQUIRED)
-add_executable(mrtasim main.cpp cli.cpp sweep_command.cpp mpi_job.cpp)
-target_link_libraries(mrtasim PRIVATE mrtasim_core Boost::program_options Threads::Threads)
+# The figure script, installed (relative to the tool) and in the source tree.
+file(RELATIVE_PATH MRTASIM_PLOT_SCRIPT_FROM_BINARY
+  ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/mrtasim/plot/report.py)
+configure_file(tool_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tool_paths.hpp @ONLY)
+
+add_executable(mrtasim_tool main.cpp cli.cpp sweep_command.cpp mpi_job.cpp)
+set_target_properties(mrtasim_tool PROPERTIES OUTPUT_NAME mrtasim)
+target_include_directories(mrtasim_tool PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_options(mrtasim_tool PRIVATE ${MRTASIM_WARNINGS})
+target_link_libraries(mrtasim_tool PRIVATE mrtasim_core Boost::program_options Threads::Threads fmt::fmt)
 
 # MPI for `mrtasim sweep` under mpirun (docs/cluster.md): on when Open MPI
 # and Boost.MPI are found (Debian: libboost-mpi-dev openmpi-bin).
@@ -17,10 +25,10 @@ if(MRTASIM_MPI)
     message(FATAL_ERROR "MRTASIM_MPI is ON but MPI or Boost.MPI was not found "
                         "(Debian: libboost-mpi-dev openmpi-bin)")
   endif()
-  target_compile_definitions(mrtasim PRIVATE MRTASIM_WITH_MPI)
-  target_link_libraries(mrtasim PRIVATE Boost::mpi Boost::serialization MPI::MPI_CXX)
+  target_compile_definitions(mrtasim_tool PRIVATE MRTASIM_WITH_MPI)
+  target_link_libraries(mrtasim_tool PRIVATE Boost::mpi Boost::serialization MPI::MPI_CXX)
   find_program(MRTASIM_MPIEXEC NAMES mpirun mpiexec)
 endif()
 message(STATUS "mrtasim sweep with MPI: ${MRTASIM_MPI}")
 
-install(TARGETS mrtasim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS mrtasim_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

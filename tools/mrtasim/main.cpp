@@ -29,7 +29,9 @@
 #include "scenario.hpp"
 #include "simulation.hpp"
 #include "trace.hpp"
-#include "version.hpp"
+#include <mrta/version.hpp>
+
+#include "tool_paths.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -595,12 +597,12 @@ fs::path plot_script() {
   std::error_code error;
   const fs::path self = fs::read_symlink("/proc/self/exe", error);
   if (!error) {
-    const fs::path installed = self.parent_path() / mrta::kPlotScriptFromBinary;
+    const fs::path installed = self.parent_path() / mrtasim::kPlotScriptFromBinary;
     if (fs::exists(installed)) {
       return installed.lexically_normal();
     }
   }
-  return mrta::kPlotScriptInSource;
+  return mrtasim::kPlotScriptInSource;
 }
 
 int command_report(const std::vector<std::string>& argv) {

@@ -15,13 +15,9 @@
 #include <utility>
 #include <vector>
 
-namespace mrta {
+#include "errors.hpp"
 
-// A bad scenario: the message names the file, line, column and key.
-class ScenarioError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace mrta {
 
 struct TaskType {
   std::string id;

@@ -15,15 +15,9 @@
 #include "scenario.hpp"
 #include "simulation.hpp"
 
-namespace mrta {
+#include "errors.hpp"
 
-// A file could not be read or written for reasons outside the input (a
-// full disk, permissions, a vanished directory): the tool's exit status 3,
-// distinct from bad input (2) and a failed run (1).
-class IoError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace mrta {
 
 // Writes `content` to a temporary file beside `path`, flushes it, then
 // renames it over `path`: a reader sees the old file or the new one, never

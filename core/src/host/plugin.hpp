@@ -11,16 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "errors.hpp"
+
 namespace boost::dll {
 class shared_library;
 }
 
 namespace mrta {
-
-class PluginError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // A loaded plugin library and its checked table. Shared by every instance
 // made from it, so the code stays mapped while any instance lives.
@@ -59,9 +56,9 @@ std::string limits_text(int type, const mrta_param_limits* limits);
 // A string value as it is quoted in messages: "x", with escapes.
 std::string quoted(const std::string& text);
 
-// Directories searched for plugins, in order: next to the running binary,
-// the installed plugin folder relative to it (<libdir>/mrtasim/plugins),
-// then each entry of MRTASIM_PLUGIN_PATH.
+// Directories searched for plugins by default, in order: the plugin folder
+// of the installation the library belongs to (<libdir>/mrtasim/plugins,
+// relative to the library file), then each entry of MRTASIM_PLUGIN_PATH.
 std::vector<std::filesystem::path> plugin_search_path();
 // File name of a plugin called `name`: mrta_<name> + the platform suffix.
 std::string plugin_file_name(const std::string& name);

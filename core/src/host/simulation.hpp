@@ -19,18 +19,11 @@
 #include "scenario.hpp"
 #include "trace.hpp"
 
+#include "errors.hpp"
+
 namespace mrta {
 
 struct RunPosition;  // run_position.hpp
-
-// A run that could not finish: the plugin reported an error, let a C++
-// exception escape through the C ABI, used a turn handle after its turn, or
-// an invariant of the model broke. The message names the allocator, the
-// cycle and the call.
-class SimulationError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct RunOptions {
 #ifdef NDEBUG

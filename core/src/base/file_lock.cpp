@@ -8,7 +8,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "output.hpp"
+#include "errors.hpp"
 
 namespace mrta {
 namespace {

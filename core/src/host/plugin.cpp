@@ -207,11 +207,12 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::
 std::vector<std::filesystem::path> plugin_search_path() {
   std::vector<std::filesystem::path> dirs;
   std::error_code error;
-  const std::filesystem::path self = boost::dll::program_location(error);
+  // The folder of the library holding this code (libmrtasim, wherever it is
+  // installed; the build tree has the same layout), never the calling
+  // program's: a Python interpreter or a user's program lives elsewhere.
+  const std::filesystem::path self = boost::dll::this_line_location(error);
   if (!error) {
-    dirs.push_back(self.parent_path());
-    // The install layout (e.g. ../lib/x86_64-linux-gnu/mrtasim/plugins).
-    dirs.push_back((self.parent_path() / kPluginDirFromBinary).lexically_normal());
+    dirs.push_back((self.parent_path() / kPluginDirFromLibrary).lexically_normal());
   }
   if (const char* extra = std::getenv("MRTASIM_PLUGIN_PATH")) {
     std::string text(extra);

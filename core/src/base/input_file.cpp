@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "scenario.hpp"
+#include "errors.hpp"
 
 namespace mrta {
 namespace {
