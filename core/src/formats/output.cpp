@@ -523,7 +523,7 @@ std::string results_table(const RunReport& report) {
 
 namespace {
 
-std::size_t metric_index(std::string_view name) {
+std::size_t metric_position(std::string_view name) {
   const auto& metrics = summary_metrics();
   for (std::size_t k = 0; k < metrics.size(); ++k) {
     if (name == metrics[k].name) {
@@ -600,7 +600,7 @@ std::string replications_table(const Replications& reps) {
   for (std::size_t a = 0; a < reps.allocators.size(); ++a) {
     name_width = std::max(name_width, display_width(reps.allocators[a]));
     for (std::size_t c = 0; c < columns.size(); ++c) {
-      const auto e = estimate_of(table.column(a, metric_index(columns[c].metric)));
+      const auto e = estimate_of(table.column(a, metric_position(columns[c].metric)));
       cells[a].push_back(e ? mean_and_half(e->mean, e->ci95_low, e->ci95_high, columns[c].decimals)
                            : std::string("-"));
       widths[c] = std::max(widths[c], display_width(cells[a].back()));
@@ -623,7 +623,7 @@ std::string replications_table(const Replications& reps) {
     out +=
         "paired differences in completed (window), a - b: mean ± half width (unpaired Welch "
         "half width)\n";
-    const std::size_t k = metric_index("completed_window");
+    const std::size_t k = metric_position("completed_window");
     for (std::size_t a = 0; a < reps.allocators.size(); ++a) {
       for (std::size_t b = a + 1; b < reps.allocators.size(); ++b) {
         const auto p = paired_of(table.pair(a, b, k));

@@ -11,6 +11,8 @@
 #include <string_view>
 #include <vector>
 
+#include <mrta/results.hpp>
+
 #include "csv.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
@@ -50,15 +52,6 @@ struct Replications {
 // replication is the plain run), else derive_seed(seed, "replication:<r>").
 std::uint64_t replication_seed(std::uint64_t seed, std::size_t replication);
 
-// The per-replication metrics of a Summary, in the column order of runs.csv
-// (docs/scenarios.md). The decision-time metrics exist only for timed runs.
-struct MetricInfo {
-  const char* name;
-  bool integer;  // a count (printed without decimals)
-  bool timing;   // wall clock: absent when the run was not timed
-};
-const std::vector<MetricInfo>& summary_metrics();
-std::vector<double> metric_values(const Summary& summary);
 // The metric columns of a runs.csv row, each preceded by a comma: counts
 // without decimals, the rest with 6; the timing ones empty when not `timed`.
 std::string metric_fields(const std::vector<double>& values, bool timed);

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <mrta/results.hpp>
+
 #include "metrics.hpp"
 #include "plugin.hpp"
 #include "scenario.hpp"
@@ -85,48 +87,6 @@ void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocato
 // The name of a status code of mrta/policy.h ("MRTA_E_NO_FIT"), or its
 // number for one the header does not define.
 std::string status_name(mrta_status status);
-
-// What a run noticed about the allocator's behaviour that is not a result of
-// the model: kept out of the metrics, so the result files do not change,
-// and reported as warnings by the command line.
-struct Diagnostics {
-  // Requests the host refused over the whole run (warm-up included), by
-  // status: refused[i] counts status -i (MRTA_E_NO_FIT is -2, ...);
-  // refused[0] any status outside the header's range.
-  static constexpr std::size_t kCodes = 10;
-  std::array<std::uint64_t, kCodes> refused{};
-  struct Refusal {
-    std::int64_t cycle = 0;
-    std::size_t replication = 0;  // set by merge()
-    // The turn: "robot" (robot), "answer" (robot answering an offer) or
-    // "coordinator" (area).
-    const char* turn = "robot";
-    int robot = -1;
-    int area = -1;
-    const char* service = "";  // the host service refused, e.g. "run"
-    mrta_status status = 0;
-  };
-  std::optional<Refusal> first_refusal;
-  // Offers broadcast while the allocator has no `answer`: no robot could
-  // bid or accept, so each is a transfer that could never happen.
-  std::uint64_t offers_without_answer = 0;
-
-  [[nodiscard]] std::uint64_t refused_total() const;
-  // Adds another run's counts (replication `replication`); the first
-  // refusal stays the one of the earliest replication that had one.
-  void merge(const Diagnostics& other, std::size_t replication);
-  // One line per problem, without a "warning: " prefix; empty when none.
-  // `runs` is the number of runs merged (named when more than one).
-  [[nodiscard]] std::vector<std::string> warnings(const std::string& allocator,
-                                                  std::size_t runs) const;
-};
-
-struct AllocatorResult {
-  std::string name;
-  std::vector<CycleRecord> cycles;
-  Summary summary;
-  Diagnostics diagnostics;  // not part of any result file
-};
 
 // Runs the whole scenario for one allocator. `seed` is the run's seed: the
 // allocator stream is derive_seed(seed, "allocator:" + name).
