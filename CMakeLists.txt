@@ -79,4 +79,7 @@ install(FILES ${PROJECT_BINARY_DIR}/mrtasimConfig.cmake ${PROJECT_BINARY_DIR}/mr
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/mrtasim)
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/scenarios)
 install(PROGRAMS tools/plot/report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/plot)
+# report.py is a thin entry script; its code is the package beside it.
+install(DIRECTORY tools/plot/mrtasim_report DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/plot
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 install(DIRECTORY third_party_notices/ DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/mrtasim/third_party_notices)
