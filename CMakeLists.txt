@@ -95,4 +95,7 @@ install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/scenar
 install(PROGRAMS tools/plot/report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/plot)
 install(FILES README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# report.py is a thin entry script; its code is the package beside it.
+install(DIRECTORY tools/plot/mrtasim_report DESTINATION ${CMAKE_INSTALL_DATADIR}/mrtasim/plot
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 install(DIRECTORY third_party_notices/ DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/mrtasim/third_party_notices)
