@@ -7,8 +7,13 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <filesystem>
 #include <vector>
 
+#include <fmt/format.h>
+
+#include "errors.hpp"
+#include "input_file.hpp"
 #include "metrics.hpp"
 #include "simulation.hpp"
 #include "trace.hpp"
@@ -187,7 +192,7 @@ std::string memory_key(const Scenario& scenario, const MemoryPlan& plan) {
   return key;
 }
 
-std::optional<std::uint64_t> default_memory_limit() {
+std::optional<std::uint64_t> physical_memory_half() {
   const long pages = ::sysconf(_SC_PHYS_PAGES);
   const long page_size = ::sysconf(_SC_PAGE_SIZE);
   if (pages <= 0 || page_size <= 0) {
@@ -234,6 +239,56 @@ std::optional<std::uint64_t> parse_memory_size(std::string_view text) {
     return std::nullopt;
   }
   return static_cast<std::uint64_t>(bytes);
+}
+
+std::uint64_t default_memory_limit() {
+  return physical_memory_half().value_or(std::numeric_limits<std::uint64_t>::max());
+}
+
+MemoryPlan run_plan(const Scenario& scenario, std::int64_t replications, std::size_t jobs) {
+  MemoryPlan plan;
+  plan.command = MemoryPlan::Command::Run;
+  plan.replications = static_cast<std::uint64_t>(replications);
+  plan.allocators = scenario.allocators.size();
+  plan.concurrent = jobs;
+  if (scenario.trace_file) {
+    // A missing file is reported when it is read.
+    std::error_code error;
+    const auto size = std::filesystem::file_size(*scenario.trace_file, error);
+    plan.trace_file_bytes = error ? 0 : std::min<std::uint64_t>(size, kMaxTraceBytes);
+  }
+  return plan;
+}
+
+void check_memory(const Scenario& scenario, const MemoryPlan& plan, std::uint64_t limit,
+                  const std::string& replications_where) {
+  const std::uint64_t need = estimate_memory(scenario, plan);
+  if (need <= limit) {
+    return;
+  }
+  const std::string key = memory_key(scenario, plan);
+  std::string where = scenario.locations.contains(key) ? scenario.locations.at(key) : "";
+  if (key == "replications" && !replications_where.empty()) {
+    where = replications_where;
+  }
+  const std::uint64_t value = key == "cycles"         ? static_cast<std::uint64_t>(scenario.cycles)
+                              : key == "replications" ? plan.replications
+                              : key == "robots"       ? scenario.robots.size()
+                              : key == "areas.count"
+                                  ? static_cast<std::uint64_t>(scenario.n_areas)
+                                  : static_cast<std::uint64_t>(scenario.max_per_cycle);
+  throw ScenarioError(
+      fmt::format("{}{}: {} would make the {} need about {} of memory, more than the limit of {} "
+                  "(--max-memory)",
+                  where.empty() ? "" : where + ": ", key, value,
+                  plan.command == MemoryPlan::Command::Sweep   ? "sweep"
+                  : plan.command == MemoryPlan::Command::Trace ? "trace"
+                                                               : "run",
+                  need == std::numeric_limits<std::uint64_t>::max()
+                      ? std::string("more than 16 EiB")
+                      : size_text(need),
+                  size_text(limit)),
+      location_of(where, key));
 }
 
 }  // namespace mrta

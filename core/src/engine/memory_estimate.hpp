@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include <mrta/engine.hpp>
+
 #include "scenario.hpp"
 
 namespace mrta {
@@ -51,12 +53,19 @@ std::string memory_key(const Scenario& scenario, const MemoryPlan& plan);
 
 // Half the physical memory (sysconf), the default of --max-memory; nullopt
 // when it cannot be read.
-std::optional<std::uint64_t> default_memory_limit();
+std::optional<std::uint64_t> physical_memory_half();
 
-// "8G", "512M", "1.5GiB", "64k", "1000000" (bytes): binary units K, M, G, T
-// (optionally followed by "i", "iB" or "B"). Nullopt when malformed, zero or
-// too large.
-std::optional<std::uint64_t> parse_memory_size(std::string_view text);
+// How a MemoryPlan's run holds its results, for `run`/`check`: the
+// scenario's replications (or `replications`), allocators, threads and trace
+// file size.
+MemoryPlan run_plan(const Scenario& scenario, std::int64_t replications, std::size_t jobs);
+
+// Throws ScenarioError when the plan's estimate is above `limit`, naming the
+// key that drives it (at its place in the scenario, or `replications_where`
+// for the replications when they were given elsewhere), what the run would
+// need and the limit.
+void check_memory(const Scenario& scenario, const MemoryPlan& plan, std::uint64_t limit,
+                  const std::string& replications_where = "");
 
 }  // namespace mrta
 

@@ -53,7 +53,7 @@ constexpr std::uint64_t kMaxName = 1U << 16;
 constexpr std::uint64_t kMaxLine = 1U << 20;
 constexpr std::uint64_t kMaxMessage = 1U << 24;
 
-enum class Kind : std::uint32_t { Result, SimulationError, OutOfMemory, OtherError };
+enum class Kind : std::uint32_t { Result, SimulationError, OutOfMemory, OtherError, Cancelled };
 
 struct Header {
   std::uint64_t magic = kMagic;
@@ -235,6 +235,9 @@ void default_crash_signals() {
     } catch (const SimulationError& error) {
       header.kind = Kind::SimulationError;
       message = error.what();
+    } catch (const RunCancelled& error) {
+      header.kind = Kind::Cancelled;
+      message = error.what();
     } catch (const std::bad_alloc&) {
       header.kind = Kind::OutOfMemory;
     } catch (const std::exception& error) {
@@ -282,7 +285,7 @@ std::optional<Received> receive(int fd, const Scenario& scenario) {
   Header header;
   if (!read_all(fd, &header, sizeof header) || header.magic != kMagic ||
       header.cycle_record_size != sizeof(CycleRecord) || header.summary_size != sizeof(Summary) ||
-      header.diagnostics_size != sizeof(Diagnostics) || header.kind > Kind::OtherError ||
+      header.diagnostics_size != sizeof(Diagnostics) || header.kind > Kind::Cancelled ||
       header.name_size > kMaxName ||
       header.n_cycles > static_cast<std::uint64_t>(std::max<Time>(scenario.cycles, 0)) ||
       header.message_size > kMaxMessage) {
@@ -475,6 +478,7 @@ AllocatorResult ContainedRunner::simulate(const Scenario& scenario, const Trace*
       case Kind::SimulationError: throw SimulationError(received->message);
       case Kind::OutOfMemory: throw std::bad_alloc();
       case Kind::OtherError: throw std::runtime_error(received->message);
+      case Kind::Cancelled: throw RunCancelled(received->message);
     }
   }
   // The child died in the run. (Had it sent something broken instead, it

@@ -238,6 +238,11 @@ std::string plugin_file_name(const std::string& name) {
 }
 
 std::filesystem::path find_plugin(const std::string& name_or_path) {
+  return find_plugin(name_or_path, plugin_search_path());
+}
+
+std::filesystem::path find_plugin(const std::string& name_or_path,
+                                  const std::vector<std::filesystem::path>& search_path) {
   const std::string suffix = boost::dll::shared_library::suffix().string();
   const bool is_path =
       name_or_path.find('/') != std::string::npos ||
@@ -247,7 +252,7 @@ std::filesystem::path find_plugin(const std::string& name_or_path) {
     return name_or_path;
   }
   std::string looked;
-  for (const auto& dir : plugin_search_path()) {
+  for (const auto& dir : search_path) {
     auto candidate = dir / plugin_file_name(name_or_path);
     if (std::filesystem::exists(candidate)) {
       return candidate;
@@ -260,11 +265,12 @@ std::filesystem::path find_plugin(const std::string& name_or_path) {
                   name_or_path, looked));
 }
 
-std::vector<std::filesystem::path> discover_plugins() {
+std::vector<std::filesystem::path> discover_plugins(
+    const std::vector<std::filesystem::path>& search_path) {
   const std::string suffix = boost::dll::shared_library::suffix().string();
   std::vector<std::filesystem::path> found;
   std::set<std::string> names;
-  for (const auto& dir : plugin_search_path()) {
+  for (const auto& dir : search_path) {
     std::error_code error;
     std::vector<std::filesystem::path> here;
     for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
@@ -282,6 +288,21 @@ std::vector<std::filesystem::path> discover_plugins() {
     }
   }
   return found;
+}
+
+PluginCache::PluginCache() : PluginCache(plugin_search_path()) {}
+
+PluginCache::PluginCache(std::vector<std::filesystem::path> search_path)
+    : search_path_(std::move(search_path)) {}
+
+std::shared_ptr<const PluginLibrary> PluginCache::load(const std::string& plugin) {
+  const std::lock_guard lock(mutex_);
+  if (const auto found = loaded_.find(plugin); found != loaded_.end()) {
+    return found->second;
+  }
+  auto library = PluginLibrary::load(find_plugin(plugin, search_path_));
+  loaded_.emplace(plugin, library);
+  return library;
 }
 
 }  // namespace mrta

@@ -6,7 +6,9 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -63,10 +65,34 @@ std::vector<std::filesystem::path> plugin_search_path();
 // File name of a plugin called `name`: mrta_<name> + the platform suffix.
 std::string plugin_file_name(const std::string& name);
 // A path (contains '/' or ends in the suffix) as is; else the first match on
-// the search path. Throws PluginError listing the places it looked.
-std::filesystem::path find_plugin(const std::string& name_or_path);
-// Every mrta_*.<suffix> file on the search path (first of each name wins).
-std::vector<std::filesystem::path> discover_plugins();
+// `search_path`. Throws PluginError listing the places it looked.
+std::filesystem::path find_plugin(const std::string& name_or_path,
+                                  const std::vector<std::filesystem::path>& search_path);
+std::filesystem::path find_plugin(const std::string& name_or_path);  // default search path
+// Every mrta_*.<suffix> file on `search_path` (first of each name wins).
+std::vector<std::filesystem::path> discover_plugins(
+    const std::vector<std::filesystem::path>& search_path);
+
+// Plugins loaded once, by the `plugin` text of an allocator spec, from one
+// search path: a sweep prepares the same allocators for every point, a
+// registry (mrta::PluginRegistry) serves many experiments. Thread-safe.
+class PluginCache {
+ public:
+  PluginCache();  // the default search path
+  explicit PluginCache(std::vector<std::filesystem::path> search_path);
+
+  [[nodiscard]] const std::vector<std::filesystem::path>& search_path() const {
+    return search_path_;
+  }
+  // The loaded library of `plugin` (a name or a path), loaded at the first
+  // call. Throws PluginError.
+  std::shared_ptr<const PluginLibrary> load(const std::string& plugin);
+
+ private:
+  std::vector<std::filesystem::path> search_path_;
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<const PluginLibrary>> loaded_;
+};
 
 }  // namespace mrta
 

@@ -1152,17 +1152,8 @@ PreparedAllocator prepare_allocator(const AllocatorSpec& spec, PluginCache* cach
   PreparedAllocator prepared;
   prepared.spec = spec;
   try {
-    if (cache != nullptr) {
-      if (const auto found = cache->find(spec.plugin); found != cache->end()) {
-        prepared.library = found->second;
-      }
-    }
-    if (!prepared.library) {
-      prepared.library = PluginLibrary::load(find_plugin(spec.plugin));
-      if (cache != nullptr) {
-        cache->emplace(spec.plugin, prepared.library);
-      }
-    }
+    prepared.library = cache != nullptr ? cache->load(spec.plugin)
+                                        : PluginLibrary::load(find_plugin(spec.plugin));
   } catch (const PluginError& error) {
     // Point at the scenario: the `plugin` key, or where the allocator is named.
     if (spec.where.empty()) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include <mrta/engine.hpp>
 #include <mrta/results.hpp>
 
 #include "metrics.hpp"
@@ -40,6 +41,9 @@ struct RunOptions {
   // When set, kept up to date with the cycle and the plugin call in
   // progress (a run in a child process reports where it died from it).
   RunPosition* position = nullptr;
+  // When set, checked before every cycle: a cancelled run throws
+  // RunCancelled (mrta::CancellationToken::cancel()).
+  const CancellationToken::State* cancel = nullptr;
 };
 
 // An allocator whose plugin is found, loaded and whose parameters were
@@ -49,11 +53,8 @@ struct PreparedAllocator {
   std::shared_ptr<const PluginLibrary> library;
 };
 
-// Plugins already loaded, by the `plugin` text of the spec: a sweep
-// prepares the same allocators for every point and loads each library once.
-using PluginCache = std::map<std::string, std::shared_ptr<const PluginLibrary>>;
-
-// Finds and loads the plugin (or takes it from `cache`, adding it there) and
+// Loads the plugin through `cache` (or from the default search path, when
+// null) and
 // checks the parameters: names, types, the ranges and choices the plugin
 // declares, and that numbers are finite (unless the plugin accepts
 // non-finite ones). Throws PluginError or ScenarioError (with the key's

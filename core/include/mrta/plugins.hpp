@@ -1,0 +1,81 @@
+// Allocator plugins: where they are searched, what each offers, and the
+// libraries loaded once and shared by every run that uses them.
+#ifndef MRTA_PLUGINS_HPP
+#define MRTA_PLUGINS_HPP
+
+#include <mrta/export.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace mrta {
+
+struct ParameterInfo {
+  std::string name;
+  std::string type;           // "bool", "int", "number" or "string"
+  std::string default_value;  // as the plugin declares it, "" for none
+  std::string limits;         // e.g. ">= 1", "in [0, 1)"; "" when anything goes
+  std::string description;
+};
+
+struct PluginInfo {
+  std::filesystem::path file;
+  // When the file is no usable plugin: why (and the fields below are empty).
+  std::string error;
+  std::string name;
+  std::string version;
+  std::string description;
+  int abi_version = 0;
+  bool answers_offers = false;  // has `answer`: can bid for / accept transfers
+  bool coordinator = false;     // has `coordinator_turn`: decides per area
+  bool events = false;          // has `on_event`
+  bool state = false;           // can save and load its state (`save`, `load` keys)
+  std::vector<ParameterInfo> parameters;
+
+  [[nodiscard]] bool usable() const { return error.empty(); }
+};
+
+// Finds plugins on an explicit search path and loads each library once;
+// copies share the loaded libraries. Thread-safe.
+class MRTA_API PluginRegistry {
+ public:
+  // The default search path: the plugin folder of the installation the
+  // library belongs to (<libdir>/mrtasim/plugins beside libmrtasim, in the
+  // build tree as once installed), then each entry of MRTASIM_PLUGIN_PATH
+  // (colon-separated). Never the calling program's folder.
+  static std::vector<std::filesystem::path> default_search_path();
+
+  // With the default search path.
+  PluginRegistry();
+  explicit PluginRegistry(std::vector<std::filesystem::path> search_path);
+
+  [[nodiscard]] const std::vector<std::filesystem::path>& search_path() const;
+
+  // The file of the plugin `name_or_path`: a path (holds '/' or ends in the
+  // platform suffix) as it is, else mrta_<name>.so from the first folder of
+  // the search path that has it. Throws mrta::Error (BadInput) listing the
+  // places it looked.
+  [[nodiscard]] std::filesystem::path find(const std::string& name_or_path) const;
+  // Whether find() would succeed for `name` (a scenario's allocator table).
+  [[nodiscard]] bool contains(std::string_view name) const;
+
+  // Every mrta_*.so on the search path (the first of each name), loaded
+  // and described; one that cannot be loaded is listed with its error.
+  [[nodiscard]] std::vector<PluginInfo> list() const;
+  // One plugin by name or path. Throws mrta::Error (BadInput).
+  [[nodiscard]] PluginInfo describe(const std::string& name_or_path) const;
+
+  struct Impl;
+  // The shared state (the loaded libraries), for the library itself.
+  [[nodiscard]] Impl& impl() const { return *impl_; }
+
+ private:
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace mrta
+
+#endif  // MRTA_PLUGINS_HPP

@@ -1,0 +1,92 @@
+// mrta::PluginRegistry (mrta/plugins.hpp) over the plugin host's cache.
+#include <mrta/plugins.hpp>
+
+#include "plugin_registry.hpp"
+
+namespace mrta {
+
+namespace {
+
+const char* type_name(int type) {
+  switch (type) {
+    case MRTA_PARAM_BOOL: return "bool";
+    case MRTA_PARAM_INT: return "int";
+    case MRTA_PARAM_DOUBLE: return "number";
+    default: return "string";
+  }
+}
+
+PluginInfo describe_library(const std::filesystem::path& file) {
+  PluginInfo info;
+  info.file = file;
+  try {
+    const auto library = PluginLibrary::load(file);
+    const mrta_policy& t = library->table();
+    info.name = t.name != nullptr ? t.name : "";
+    info.version = t.version != nullptr ? t.version : "";
+    info.description = t.description != nullptr ? t.description : "";
+    info.abi_version = static_cast<int>(t.abi_version);
+    info.answers_offers = t.answer != nullptr;
+    info.coordinator = t.coordinator_turn != nullptr;
+    info.events = t.on_event != nullptr || t.on_event_checked != nullptr;
+    info.state = t.save_state != nullptr;
+    for (std::size_t i = 0; i < t.n_params; ++i) {
+      const mrta_param_spec& p = t.params[i];
+      info.parameters.push_back({p.name != nullptr ? p.name : "", type_name(p.type),
+                                 p.default_value != nullptr ? p.default_value : "",
+                                 limits_text(p.type, library->limits(i)),
+                                 p.description != nullptr ? p.description : ""});
+    }
+  } catch (const PluginError& error) {
+    info = PluginInfo{};
+    info.file = file;
+    info.error = error.what();
+  }
+  return info;
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> PluginRegistry::default_search_path() {
+  return plugin_search_path();
+}
+
+PluginRegistry::PluginRegistry() : PluginRegistry(default_search_path()) {}
+
+PluginRegistry::PluginRegistry(std::vector<std::filesystem::path> search_path)
+    : impl_(std::make_shared<Impl>(std::move(search_path))) {}
+
+const std::vector<std::filesystem::path>& PluginRegistry::search_path() const {
+  return impl_->cache.search_path();
+}
+
+std::filesystem::path PluginRegistry::find(const std::string& name_or_path) const {
+  return find_plugin(name_or_path, search_path());
+}
+
+bool PluginRegistry::contains(std::string_view name) const {
+  try {
+    find(std::string(name));
+    return true;
+  } catch (const PluginError&) {
+    return false;
+  }
+}
+
+std::vector<PluginInfo> PluginRegistry::list() const {
+  std::vector<PluginInfo> plugins;
+  for (const auto& file : discover_plugins(search_path())) {
+    plugins.push_back(describe_library(file));
+  }
+  return plugins;
+}
+
+PluginInfo PluginRegistry::describe(const std::string& name_or_path) const {
+  PluginInfo info = describe_library(find(name_or_path));
+  if (!info.usable()) {
+    throw PluginError(info.error);
+  }
+  return info;
+}
+
+}  // namespace mrta
