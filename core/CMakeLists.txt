@@ -26,7 +26,7 @@ configure_file(src/version.hpp.in ${generated}/private/version.hpp @ONLY)
 # Every layer sees the public headers (include/mrta), which name no type of
 # the kernel, the world, toml++ or Boost.
 set(MRTASIM_LAYERS base scenario kernel host results formats engine api)
-set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/csv.cpp src/base/input_file.cpp
+set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/cancellation.cpp src/base/csv.cpp src/base/input_file.cpp
     src/base/file_lock.cpp)
 set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
@@ -36,8 +36,9 @@ set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/simulation.cpp src/host/is
 set(MRTASIM_results_SOURCES src/results/stats.cpp)
 set(MRTASIM_formats_SOURCES src/formats/output.cpp)
 set(MRTASIM_engine_SOURCES src/engine/sweep_spec.cpp src/engine/sweep.cpp
-    src/engine/memory_estimate.cpp)
-set(MRTASIM_api_SOURCES src/api/version.cpp)
+    src/engine/memory_estimate.cpp src/engine/run_pool.cpp src/engine/experiment.cpp
+    src/engine/campaign.cpp)
+set(MRTASIM_api_SOURCES src/api/version.cpp src/api/plugins.cpp src/api/writers.cpp)
 
 include(${PROJECT_SOURCE_DIR}/cmake/toml_pin.cmake)
 set(below "")
@@ -77,6 +78,9 @@ target_include_directories(mrtasim PUBLIC
   $<BUILD_INTERFACE:${generated}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(mrtasim PUBLIC cxx_std_20)
+# Every symbol the library uses is defined in it or in what it links: an
+# undefined one is a link error here, not a program that fails to start.
+target_link_options(mrtasim PRIVATE LINKER:--no-undefined)
 set_target_properties(mrtasim PROPERTIES
   OUTPUT_NAME mrtasim VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
   EXPORT_NAME mrtasim)

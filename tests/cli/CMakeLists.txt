@@ -85,3 +85,9 @@ add_test(NAME cli.external_plugin
          COMMAND ${cli_driver} external_plugin ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND}
                  ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER})
 set_tests_properties(cli.external_plugin PROPERTIES TIMEOUT 300)
+# Install into a temporary prefix, build tests/external_program (the
+# example of docs/api.md) against it and run it.
+add_test(NAME cli.external_program
+         COMMAND ${cli_driver} external_program ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND}
+                 ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER})
+set_tests_properties(cli.external_program PROPERTIES TIMEOUT 300)

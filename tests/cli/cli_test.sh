@@ -921,6 +921,54 @@ EOF
     [[ ! -e $work/none ]] || fail "bad input wrote $work/none"
     ;;
 
+  external_program)
+    # docs/api.md's example, built against the installed package only
+    # (find_package(mrtasim), no build-tree path), runs the baseline with two
+    # allocators and three replications; its files are byte-identical to the
+    # installed tool's for the same runs (one engine under every front end).
+    build_dir=$1
+    cmake=$2
+    generator=$3
+    cxx=$4
+    prefix=$work/prefix
+    run 0 "$cmake" --install "$build_dir" --prefix "$prefix"
+    [[ -f $prefix/include/mrta/mrtasim.hpp && -f $prefix/include/mrta/version.hpp ]] ||
+      fail "the library's headers are not installed"
+    ls "$prefix"/lib*/libmrtasim.so* >/dev/null 2>&1 || ls "$prefix"/lib/*/libmrtasim.so* >/dev/null 2>&1 ||
+      fail "libmrtasim is not installed"
+    # The installed headers name no private header, toml++ or Boost.
+    if grep -rhoE '#include [<"][^>"]+[>"]' "$prefix/include/mrta" | grep -vE '<mrta/|<[a-z_]+(\.h)?>'; then
+      fail "an installed header includes something outside mrta/ and the standard library"
+    fi
+    # The example in docs/api.md is this program, verbatim.
+    python3 - "$root/docs/api.md" "$root/tests/external_program/baseline_table.cpp" <<'PY' ||
+import sys
+doc, program = (open(p, encoding="utf-8").read() for p in sys.argv[1:])
+sys.exit(0 if program in doc else 1)
+PY
+      fail "docs/api.md does not hold tests/external_program/baseline_table.cpp verbatim"
+    # Away from the build tree, so only the installed package can be found.
+    cp -r "$root/tests/external_program" "$work/program_src"
+    run 0 "$cmake" -S "$work/program_src" -B "$work/program" -G "$generator" \
+      -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release
+    run 0 "$cmake" --build "$work/program"
+    (cd "$work" && env -u MRTASIM_PLUGIN_PATH "$work/program/baseline_table" \
+      "$root/scenarios/baseline.toml" "$work/from_program" >"$work/out" 2>"$work/err")
+    status=$?
+    [[ $status -eq 0 ]] || fail "baseline_table exited $status: $(cat "$work/err")"
+    has out "local"
+    has out "auction"
+    has out "completed in the window, 95% CI"
+    has err "6/6 "
+    run 0 "$prefix/bin/mrtasim" run "$root/scenarios/baseline.toml" --allocators local,auction \
+      --replications 3 --no-timing --quiet --out "$work/from_tool"
+    for file in summary.json cycles.csv runs.csv aggregate.csv paired.csv cycles_all.csv; do
+      cmp -s "$work/from_program/$file" "$work/from_tool/$file" ||
+        fail "$file of the library's example differs from the tool's"
+    done
+    echo "the installed example ran the baseline; its files equal the tool's"
+    ;;
+
   runpath)
     # No built or installed program or library searches an empty or relative
     # RUNPATH entry (an empty one means the current directory): the loader

@@ -36,13 +36,16 @@ add_link_options(${sanitizers})
 # The readers under test, compiled as in the main build (with the compiled
 # toml++ library, cmake/toml_pin.cmake).
 add_library(fuzz_core STATIC
-  ${MRTASIM_ROOT}/core/src/scenario.cpp
-  ${MRTASIM_ROOT}/core/src/trace.cpp
-  ${MRTASIM_ROOT}/core/src/input_file.cpp
-  ${MRTASIM_ROOT}/core/src/csv.cpp
-  ${MRTASIM_ROOT}/core/src/sweep_spec.cpp)
-target_include_directories(fuzz_core PUBLIC ${MRTASIM_ROOT}/core/src ${CMAKE_CURRENT_SOURCE_DIR}
-                           ${CMAKE_CURRENT_BINARY_DIR})
+  ${MRTASIM_ROOT}/core/src/scenario/scenario.cpp
+  ${MRTASIM_ROOT}/core/src/kernel/trace.cpp
+  ${MRTASIM_ROOT}/core/src/base/errors.cpp
+  ${MRTASIM_ROOT}/core/src/base/input_file.cpp
+  ${MRTASIM_ROOT}/core/src/base/csv.cpp
+  ${MRTASIM_ROOT}/core/src/engine/sweep_spec.cpp)
+target_include_directories(fuzz_core PUBLIC ${MRTASIM_ROOT}/core/include
+                           ${MRTASIM_ROOT}/core/src/base ${MRTASIM_ROOT}/core/src/scenario
+                           ${MRTASIM_ROOT}/core/src/kernel ${MRTASIM_ROOT}/core/src/engine
+                           ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(fuzz_core PUBLIC fmt::fmt)
 include(${MRTASIM_ROOT}/cmake/toml_pin.cmake)
 mrtasim_pin_compiled_toml(fuzz_core)

@@ -4,11 +4,14 @@ file(RELATIVE_PATH MRTASIM_PLOT_SCRIPT_FROM_BINARY
   ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/mrtasim/plot/report.py)
 configure_file(tool_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tool_paths.hpp @ONLY)
 
-add_executable(mrtasim_tool main.cpp cli.cpp sweep_command.cpp mpi_job.cpp)
+add_executable(mrtasim_tool main.cpp cli.cpp exit_status.cpp sweep_command.cpp mpi_job.cpp)
 set_target_properties(mrtasim_tool PROPERTIES OUTPUT_NAME mrtasim)
 target_include_directories(mrtasim_tool PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(mrtasim_tool PRIVATE ${MRTASIM_WARNINGS})
-target_link_libraries(mrtasim_tool PRIVATE mrtasim_core Boost::program_options Threads::Threads fmt::fmt)
+# The library's first client: the public API only (mrtasim::mrtasim), no
+# include path into core/src (checked below).
+target_link_libraries(mrtasim_tool PRIVATE mrtasim::mrtasim Boost::program_options Threads::Threads
+                      fmt::fmt)
 
 # MPI for `mrtasim sweep` under mpirun (docs/cluster.md): on when Open MPI
 # and Boost.MPI are found (Debian: libboost-mpi-dev openmpi-bin).
@@ -32,3 +35,14 @@ endif()
 message(STATUS "mrtasim sweep with MPI: ${MRTASIM_MPI}")
 
 install(TARGETS mrtasim_tool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The layering rule for the tool (docs/architecture.md, "Layers"): it links
+# only the public library, never an internal layer, so a private header
+# cannot even be found from tools/.
+get_target_property(tool_links mrtasim_tool LINK_LIBRARIES)
+foreach(dependency IN LISTS tool_links)
+  if(dependency MATCHES "^mrtasim_(core|base|scenario|kernel|host|results|formats|engine|api)$")
+    message(FATAL_ERROR "tools/mrtasim links the internal target ${dependency}: the tool may use "
+                        "the public API (mrtasim::mrtasim) only")
+  endif()
+endforeach()

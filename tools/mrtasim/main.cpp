@@ -21,22 +21,18 @@
 #include <thread>
 #include <vector>
 
-#include "cli.hpp"
-#include "isolation.hpp"
-#include "output.hpp"
-#include "plugin.hpp"
-#include "progress.hpp"
-#include "scenario.hpp"
-#include "simulation.hpp"
-#include "trace.hpp"
-#include <mrta/version.hpp>
+#include <mrta/mrtasim.hpp>
+#include <mrta/policy.h>
 
+#include "cli.hpp"
+#include "progress.hpp"
 #include "tool_paths.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 using mrtasim::add_jobs_option;
+using mrtasim::bad_input;
 using mrtasim::add_replications_option;
 using mrtasim::add_scenario_options;
 using mrtasim::jobs_option;
@@ -69,14 +65,6 @@ global options:
   -h [ --help ]     this text
   --version         print the version
 )";
-
-// Runs every (replication, allocator) simulation on `jobs` threads. Results
-// land in pre-sized slots, so they depend neither on the number of threads
-// nor on the order in which runs finish.
-struct RunSlots {
-  std::vector<std::optional<mrta::AllocatorResult>> results;  // [r * allocators + a]
-  std::vector<std::string> errors;                            // "" when the run finished
-};
 
 // Creates a directory and its missing parents; unless keep() is called,
 // removes again those it made that are still empty, so that a run that
@@ -111,119 +99,6 @@ class NewDirectory {
   bool kept_ = false;
 };
 
-RunSlots run_all(const mrta::Scenario& scenario,
-                 const std::vector<mrta::PreparedAllocator>& allocators,
-                 const std::vector<std::uint64_t>& seeds,
-                 const std::optional<mrta::Trace>& file_trace, const mrta::RunOptions& run_options,
-                 mrta::Isolation isolation, std::size_t jobs, mrtasim::Progress& progress) {
-  const std::size_t n_allocators = allocators.size();
-  const std::size_t n_replications = seeds.size();
-  const std::size_t total = n_allocators * n_replications;
-  RunSlots slots;
-  slots.results.resize(total);
-  slots.errors.resize(total);
-  // Only replication 0 saves plugin state (every replication would write the
-  // same file).
-  std::vector<mrta::PreparedAllocator> no_save = allocators;
-  for (mrta::PreparedAllocator& allocator : no_save) {
-    allocator.spec.save_state.reset();
-  }
-  // A generated trace per replication, made by the first run that needs it
-  // and dropped when the replication's last run is done.
-  std::vector<std::optional<mrta::Trace>> traces(n_replications);
-  std::vector<std::once_flag> made(n_replications);
-  std::vector<std::atomic<std::size_t>> remaining(n_replications);
-  for (auto& count : remaining) {
-    count.store(n_allocators);
-  }
-  std::atomic<std::size_t> next{0};
-  std::mutex failure_mutex;
-  std::exception_ptr failure;
-
-  const auto worker = [&] {
-    // Each thread's simulations run in its child process, which draws the
-    // generated traces itself (everything else it needs exists by now).
-    std::optional<mrta::ContainedRunner> runner;
-    if (isolation == mrta::Isolation::ChildProcess) {
-      runner.emplace();
-    }
-    for (;;) {
-      const std::size_t job = next.fetch_add(1);
-      if (job >= total) {
-        return;
-      }
-      const std::size_t r = job / n_allocators;
-      const std::size_t a = job % n_allocators;
-      try {
-        const mrta::Trace* trace = nullptr;
-        if (file_trace) {
-          trace = &*file_trace;
-        } else if (!runner) {
-          std::call_once(made[r], [&] { traces[r] = mrta::generate_trace(scenario, seeds[r]); });
-          trace = &*traces[r];
-        }
-        const mrta::PreparedAllocator& allocator = r == 0 ? allocators[a] : no_save[a];
-        try {
-          slots.results[job] =
-              runner ? runner->simulate(scenario, trace, seeds[r], allocator, seeds[r], run_options)
-                     : mrta::simulate(scenario, *trace, allocator, seeds[r], run_options);
-        } catch (const mrta::SimulationError& error) {
-          slots.errors[job] = error.what();
-        }
-        if (remaining[r].fetch_sub(1) == 1) {
-          traces[r].reset();
-        }
-        progress.done(fmt::format("{} replication {}", allocators[a].spec.name, r));
-      } catch (...) {
-        // Anything but a failed run (out of memory, ...) ends the whole run.
-        const std::lock_guard lock(failure_mutex);
-        if (!failure) {
-          failure = std::current_exception();
-        }
-        next.store(total);
-        return;
-      }
-    }
-  };
-  std::vector<std::thread> threads;
-  const std::size_t n_threads =
-      isolation == mrta::Isolation::ChildProcess && mrta::kContainedRunsNeedOneThread
-          ? 1
-          : std::min(jobs, total);
-  for (std::size_t i = 1; i < n_threads; ++i) {
-    threads.emplace_back(worker);
-  }
-  worker();
-  for (std::thread& thread : threads) {
-    thread.join();
-  }
-  progress.finish();
-  if (failure) {
-    std::rethrow_exception(failure);
-  }
-  return slots;
-}
-
-// The scenario's allocators, loaded and checked as `run` needs them: the
-// parameters, the `load` / `save` keys for `replications`, and one instance
-// of each created and destroyed, so whatever a plugin refuses is bad input
-// found before anything runs (the same checks for check and run).
-std::vector<mrta::PreparedAllocator> prepare_allocators(const mrta::Scenario& scenario,
-                                                        std::int64_t replications,
-                                                        bool in_process = false) {
-  std::vector<mrta::PreparedAllocator> allocators;
-  for (const mrta::AllocatorSpec& spec : scenario.allocators) {
-    allocators.push_back(mrta::prepare_allocator(spec));
-  }
-  for (const mrta::PreparedAllocator& allocator : allocators) {
-    mrta::check_allocator_state(allocator, replications);
-  }
-  for (const mrta::PreparedAllocator& allocator : allocators) {
-    mrta::probe_allocator(scenario, allocator, nullptr, in_process);
-  }
-  return allocators;
-}
-
 int command_run(const std::vector<std::string>& argv) {
   ScenarioArgs args;
   std::string out;
@@ -256,241 +131,85 @@ int command_run(const std::vector<std::string>& argv) {
              options, positional, vm)) {
     return kExitOk;
   }
-  const std::size_t jobs = jobs_option(vm);
-  const mrta::Scenario scenario = load(args);
-  const std::int64_t n_replications = replications_option(vm).value_or(scenario.replications);
-  // Every plugin is loaded, checked and created once before anything runs
-  // or is written.
-  const std::vector<mrta::PreparedAllocator> allocators =
-      prepare_allocators(scenario, n_replications, in_process);
-  mrtasim::check_unlisted(scenario);
-  // Before anything is sized by the scenario (the trace, the seeds, the
-  // result slots): a run that would exhaust the memory is bad input.
-  mrtasim::check_memory(scenario, mrtasim::run_plan(scenario, n_replications, jobs),
-                        mrtasim::memory_limit(vm),
-                        vm.count("replications") != 0 ? "--replications" : "");
-  // A trace file is read (and checked) once, before anything is written.
-  std::optional<mrta::Trace> file_trace;
-  if (scenario.trace_file) {
-    file_trace = mrta::read_trace(*scenario.trace_file, scenario);
-    if (n_replications > 1 && !quiet) {
-      std::cerr << fmt::format(
-          "warning: the trace is read from {}: the {} replications differ only in the "
-          "allocators' random streams\n",
-          scenario.trace_file->string(), n_replications);
-    }
-  }
-  std::vector<std::uint64_t> seeds;
-  for (std::int64_t r = 0; r < n_replications; ++r) {
-    seeds.push_back(mrta::replication_seed(scenario.seed, static_cast<std::size_t>(r)));
+  const mrta::PluginRegistry plugins;
+  const mrta::Scenario scenario = load(args, plugins);
+  mrta::ExperimentOptions experiment_options;
+  experiment_options.replications = replications_option(vm);
+  experiment_options.replications_source = vm.count("replications") != 0 ? "--replications" : "";
+  experiment_options.jobs = jobs_option(vm);
+  experiment_options.contain_failures = !in_process;
+  experiment_options.max_memory = mrtasim::memory_limit(vm);
+  // Every plugin is loaded, checked and created once, the memory estimated
+  // and the trace file read, before anything runs or is written.
+  const mrta::Experiment experiment(scenario, plugins, experiment_options);
+  if (experiment.reads_trace_file() && experiment.replications() > 1 && !quiet) {
+    std::cerr << fmt::format(
+        "warning: the trace is read from {}: the {} replications differ only in the "
+        "allocators' random streams\n",
+        scenario.trace_file->string(), experiment.replications());
   }
   // The result directory is made before the long work, so a bad --out is
   // reported at once.
   const fs::path dir = out.empty() ? fs::path("results") / scenario.name : fs::path(out);
   NewDirectory made(dir);
 
-  mrta::RunOptions run_options;
-  run_options.timing = !no_timing;
-  run_options.check_invariants = run_options.check_invariants || check_invariants;
-  // RunOptions.event_log stays null: runs share nothing mutable.
-  mrtasim::Progress progress(seeds.size() * allocators.size(), !quiet,
+  mrta::RunSettings settings;
+  settings.timing = !no_timing;
+  settings.check_invariants = check_invariants;
+  const std::vector<std::string> names = experiment.allocators();
+  mrtasim::Progress progress(experiment.replications() * names.size(), !quiet,
                              {static_cast<double>(scenario.cycles), "cycles"});
-  RunSlots slots = run_all(scenario, allocators, seeds, file_trace, run_options,
-                           in_process ? mrta::Isolation::InProcess : mrta::Isolation::ChildProcess,
-                           jobs, progress);
-
-  const bool replicated = seeds.size() > 1;
-  mrta::Replications replications;
-  replications.scenario = &scenario;
-  replications.seeds = seeds;
-  for (const auto& allocator : allocators) {
-    replications.allocators.push_back(allocator.spec.name);
-  }
-  mrta::RunReport report;
-  report.scenario = &scenario;
-  report.seed = scenario.seed;
-  std::size_t failed_runs = 0;
-  for (std::size_t r = 0; r < seeds.size(); ++r) {
-    auto& row = replications.results.emplace_back();
-    for (std::size_t a = 0; a < allocators.size(); ++a) {
-      const std::size_t job = r * allocators.size() + a;
-      const std::string& name = allocators[a].spec.name;
-      const std::string& error = slots.errors[job];
-      if (!error.empty()) {
-        ++failed_runs;
-        const std::string message =
-            replicated ? fmt::format("replication {} (seed {}): {}", r, seeds[r], error) : error;
-        std::cerr << "mrtasim: " << message << "\n";
-        report.errors.emplace(name, message);  // the first failure of each allocator
-      } else if (r == 0) {
-        report.results.push_back(*slots.results[job]);
-      }
-      row.push_back(std::move(slots.results[job]));
-    }
-  }
-  std::vector<std::pair<fs::path, std::string>> files = {
-      {dir / "summary.json", mrta::summary_json(report, &replications)},
-      {dir / "cycles.csv", mrta::cycles_csv(report)},
-      {dir / "runs.csv", mrta::runs_csv(replications)},
-      {dir / "aggregate.csv", mrta::aggregate_csv(replications)},
-      {dir / "paired.csv", mrta::paired_csv(replications)},
+  settings.progress = [&progress](const mrta::ProgressUpdate& update) {
+    progress.done(update.what);
   };
+  const mrta::ExperimentResult result = experiment.run(settings);
+  progress.finish();
+  for (const mrta::RunFailure& failure : result.failures) {
+    std::cerr << "mrtasim: " << result.describe(failure) << "\n";
+  }
+  std::vector<mrta::OutputFile> files = mrta::result_files(scenario, result);
   // The scenario as given (before --set), so a result directory says what
   // produced it; overrides are listed in a leading comment.
   if (!scenario.file.empty()) {
-    files.emplace_back(dir / "scenario.toml", mrtasim::scenario_copy(args, "run"));
+    files.insert(files.begin() + 5, {"scenario.toml", mrtasim::scenario_copy(args, "run")});
   }
-  if (replicated) {
-    files.emplace_back(dir / "cycles_all.csv", mrta::cycles_all_csv(replications));
-  } else {
+  if (result.replications() == 1) {
     // A stale one from an earlier replicated run into the same directory
     // would not belong to these results.
     std::error_code ignored;
     fs::remove(dir / "cycles_all.csv", ignored);
   }
-  for (const auto& [path, content] : files) {
-    mrta::write_atomically(path, content);
-  }
+  mrta::write_files(dir, files);
   made.keep();
   if (!quiet) {
-    std::cout << (replicated ? mrta::replications_table(replications)
-                             : mrta::results_table(report));
+    std::cout << mrta::results_table(scenario, result);
     // What the runs noticed beyond the results (refused requests by status
     // and where the first was, offers nobody could answer), over the whole
     // run and every replication.
-    for (std::size_t a = 0; a < allocators.size(); ++a) {
+    for (std::size_t a = 0; a < names.size(); ++a) {
       mrta::Diagnostics diagnostics;
       std::size_t runs = 0;
-      for (std::size_t r = 0; r < replications.results.size(); ++r) {
-        if (const auto& result = replications.results[r][a]) {
-          diagnostics.merge(result->diagnostics, r);
+      for (std::size_t r = 0; r < result.runs.size(); ++r) {
+        if (const auto& run = result.runs[r][a]) {
+          diagnostics.merge(run->diagnostics, r);
           ++runs;
         }
       }
-      for (const std::string& line : diagnostics.warnings(allocators[a].spec.name, runs)) {
+      for (const std::string& line : diagnostics.warnings(names[a], runs)) {
         std::cout << "warning: " << line << "\n";
       }
     }
-    std::string names;
+    std::string listed;
     for (std::size_t i = 0; i < files.size(); ++i) {
-      names += fmt::format("{}{}",
-                           i == 0                  ? ""
-                           : i + 1 == files.size() ? " and "
-                                                   : ", ",
-                           files[i].first.filename().string());
+      listed += fmt::format("{}{}",
+                            i == 0                  ? ""
+                            : i + 1 == files.size() ? " and "
+                                                    : ", ",
+                            files[i].name);
     }
-    std::cout << fmt::format("wrote {} into {}\n", names, dir.string());
+    std::cout << fmt::format("wrote {} into {}\n", listed, dir.string());
   }
-  return failed_runs == 0 ? kExitOk : kExitRunFailed;
-}
-
-// Where two runs of one allocator on one trace first differ, or "" when
-// they do not: the event log (every task event, in order), then the
-// per-cycle records, then the summary.
-std::string first_difference(const mrta::AllocatorResult& a, const std::vector<std::string>& a_log,
-                             const mrta::AllocatorResult& b,
-                             const std::vector<std::string>& b_log) {
-  for (std::size_t i = 0; i < std::max(a_log.size(), b_log.size()); ++i) {
-    if (i >= a_log.size() || i >= b_log.size() || a_log[i] != b_log[i]) {
-      return fmt::format("event {}: '{}' against '{}'", i, i < a_log.size() ? a_log[i] : "(none)",
-                         i < b_log.size() ? b_log[i] : "(none)");
-    }
-  }
-  for (std::size_t c = 0; c < std::min(a.cycles.size(), b.cycles.size()); ++c) {
-    if (!(a.cycles[c] == b.cycles[c])) {
-      return fmt::format("the records of cycle {}", a.cycles[c].cycle);
-    }
-  }
-  if (a.cycles.size() != b.cycles.size() ||
-      mrta::metric_values(a.summary) != mrta::metric_values(b.summary)) {
-    return "the summary";
-  }
-  return {};
-}
-
-// `check --determinism`: each allocator on a short copy of the scenario,
-// run three ways in this process — once, again after it, and twice at once
-// on two threads. A plugin that keeps mutable global state (which the ABI
-// forbids, mrta/policy.h) gives a run that differs from the first.
-int check_determinism(const mrta::Scenario& scenario,
-                      const std::vector<mrta::PreparedAllocator>& allocators,
-                      std::int64_t max_cycles) {
-  mrta::Scenario shortened = scenario;
-  if (!scenario.trace_file && scenario.cycles > max_cycles) {
-    shortened.cycles = max_cycles;
-    shortened.warmup = std::min(scenario.warmup, max_cycles / 2);
-  }
-  const mrta::Trace trace = mrta::scenario_trace(shortened, shortened.seed);
-  // A check writes nothing: not the allocators' `save` files either (and
-  // two runs at once would race on them).
-  std::vector<mrta::PreparedAllocator> unsaved = allocators;
-  for (mrta::PreparedAllocator& allocator : unsaved) {
-    allocator.spec.save_state.reset();
-  }
-  mrta::RunOptions options;
-  options.timing = false;
-  options.check_invariants = true;
-  struct Run {
-    std::optional<mrta::AllocatorResult> result;
-    std::vector<std::string> log;
-    std::string error;
-  };
-  const auto simulate = [&](const mrta::PreparedAllocator& allocator, Run& run) {
-    mrta::RunOptions logged = options;
-    logged.event_log = &run.log;
-    try {
-      run.result = mrta::simulate(shortened, trace, allocator, shortened.seed, logged);
-    } catch (const mrta::SimulationError& error) {
-      run.error = error.what();
-    }
-  };
-  int status = kExitOk;
-  for (const mrta::PreparedAllocator& allocator : unsaved) {
-    const std::string& name = allocator.spec.name;
-    Run first;
-    Run again;
-    std::array<Run, 2> parallel;
-    simulate(allocator, first);
-    simulate(allocator, again);
-    {
-      std::thread other([&] { simulate(allocator, parallel[1]); });
-      simulate(allocator, parallel[0]);
-      other.join();
-    }
-    std::string verdict;
-    const std::array<std::pair<const char*, const Run*>, 3> others = {
-        {{"a second run in the same process", &again},
-         {"a run on one of two threads at once", &parallel[0]},
-         {"a run on the other of two threads at once", &parallel[1]}}};
-    if (!first.error.empty()) {
-      verdict = fmt::format("the run failed: {}", first.error);
-    }
-    for (const auto& [what, run] : others) {
-      if (!verdict.empty()) {
-        break;
-      }
-      if (!run->error.empty()) {
-        verdict = fmt::format("{} failed where the first did not: {}", what, run->error);
-      } else if (const std::string where =
-                     first_difference(*first.result, first.log, *run->result, run->log);
-                 !where.empty()) {
-        verdict = fmt::format("{} differs from the first at {}", what, where);
-      }
-    }
-    if (verdict.empty()) {
-      std::cout << fmt::format(
-          "determinism: {} ok (4 runs of {} cycles: again in this process, and on 2 threads at "
-          "once)\n",
-          name, shortened.cycles);
-    } else {
-      std::cout << fmt::format(
-          "determinism: {} FAILED: {} (does the plugin keep mutable global or static state? "
-          "see docs/plugin-guide.md)\n",
-          name, verdict);
-      status = kExitRunFailed;
-    }
-  }
-  return status;
+  return result.failures.empty() ? kExitOk : kExitRunFailed;
 }
 
 int command_check(const std::vector<std::string>& argv) {
@@ -517,27 +236,43 @@ int command_check(const std::vector<std::string>& argv) {
     return kExitOk;
   }
   if (determinism_cycles < 1) {
-    throw mrta::ScenarioError(
+    bad_input(
         fmt::format("--determinism-cycles: {} is out of range (must be >= 1)", determinism_cycles));
   }
-  const mrta::Scenario scenario = load(args);
-  const std::vector<mrta::PreparedAllocator> allocators =
-      prepare_allocators(scenario, scenario.replications);
-  mrtasim::check_unlisted(scenario);
-  // As `run` would, with the scenario's replications and the default --jobs.
-  mrtasim::check_memory(scenario,
-                        mrtasim::run_plan(scenario, scenario.replications, jobs_option(vm)),
-                        mrtasim::memory_limit(vm));
-  if (scenario.trace_file) {
-    mrta::read_trace(*scenario.trace_file, scenario);
-  }
+  const mrta::PluginRegistry plugins;
+  const mrta::Scenario scenario = load(args, plugins);
+  // The checks of `run`, with the scenario's replications and the default
+  // --jobs (the probe in a child process).
+  mrta::ExperimentOptions experiment_options;
+  experiment_options.jobs = jobs_option(vm);
+  experiment_options.max_memory = mrtasim::memory_limit(vm);
+  const mrta::Experiment experiment(scenario, plugins, experiment_options);
   std::cout << fmt::format("{}: ok ({} robots, {} areas, {} cycles, allocators: ", args.file,
                            scenario.robots.size(), scenario.n_areas, scenario.cycles);
   for (std::size_t i = 0; i < scenario.allocators.size(); ++i) {
     std::cout << (i == 0 ? "" : ", ") << scenario.allocators[i].name;
   }
   std::cout << ")\n";
-  return determinism ? check_determinism(scenario, allocators, determinism_cycles) : kExitOk;
+  if (!determinism) {
+    return kExitOk;
+  }
+  int status = kExitOk;
+  for (const mrta::DeterminismVerdict& verdict : experiment.check_determinism(determinism_cycles)) {
+    if (verdict.ok) {
+      std::cout << fmt::format(
+          "determinism: {} ok (4 runs of {} cycles: again in this process, and on 2 threads at "
+          "once)\n",
+          verdict.allocator,
+          scenario.trace_file ? scenario.cycles : std::min(scenario.cycles, determinism_cycles));
+    } else {
+      std::cout << fmt::format(
+          "determinism: {} FAILED: {} (does the plugin keep mutable global or static state? "
+          "see docs/plugin-guide.md)\n",
+          verdict.allocator, verdict.detail);
+      status = kExitRunFailed;
+    }
+  }
+  return status;
 }
 
 int command_trace(const std::vector<std::string>& argv) {
@@ -557,35 +292,18 @@ int command_trace(const std::vector<std::string>& argv) {
              options, positional, vm)) {
     return kExitOk;
   }
-  const mrta::Scenario scenario = load(args);
+  const mrta::PluginRegistry plugins;
+  const mrta::Scenario scenario = load(args, plugins);
   // The trace needs no allocator, but a scenario with a bad allocator table
   // is bad input for every command.
-  mrta::PluginCache plugins;
-  for (const mrta::AllocatorSpec& spec : scenario.allocators) {
-    mrta::prepare_allocator(spec, &plugins);
-  }
-  mrtasim::check_unlisted(scenario, &plugins);
-  mrta::MemoryPlan plan = mrtasim::run_plan(scenario, 1, 1);
-  plan.command = mrta::MemoryPlan::Command::Trace;
-  mrtasim::check_memory(scenario, plan, mrtasim::memory_limit(vm));
-  const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
-  std::ostringstream text;
-  mrta::write_trace(trace, text);
+  mrta::check_allocator_tables(scenario, plugins);
+  const std::string text = mrta::environment_trace_csv(scenario, mrtasim::memory_limit(vm));
   if (out.empty()) {
-    std::cout << text.str();
+    std::cout << text;
   } else {
-    mrta::write_atomically(out, text.str());
+    mrta::write_file_atomically(out, text);
   }
   return kExitOk;
-}
-
-const char* type_name(int type) {
-  switch (type) {
-    case MRTA_PARAM_BOOL: return "bool";
-    case MRTA_PARAM_INT: return "int";
-    case MRTA_PARAM_DOUBLE: return "number";
-    default: return "string";
-  }
 }
 
 // The figure script: $MRTASIM_PLOT_SCRIPT, the installed copy beside the
@@ -675,36 +393,31 @@ int command_plugins(const std::vector<std::string>& argv) {
              options, positional, vm)) {
     return kExitOk;
   }
-  const auto found = mrta::discover_plugins();
+  const mrta::PluginRegistry plugins;
+  const std::vector<mrta::PluginInfo> found = plugins.list();
   if (found.empty()) {
     std::cout << "no plugins found on the search path:\n";
-    for (const auto& dir : mrta::plugin_search_path()) {
+    for (const auto& dir : plugins.search_path()) {
       std::cout << "  " << dir.string() << "\n";
     }
     return kExitOk;
   }
-  for (const auto& path : found) {
-    try {
-      const auto library = mrta::PluginLibrary::load(path);
-      const mrta_policy& t = library->table();
-      std::cout << fmt::format("{} {} (ABI {}) — {}\n  file: {}\n", t.name,
-                               t.version != nullptr ? t.version : "", t.abi_version,
-                               t.description != nullptr ? t.description : "", path.string());
-      std::cout << fmt::format(
-          "  capabilities: robot turn{}{}{}{}\n", t.answer ? ", answer offers" : "",
-          t.coordinator_turn ? ", coordinator" : "",
-          t.on_event != nullptr || t.on_event_checked != nullptr ? ", events" : "",
-          t.save_state ? ", save/load state" : "");
-      for (std::size_t i = 0; i < t.n_params; ++i) {
-        const mrta_param_spec& p = t.params[i];
-        const std::string limits = mrta::limits_text(p.type, library->limits(i));
-        std::cout << fmt::format("  {} ({}, default {}{}): {}\n", p.name, type_name(p.type),
-                                 p.default_value != nullptr ? p.default_value : "-",
-                                 limits.empty() ? "" : ", " + limits,
-                                 p.description != nullptr ? p.description : "");
-      }
-    } catch (const mrta::PluginError& error) {
-      std::cout << fmt::format("unusable: {}\n", error.what());
+  for (const mrta::PluginInfo& plugin : found) {
+    if (!plugin.usable()) {
+      std::cout << fmt::format("unusable: {}\n", plugin.error);
+      continue;
+    }
+    std::cout << fmt::format("{} {} (ABI {}) — {}\n  file: {}\n", plugin.name, plugin.version,
+                             plugin.abi_version, plugin.description, plugin.file.string());
+    std::cout << fmt::format("  capabilities: robot turn{}{}{}{}\n",
+                             plugin.answers_offers ? ", answer offers" : "",
+                             plugin.coordinator ? ", coordinator" : "",
+                             plugin.events ? ", events" : "",
+                             plugin.state ? ", save/load state" : "");
+    for (const mrta::ParameterInfo& p : plugin.parameters) {
+      std::cout << fmt::format("  {} ({}, default {}{}): {}\n", p.name, p.type,
+                               p.default_value.empty() ? "-" : p.default_value,
+                               p.limits.empty() ? "" : ", " + p.limits, p.description);
     }
   }
   return kExitOk;
@@ -719,7 +432,8 @@ int main(int argc, char** argv) {
     return args.empty() ? kExitBadInput : kExitOk;
   }
   if (args[0] == "--version") {
-    std::cout << "mrtasim " << mrta::kVersion << " (policy ABI " << MRTA_ABI_VERSION << ")\n";
+    std::cout << "mrtasim " << mrta::library_version() << " (policy ABI " << MRTA_ABI_VERSION
+              << ")\n";
     return kExitOk;
   }
   const std::string command = args[0];

@@ -19,149 +19,19 @@
 
 #include <unistd.h>
 
+#include <mrta/mrtasim.hpp>
+
 #include "cli.hpp"
-#include "file_lock.hpp"
-#include "input_file.hpp"
-#include "isolation.hpp"
 #include "mpi_job.hpp"
-#include "output.hpp"
-#include "plugin.hpp"
 #include "progress.hpp"
-#include "sweep.hpp"
-#include "sweep_spec.hpp"
-#include "version.hpp"
 
 namespace mrtasim {
 namespace {
 
 namespace fs = std::filesystem;
-namespace sw = mrta::sweep;
-
-// A campaign ready to run: its manifest and a prepared setup per point.
-struct Campaign {
-  sw::Manifest manifest;
-  std::vector<sw::PointSetup> setups;
-  bool dropped_save = false;  // some allocator had `save`, which a sweep ignores
-};
-
-struct CampaignTooLarge : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-Campaign prepare_campaign(const ScenarioArgs& args, const std::vector<std::string>& varies,
-                          const std::vector<std::string>& zips, const std::string& where,
-                          std::optional<std::int64_t> replications, std::size_t jobs,
-                          std::uint64_t memory, bool in_process) {
-  std::vector<sw::Axis> axes;
-  axes.reserve(varies.size());
-  for (const std::string& vary : varies) {
-    axes.push_back(sw::parse_vary(vary));
-  }
-  std::vector<std::string> keys;
-  keys.reserve(axes.size());
-  for (const sw::Axis& axis : axes) {
-    keys.push_back(axis.key);
-  }
-  std::optional<sw::Condition> condition;
-  if (!where.empty()) {
-    condition = sw::Condition::parse(where, keys);
-  }
-  const std::vector<sw::Point> points = sw::expand(axes, zips, condition);
-  const std::vector<std::string> base = scenario_overrides(args);
-
-  // The fingerprint reads the scenario file: refuse a directory or a device
-  // (which would be read forever) before that.
-  mrta::read_input_file(args.file, "scenario", mrta::kMaxScenarioBytes);
-
-  Campaign campaign;
-  sw::Manifest& m = campaign.manifest;
-  m.version = mrta::kVersion;
-  m.fingerprint = sw::campaign_fingerprint(args.file, base);
-  m.scenario_file = fs::path(args.file).filename().string();
-  m.keys = keys;
-  m.where = where;
-  mrta::PluginCache plugins;
-  mrta::ProbeCache probed;
-  sw::FileDigests digests;
-  for (std::size_t p = 0; p < points.size(); ++p) {
-    const sw::Point& point = points[p];
-    sw::Manifest::PointEntry entry;
-    entry.id = sw::point_id(point);
-    std::vector<std::string> overrides = base;
-    for (const auto& [key, value] : point.assignments) {
-      overrides.push_back(fmt::format("{}={}", key, value.toml));
-      entry.display.push_back(value.display);
-      entry.toml.push_back(value.toml);
-    }
-    m.points.push_back(entry);
-    sw::PointSetup setup;
-    try {
-      setup.scenario = mrta::load_scenario(args.file, scenario_options(overrides));
-      std::vector<std::string> names;
-      for (const mrta::AllocatorSpec& spec : setup.scenario.allocators) {
-        names.push_back(spec.name);
-        mrta::PreparedAllocator prepared = mrta::prepare_allocator(spec, &plugins);
-        if (prepared.spec.save_state) {
-          // Every run of the campaign would write the same file.
-          prepared.spec.save_state.reset();
-          campaign.dropped_save = true;
-        }
-        mrta::check_allocator_state(prepared, replications.value_or(setup.scenario.replications));
-        setup.allocators.push_back(std::move(prepared));
-      }
-      // Every point's allocators are created once before any run starts or
-      // anything is written (also for --dry-run), each distinct one once.
-      for (const mrta::PreparedAllocator& prepared : setup.allocators) {
-        mrta::probe_allocator(setup.scenario, prepared, &probed, in_process);
-      }
-      check_unlisted(setup.scenario, &plugins);
-      if (p == 0) {
-        m.allocators = names;
-        m.scenario = setup.scenario.name;
-        const std::int64_t n = replications.value_or(setup.scenario.replications);
-        // Checked before anything is sized by it (points x replications).
-        if (static_cast<std::uint64_t>(n) > sw::kMaxRuns / points.size()) {
-          throw CampaignTooLarge(
-              fmt::format("{} points x {} replications is more than the limit of {} runs",
-                          points.size(), n, sw::kMaxRuns));
-        }
-        m.replications = static_cast<std::size_t>(n);
-      } else if (names != m.allocators) {
-        throw mrta::ScenarioError(
-            "its allocators differ from point 0's: every point must run the same allocators "
-            "(vary their parameters instead)");
-      }
-      // Before the point's trace is read or anything is sized by it.
-      mrta::MemoryPlan plan = run_plan(setup.scenario, 1, jobs);
-      plan.command = mrta::MemoryPlan::Command::Sweep;
-      plan.replications = m.replications;
-      plan.points = points.size();
-      check_memory(setup.scenario, plan, memory, replications ? "--replications" : "");
-      if (setup.scenario.trace_file) {
-        setup.file_trace = mrta::read_trace(*setup.scenario.trace_file, setup.scenario);
-      }
-    } catch (const CampaignTooLarge& error) {
-      throw mrta::ScenarioError(error.what());  // about the campaign, not the point
-    } catch (const mrta::ScenarioError& error) {
-      throw mrta::ScenarioError(
-          fmt::format("sweep point {} ({}): {}", p, sw::describe_point(m, p), error.what()));
-    } catch (const mrta::PluginError& error) {
-      throw mrta::ScenarioError(
-          fmt::format("sweep point {} ({}): {}", p, sw::describe_point(m, p), error.what()));
-    }
-    m.points.back().seed = setup.scenario.seed;
-    m.points.back().fingerprint = sw::point_fingerprint(m.fingerprint, setup, digests);
-    campaign.setups.push_back(std::move(setup));
-  }
-  return campaign;
-}
 
 // --shard K/N, or from a Slurm job array; nullopt for the whole campaign.
-struct Shard {
-  std::size_t index = 0;  // 0-based
-  std::size_t count = 1;
-  std::string source;
-};
+using mrta::Shard;
 
 std::optional<Shard> shard_option(const std::string& text) {
   const auto parse_size = [](const std::string& value, std::size_t& out) {
@@ -179,8 +49,7 @@ std::optional<Shard> shard_option(const std::string& text) {
     if (slash == std::string::npos || !parse_size(text.substr(0, slash), k) ||
         !parse_size(text.substr(slash + 1), shard.count) || shard.count < 1 || k < 1 ||
         k > shard.count) {
-      throw mrta::ScenarioError(
-          fmt::format("--shard '{}': expected K/N with 1 <= K <= N, e.g. --shard 2/8", text));
+      bad_input(fmt::format("--shard '{}': expected K/N with 1 <= K <= N, e.g. --shard 2/8", text));
     }
     shard.index = k - 1;
     shard.source = fmt::format("--shard {}", text);
@@ -201,7 +70,7 @@ std::optional<Shard> shard_option(const std::string& text) {
         (min != nullptr && !parse_size(min, first)) ||
         (step != nullptr && (!parse_size(step, stride) || stride < 1)) || task < first ||
         (task - first) % stride != 0 || (task - first) / stride >= shard.count) {
-      throw mrta::ScenarioError(fmt::format(
+      bad_input(fmt::format(
           "SLURM_ARRAY_TASK_ID={} with SLURM_ARRAY_TASK_COUNT={} (MIN {}, STEP {}) does not give "
           "a shard; pass --shard K/N",
           id, count, min != nullptr ? min : "unset", step != nullptr ? step : "unset"));
@@ -223,17 +92,12 @@ std::optional<Shard> shard_option(const std::string& text) {
   return shard;
 }
 
-bool in_shard(const std::optional<Shard>& shard, std::size_t run) {
-  // Interleaved, so every shard gets a mix of points (fast and slow).
-  return !shard || run % shard->count == shard->index;
-}
-
 // Ctrl-C (or SIGTERM) once: start no new run, finish those in progress.
 // Twice: the default action, at once.
-std::atomic<bool> stop_requested{false};
+std::optional<mrta::CancellationToken> stop_token;
 
 extern "C" void on_stop_signal(int signal) {
-  stop_requested.store(true);
+  stop_token->stop_starting();  // one atomic store: async-signal-safe
   std::signal(signal, SIG_DFL);
   constexpr std::string_view kMessage =
       "\nmrtasim: stopping after the runs in progress (again to stop at once; finished runs are "
@@ -241,99 +105,9 @@ extern "C" void on_stop_signal(int signal) {
   [[maybe_unused]] const auto written = ::write(STDERR_FILENO, kMessage.data(), kMessage.size());
 }
 
-// Runs `todo` on `jobs` threads; returns false when stopped by a signal.
-bool run_threaded(const std::vector<std::size_t>& todo, std::size_t jobs,
-                  const std::function<std::string(std::size_t)>& compute,
-                  const std::function<void(std::size_t, const std::string&)>& store) {
-  std::atomic<std::size_t> next{0};
-  std::mutex failure_mutex;
-  std::exception_ptr failure;
-  const auto worker = [&] {
-    for (;;) {
-      if (stop_requested.load()) {
-        return;
-      }
-      const std::size_t i = next.fetch_add(1);
-      if (i >= todo.size()) {
-        return;
-      }
-      try {
-        store(todo[i], compute(todo[i]));
-      } catch (...) {
-        const std::lock_guard lock(failure_mutex);
-        if (!failure) {
-          failure = std::current_exception();
-        }
-        next.store(todo.size());
-        return;
-      }
-    }
-  };
-  stop_requested.store(false);
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  std::vector<std::thread> threads;
-  for (std::size_t t = 1; t < std::min(jobs, todo.size()); ++t) {
-    threads.emplace_back(worker);
-  }
-  worker();
-  for (std::thread& thread : threads) {
-    thread.join();
-  }
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  if (failure) {
-    std::rethrow_exception(failure);
-  }
-  return !stop_requested.load();
-}
-
-std::string points_listing(const sw::Manifest& m) {
-  std::vector<std::size_t> widths;
-  widths.reserve(m.keys.size());
-  for (std::size_t k = 0; k < m.keys.size(); ++k) {
-    std::size_t width = m.keys[k].size();
-    for (const auto& point : m.points) {
-      width = std::max(width, point.display[k].size());
-    }
-    widths.push_back(width);
-  }
-  // Left-aligned columns; the last one unpadded (no trailing blanks).
-  const auto row = [&](std::string first, const auto& cell) {
-    for (std::size_t k = 0; k < m.keys.size(); ++k) {
-      first += fmt::format("  {:<{}}", cell(k), k + 1 == m.keys.size() ? 0 : widths[k]);
-    }
-    return first + "\n";
-  };
-  std::string out = row("point", [&](std::size_t k) { return m.keys[k]; });
-  for (std::size_t p = 0; p < m.points.size(); ++p) {
-    out += row(fmt::format("{:>5}", p), [&](std::size_t k) { return m.points[p].display[k]; });
-  }
-  return out;
-}
-
-// Removes what killed writers left behind. A temporary file lives only for
-// the moment of one write, so one older than an hour is nobody's, while a
-// younger one may belong to a shard writing beside us.
-void remove_temporaries(const fs::path& dir) {
-  constexpr auto kAbandoned = std::chrono::hours(1);
-  const auto now = fs::file_time_type::clock::now();
-  std::error_code error;
-  for (const auto& entry : fs::directory_iterator(dir, error)) {
-    std::error_code time_error;
-    const auto written = fs::last_write_time(entry.path(), time_error);
-    if (mrta::is_temporary_file(entry.path()) && !time_error && now - written > kAbandoned) {
-      fs::remove(entry.path(), error);
-    }
-  }
-}
-
-// Writes the tables of `dir` from its run files; prints what they hold.
-int write_tables(const fs::path& dir, const sw::Manifest& manifest, bool quiet) {
-  const sw::Tables tables = sw::build_tables(dir, manifest);
-  mrta::write_atomically(dir / "runs.csv", tables.runs_csv);
-  mrta::write_atomically(dir / "aggregate.csv", tables.aggregate_csv);
-  mrta::write_atomically(dir / "paired.csv", tables.paired_csv);
+// Prints the tables' state after they were (re)built.
+int report_tables(const fs::path& dir, const mrta::SweepOutcome::Tables& tables, std::size_t runs,
+                  bool quiet) {
   constexpr std::size_t kShown = 10;
   for (std::size_t i = 0; i < std::min(kShown, tables.failures.size()); ++i) {
     std::cerr << "mrtasim: failed: " << tables.failures[i] << "\n";
@@ -345,21 +119,45 @@ int write_tables(const fs::path& dir, const sw::Manifest& manifest, bool quiet) 
   if (tables.missing > 0) {
     std::cerr << fmt::format(
         "mrtasim: {} of {} runs are not finished; the tables hold the other {}\n", tables.missing,
-        manifest.runs(), tables.done);
+        runs, tables.done);
   }
   if (!quiet) {
     std::cout << fmt::format(
         "wrote runs.csv, aggregate.csv and paired.csv ({} of {} runs) into {}\n", tables.done,
-        manifest.runs(), dir.string());
+        runs, dir.string());
   }
   return tables.missing == 0 && tables.failures.empty() ? kExitOk : kExitRunFailed;
 }
 
 int collect(const fs::path& dir, bool quiet) {
-  const sw::Manifest manifest = sw::read_manifest(dir / "sweep.toml");
-  remove_temporaries(dir / "runs");
-  return write_tables(dir, manifest, quiet);
+  const mrta::SweepOutcome::Tables tables = mrta::collect_sweep(dir);
+  return report_tables(dir, tables, tables.done + tables.missing, quiet);
 }
+
+// What the library tells while the sweep works, on standard error, and the
+// progress of the runs.
+struct StderrListener : mrta::SweepListener {
+  void warning(const std::string& text) override { std::cerr << "mrtasim: " << text << "\n"; }
+  void plan(const std::string& text) override { std::cerr << "mrtasim: " << text << "\n"; }
+  void starting(std::size_t runs) override { progress.emplace(runs, true); }
+  std::optional<Progress> progress;
+};
+
+// The ranks of an MPI job as the library's RunDealer.
+class MpiDealer : public mrta::RunDealer {
+ public:
+  explicit MpiDealer(const MpiJob& mpi) : mpi_(mpi) {}
+  void deal(const std::vector<std::size_t>& runs,
+            const std::function<void(std::size_t, const std::string&)>& store) override {
+    mpi_.deal(runs, store);
+  }
+  [[nodiscard]] std::string describe() const override {
+    return fmt::format("{} MPI ranks", mpi_.size() - 1);
+  }
+
+ private:
+  const MpiJob& mpi_;
+};
 
 constexpr const char* kSynopsis =
     "usage: mrtasim sweep SCENARIO --vary KEY=VALUES... [--zip K1,K2]... [--where EXPR]\n"
@@ -449,22 +247,17 @@ int command_sweep(const std::vector<std::string>& argv) {
   }
   if (!o.collect_dir.empty()) {
     if (!args.file.empty() || !o.varies.empty()) {
-      throw mrta::ScenarioError(
-          "--collect DIR reads the campaign from DIR/sweep.toml: give no scenario or --vary");
+      bad_input("--collect DIR reads the campaign from DIR/sweep.toml: give no scenario or --vary");
     }
     return collect(o.collect_dir, o.quiet);
   }
   if (args.file.empty()) {
-    throw mrta::ScenarioError("sweep: give a SCENARIO file (or --collect DIR)");
+    bad_input("sweep: give a SCENARIO file (or --collect DIR)");
   }
   if (o.varies.empty()) {
-    throw mrta::ScenarioError(
-        "sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
+    bad_input("sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
   }
   o.jobs = jobs_option(vm);
-  if (!o.in_process && mrta::kContainedRunsNeedOneThread) {
-    o.jobs = 1;  // see isolation.hpp
-  }
   o.memory = memory_limit(vm);
   o.replications = replications_option(vm);
   o.shard = shard_option(o.shard_text);
@@ -472,9 +265,8 @@ int command_sweep(const std::vector<std::string>& argv) {
     return run_campaign(o, nullptr);
   }
   if (o.shard) {
-    throw mrta::ScenarioError(
-        fmt::format("{} cannot be combined with an MPI job: the ranks already split the campaign",
-                    o.shard->source));
+    bad_input(fmt::format("{} cannot be combined with an MPI job: the ranks already split the campaign",
+                          o.shard->source));
   }
   // Under mpirun every rank reads and checks the same campaign; only rank 0
   // touches the result directory. No exception may leave while MPI is up
@@ -497,11 +289,22 @@ namespace {
 int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   const ScenarioArgs& args = o.args;
   const bool leader = !mpi || mpi->rank() == 0;
-  Campaign campaign;
+  const mrta::PluginRegistry plugins;
+  mrta::SweepDefinition definition;
+  definition.scenario_file = args.file;
+  definition.vary = o.varies;
+  definition.zip = o.zips;
+  definition.where = o.where;
+  definition.replications = o.replications;
+  definition.replications_source = "--replications";
+  definition.jobs = o.jobs;
+  definition.contain_failures = !o.in_process;
+  definition.max_memory = o.memory;
+  std::optional<mrta::Campaign> campaign;
   std::exception_ptr prepare_error;
   try {
-    campaign = prepare_campaign(args, o.varies, o.zips, o.where, o.replications, o.jobs, o.memory,
-                                o.in_process);
+    definition.overrides = scenario_overrides(args);
+    campaign.emplace(definition, plugins);
   } catch (...) {
     prepare_error = std::current_exception();
   }
@@ -510,7 +313,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
       return kExitBadInput;  // rank 0 reports it (or another rank's own message)
     }
     if (!prepare_error) {
-      throw mrta::ScenarioError("another rank of the MPI job could not prepare the campaign");
+      bad_input("another rank of the MPI job could not prepare the campaign");
     }
   }
   if (prepare_error) {
@@ -518,236 +321,123 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   }
   // Every rank must run the same campaign from the same files (a host with
   // another copy of the scenario or a plugin would mix two campaigns).
-  if (mpi && !mpi->same_everywhere(sw::manifest_toml(campaign.manifest))) {
+  if (mpi && !mpi->same_everywhere(campaign->manifest())) {
     if (!leader) {
       return kExitBadInput;
     }
-    throw mrta::ScenarioError(
+    bad_input(
         "the ranks of the MPI job prepared different campaigns: every host needs the same "
         "scenario, trace, state and plugin files");
   }
-  const sw::Manifest& manifest = campaign.manifest;
-  const std::size_t n_runs = manifest.runs();
-  const std::size_t replications = manifest.replications;
-
-  mrta::RunOptions run_options;
-  run_options.timing = o.timing;
-  run_options.check_invariants = run_options.check_invariants || o.check_invariants;
-  // A child process per thread (or MPI worker) runs its simulations, made
-  // after the campaign it runs, ended before it.
-  std::optional<mrta::RunnerPool> runners;
-  if (!o.in_process) {
-    runners.emplace();
-  }
-  const auto compute = [&](std::size_t run) {
-    const std::size_t point = run / replications;
-    return sw::serialize(sw::execute(campaign.setups.at(point), manifest, point, run % replications,
-                                     run_options, runners ? &runners->local() : nullptr));
-  };
+  mrta::RunSettings run;
+  run.timing = o.timing;
+  run.check_invariants = o.check_invariants;
   if (mpi && !leader) {
-    mpi->work(compute);
+    mpi->work([&](std::size_t index) { return campaign->execute(index, run); });
     return kExitOk;
   }
-  const fs::path dir =
-      o.out.empty() ? fs::path("results") / (manifest.scenario + "-sweep") : fs::path(o.out);
-  const fs::path manifest_file = dir / "sweep.toml";
-  // Two sweeps into one directory (docs/sweeps.md): a short exclusive lock
-  // while the manifest is compared and written, and for the whole campaign a
-  // shared lock on sweep.running, which processes of one campaign (shards)
-  // hold together and which keeps any other campaign out.
-  std::optional<mrta::FileLock> manifest_lock;
-  std::optional<mrta::FileLock> running_lock;
-  if (!o.dry_run) {
-    fs::create_directories(dir);
-    manifest_lock.emplace(dir / "sweep.lock");
-    manifest_lock->acquire(mrta::FileLock::Mode::Exclusive);
-    running_lock.emplace(dir / "sweep.running");
-  }
-  std::optional<sw::Manifest> previous;
-  if (fs::exists(manifest_file)) {
-    try {
-      previous = sw::read_manifest(manifest_file);
-    } catch (const mrta::ScenarioError&) {
-      if (!o.force) {
-        throw;
-      }
-    }
-  }
-  if (previous && !o.force &&
-      (previous->version != manifest.version || previous->fingerprint != manifest.fingerprint)) {
-    throw mrta::ScenarioError(fmt::format(
-        "{}: this campaign was made {}; --force redoes its runs (or choose another --out)",
-        manifest_file.string(),
-        previous->version != manifest.version
-            ? fmt::format("by mrtasim {} (this is {})", previous->version, manifest.version)
-            : std::string("from other scenario inputs (the scenario file, or --set, --seed, "
-                          "--allocators differ)")));
-  }
-  // What is left to do (in this shard).
-  std::vector<std::size_t> todo;
-  std::size_t in_slice = 0;
-  std::size_t broken = 0;
-  std::size_t stale = 0;
-  std::string stale_detail;
-  for (std::size_t run = 0; run < n_runs; ++run) {
-    if (!in_shard(o.shard, run)) {
-      continue;
-    }
-    ++in_slice;
-    const std::size_t point = run / replications;
-    const std::size_t r = run % replications;
-    const sw::RunStatus status = sw::run_status(dir, manifest, point, r);
-    switch (status.state) {
-      case sw::RunState::Done: continue;
-      case sw::RunState::Missing: break;
-      case sw::RunState::Broken:
-        ++broken;
-        if (!o.quiet && !o.dry_run) {
-          std::cerr << fmt::format("mrtasim: {} is damaged ({}): running it again\n",
-                                   sw::run_file(dir, manifest.points[point].id, r).string(),
-                                   status.detail);
-        }
-        break;
-      case sw::RunState::Stale:
-        ++stale;
-        stale_detail = status.detail;
-        break;
-    }
-    todo.push_back(run);
-  }
-  const std::string shard_note =
-      o.shard ? fmt::format(" (shard {}/{}, from {}: {} runs)", o.shard->index + 1, o.shard->count,
-                            o.shard->source, in_slice)
-              : std::string();
+  const fs::path dir = o.out.empty() ? campaign->default_directory() : fs::path(o.out);
+  const std::size_t n_runs = campaign->runs();
+  const std::size_t replications = campaign->replications();
   if (o.dry_run) {
-    std::cout << points_listing(manifest);
-    std::cout << fmt::format(
-        "{} points x {} replications = {} runs, each of {} allocators ({}){}\n",
-        manifest.points.size(), replications, n_runs, manifest.allocators.size(),
-        fmt::join(manifest.allocators, ", "), shard_note);
+    const mrta::SweepStatus status = campaign->status(dir, o.shard);
+    const std::string shard_note =
+        o.shard ? fmt::format(" (shard {}/{}, from {}: {} runs)", o.shard->index + 1,
+                              o.shard->count, o.shard->source, status.in_slice)
+                : std::string();
+    std::cout << campaign->points_listing();
+    std::cout << fmt::format("{} points x {} replications = {} runs, each of {} allocators ({}){}\n",
+                             campaign->points(), replications, n_runs,
+                             campaign->allocators().size(),
+                             fmt::join(campaign->allocators(), ", "), shard_note);
     std::cout << fmt::format("{}: {} of these runs are done, {} to run{}\n", dir.string(),
-                             in_slice - todo.size(), todo.size(),
-                             stale > 0 && !o.force
+                             status.done, status.todo,
+                             status.stale > 0 && !o.force
                                  ? fmt::format(" ({} of them made from other inputs: the sweep "
                                                "refuses them without --force)",
-                                               stale)
+                                               status.stale)
                                  : std::string());
     if (o.shard) {
       std::cout << "runs of this shard (point replication):\n";
-      for (std::size_t run = 0; run < n_runs; ++run) {
-        if (in_shard(o.shard, run)) {
-          std::cout << fmt::format("{} {}\n", run / replications, run % replications);
-        }
+      for (const std::size_t index : mrta::shard_runs(n_runs, o.shard)) {
+        std::cout << fmt::format("{} {}\n", index / replications, index % replications);
       }
     }
     return kExitOk;
   }
-  if (stale > 0 && !o.force) {
-    throw mrta::ScenarioError(
-        fmt::format("{}: {} finished runs of this campaign were {}; --force redoes them",
-                    (dir / "runs").string(), stale, stale_detail));
+  StderrListener listener;
+  std::optional<MpiDealer> dealer;
+  if (mpi) {
+    dealer.emplace(*mpi);
   }
-  // The same campaign (shards of one job, a resume) has the same manifest to
-  // the byte: other points, replications or --where are another campaign,
-  // whose sweep.toml would replace the one a running sweep builds on.
-  const bool same_campaign =
-      previous && sw::manifest_toml(*previous) == sw::manifest_toml(manifest);
-  // Under the manifest lock nobody else is between these two steps, so the
-  // exclusive probe and the shared lock cannot let a rival in.
-  if (!same_campaign && !running_lock->try_acquire(mrta::FileLock::Mode::Exclusive)) {
-    throw mrta::ScenarioError(fmt::format(
-        "{}: another sweep of a different campaign is running into this directory (it holds "
-        "{}); wait for it to finish or choose another --out",
-        dir.string(), running_lock->file().string()));
-  }
-  if (!running_lock->try_acquire(mrta::FileLock::Mode::Shared)) {
-    throw mrta::ScenarioError(
-        fmt::format("{}: another sweep is taking this directory over; try again", dir.string()));
-  }
-  fs::create_directories(dir / "runs");
-  mrta::write_atomically(manifest_file, sw::manifest_toml(manifest));
-  mrta::write_atomically(dir / "scenario.toml", scenario_copy(args, "sweep"));
-  remove_temporaries(dir / "runs");
-  manifest_lock->release();
-  if (!o.quiet && campaign.dropped_save) {
-    std::cerr << "mrtasim: warning: a sweep saves no allocator state (`save` is ignored)\n";
-  }
-  if (!o.quiet) {
-    std::string plan = "all done";
-    if (!todo.empty()) {
-      plan = fmt::format("{} to run{} on {}", todo.size(),
-                         broken > 0 ? fmt::format(" ({} damaged)", broken) : std::string(),
-                         mpi ? fmt::format("{} MPI ranks", mpi->size() - 1)
-                             : fmt::format("{} threads", std::min(o.jobs, todo.size())));
+  mrta::SweepSettings settings;
+  settings.out = dir;
+  settings.force = o.force;
+  settings.shard = o.shard;
+  settings.run = run;
+  settings.dealer = dealer ? &*dealer : nullptr;
+  settings.listener = o.quiet ? nullptr : &listener;
+  settings.scenario_copy = scenario_copy(args, "sweep");
+  // The progress line counts the runs left when the sweep starts.
+  settings.run.progress = [&listener](const mrta::ProgressUpdate& /*update*/) {
+    if (listener.progress) {
+      listener.progress->done();
     }
-    std::cerr << fmt::format("mrtasim: sweep of {} points x {} replications = {} runs{}: {}\n",
-                             manifest.points.size(), replications, n_runs, shard_note, plan);
-  }
-
-  Progress progress(todo.size(), !o.quiet);
-  std::atomic<std::size_t> failed_here{0};
-  std::atomic<std::size_t> stored{0};
-  const auto store = [&](std::size_t run, const std::string& text) {
-    const std::size_t point = run / replications;
-    const auto record = sw::parse_run(text);
-    // Under MPI the text comes from another process, perhaps another host:
-    // it is written only if it is this run of this campaign.
-    if (!record || record->point != manifest.points[point].id ||
-        record->replication != run % replications ||
-        record->fingerprint != manifest.points[point].fingerprint ||
-        record->version != manifest.version) {
-      throw std::runtime_error(fmt::format(
-          "run {} (point {}, replication {}) came back {}", run, point, run % replications,
-          record ? "from another campaign (a rank with other inputs?)" : "damaged"));
-    }
-    for (const sw::Outcome& outcome : record->outcomes) {
-      failed_here += outcome.ok ? 0 : 1;
-    }
-    mrta::write_atomically(sw::run_file(dir, manifest.points[point].id, run % replications), text);
-    ++stored;
-    progress.done();
   };
-  const auto start = std::chrono::steady_clock::now();
-  bool completed = true;
+  if (!mpi) {
+    stop_token = settings.run.cancel;
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+  }
+  mrta::SweepOutcome outcome;
   try {
-    if (mpi) {
-      mpi->deal(todo, store);
-    } else {
-      completed = run_threaded(todo, o.jobs, compute, store);
+    outcome = campaign->run(settings);
+  } catch (...) {
+    if (!mpi) {
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
     }
-  } catch (const std::exception& error) {
+    throw;
+  }
+  if (!mpi) {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+  }
+  if (listener.progress) {
+    listener.progress->finish();
+  }
+  if (!outcome.stopped_by.empty()) {
     // Not bad input: the campaign could not go on (a full disk, a rank that
     // failed). What finished is on disk.
-    progress.finish();
     std::cerr << fmt::format(
         "mrtasim: {}\nmrtasim: stopped after {} runs; they are kept: run the same command again "
         "to resume\n",
-        error.what(), stored.load());
+        outcome.stopped_by, outcome.ran);
     return kExitIoError;
   }
-  progress.finish();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string shard_note =
+      o.shard ? fmt::format(" (shard {}/{}, from {}: {} runs)", o.shard->index + 1, o.shard->count,
+                            o.shard->source, outcome.before.in_slice)
+              : std::string();
   if (!o.quiet) {
-    const std::size_t ran = stored.load();
     std::cout << fmt::format(
         "sweep{}: {} runs done now, {} were already done, in {} ({:.2f} runs/s){}\n", shard_note,
-        ran, in_slice - todo.size(), Progress::duration(seconds),
-        seconds > 0 ? static_cast<double>(ran) / seconds : 0.0,
-        completed ? "" : " — interrupted: run the same command again to finish");
+        outcome.ran, outcome.before.done, Progress::duration(outcome.seconds),
+        outcome.seconds > 0 ? static_cast<double>(outcome.ran) / outcome.seconds : 0.0,
+        outcome.completed ? "" : " — interrupted: run the same command again to finish");
   }
   if (o.shard) {
     if (!o.quiet) {
       std::cout << fmt::format("when every shard has finished: mrtasim sweep --collect {}\n",
                                dir.string());
     }
-    if (!completed) {
+    if (!outcome.completed) {
       return kExitInterrupted;
     }
-    return failed_here == 0 ? kExitOk : kExitRunFailed;
+    return outcome.failed == 0 ? kExitOk : kExitRunFailed;
   }
-  const int status = write_tables(dir, manifest, o.quiet);
-  return completed ? status : kExitInterrupted;
+  const int status = report_tables(dir, outcome.table_status, n_runs, o.quiet);
+  return outcome.completed ? status : kExitInterrupted;
 }
 
 }  // namespace

@@ -105,6 +105,9 @@ struct ExperimentResult {
   bool cancelled = false;
 
   [[nodiscard]] std::size_t replications() const { return seeds.size(); }
+  // The failure's message, prefixed with its replication and seed when
+  // there are several: "replication 2 (seed 123...): ...".
+  [[nodiscard]] MRTA_API std::string describe(const RunFailure& failure) const;
   // runs[r][a] as the aggregation reads them (null for a missing run).
   [[nodiscard]] MRTA_API Aggregates aggregates() const;
 };

@@ -4,8 +4,8 @@
 // campaign resumes where it stopped and its tables (runs.csv,
 // aggregate.csv, paired.csv) are rebuilt from those files alone: a
 // threaded, resumed, sharded or MPI campaign gives the same bytes.
-#ifndef MRTA_SWEEP_HPP
-#define MRTA_SWEEP_HPP
+#ifndef MRTA_PUBLIC_SWEEP_HPP
+#define MRTA_PUBLIC_SWEEP_HPP
 
 #include <mrta/engine.hpp>
 #include <mrta/export.hpp>
@@ -66,6 +66,9 @@ struct SweepListener {
   virtual ~SweepListener() = default;
   virtual void warning(const std::string& /*text*/) {}   // e.g. a damaged run file
   virtual void plan(const std::string& /*text*/) {}      // what is about to run
+  // Just before the runs start: `runs` of them (the progress callback of
+  // SweepSettings.run then counts them).
+  virtual void starting(std::size_t /*runs*/) {}
 };
 
 struct SweepSettings {
@@ -75,6 +78,9 @@ struct SweepSettings {
   RunSettings run;  // timing (off by default for a sweep), invariants, progress, cancel
   RunDealer* dealer = nullptr;
   SweepListener* listener = nullptr;
+  // Written as DIR/scenario.toml when not empty: the scenario as given,
+  // so the directory says what produced it.
+  std::string scenario_copy;
 };
 
 // The runs of a directory, and its tables.
@@ -92,6 +98,9 @@ struct SweepOutcome {
   std::size_t failed = 0;     // allocator runs among them that failed
   bool completed = true;      // false: stopped or cancelled before the end
   double seconds = 0;         // wall time of the runs
+  // Why the campaign could not go on (a full disk, a failed rank), "" when
+  // it did; what finished is kept, and the tables are not rebuilt.
+  std::string stopped_by;
   // Whether the tables were written (not for a shard).
   bool tables = false;
   struct Tables {
@@ -161,4 +170,4 @@ MRTA_API std::vector<std::size_t> shard_runs(std::size_t runs, const std::option
 
 }  // namespace mrta
 
-#endif  // MRTA_SWEEP_HPP
+#endif  // MRTA_PUBLIC_SWEEP_HPP

@@ -66,7 +66,7 @@ std::filesystem::path PluginRegistry::find(const std::string& name_or_path) cons
 
 bool PluginRegistry::contains(std::string_view name) const {
   try {
-    find(std::string(name));
+    static_cast<void>(find(std::string(name)));
     return true;
   } catch (const PluginError&) {
     return false;

@@ -37,7 +37,8 @@ class Reader {
   }
   [[noreturn]] void fail(const toml::node* node, std::string_view key,
                          std::string_view what) const {
-    throw ScenarioError(fmt::format("{}: {}: {}", where(node), key, what));
+    const std::string at = where(node);
+    throw ScenarioError(fmt::format("{}: {}: {}", at, key, what), location_of(at, key));
   }
 
   void check_keys(const toml::table& table, std::string_view prefix,
@@ -773,7 +774,9 @@ toml::table parse_document(std::string_view text, const std::string& source) {
   try {
     return toml::parse(text, std::string_view(source));
   } catch (const toml::parse_error& error) {
-    throw ScenarioError(syntax_message(error, text, source));
+    throw ScenarioError(syntax_message(error, text, source),
+                        {source, static_cast<int>(error.source().begin.line),
+                         static_cast<int>(error.source().begin.column), ""});
   }
 }
 

@@ -1,0 +1,251 @@
+// The experiment engine through the public API (mrta/engine.hpp,
+// mrta/sweep.hpp): cancellation, contained failures, progress, thread
+// counts, and a sweep point against a run of the same values.
+#include <doctest/doctest.h>
+
+#include <mrta/mrtasim.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sweep.hpp"
+
+namespace {
+
+std::string fixture(const std::string& name) {
+  return (std::filesystem::path(MRTASIM_FIXTURE_DIR) / ("mrta_" + name + ".so")).string();
+}
+
+mrta::Scenario scenario_from(const std::string& toml) {
+  return mrta::parse_scenario(toml, "engine.toml");
+}
+
+// The baseline, shortened.
+mrta::Scenario baseline(const std::vector<std::string>& overrides = {}) {
+  mrta::ScenarioOptions options;
+  options.overrides = {"cycles=120", "warmup=20"};
+  options.overrides.insert(options.overrides.end(), overrides.begin(), overrides.end());
+  return mrta::load_scenario(std::string(MRTASIM_SOURCE_DIR) + "/scenarios/baseline.toml",
+                             options);
+}
+
+mrta::ExperimentOptions options(std::size_t jobs, std::int64_t replications,
+                                bool contained = true) {
+  mrta::ExperimentOptions o;
+  o.jobs = jobs;
+  o.replications = replications;
+  o.contain_failures = contained;
+  return o;
+}
+
+mrta::RunSettings untimed() {
+  mrta::RunSettings settings;
+  settings.timing = false;
+  return settings;
+}
+
+}  // namespace
+
+TEST_CASE("engine: progress callbacks arrive one at a time and in order") {
+  const mrta::PluginRegistry plugins;
+  const mrta::Experiment experiment(baseline(), plugins, options(3, 3));
+  std::vector<std::size_t> done;
+  std::vector<std::size_t> totals;
+  std::atomic<int> inside{0};
+  bool overlapped = false;
+  mrta::RunSettings settings = untimed();
+  settings.progress = [&](const mrta::ProgressUpdate& update) {
+    overlapped = overlapped || inside.fetch_add(1) != 0;
+    done.push_back(update.done);
+    totals.push_back(update.total);
+    CHECK(update.what.find("replication") != std::string_view::npos);
+    inside.fetch_sub(1);
+  };
+  const mrta::ExperimentResult result = experiment.run(settings);
+  const std::size_t total = result.allocators.size() * 3;
+  REQUIRE(done.size() == total);
+  for (std::size_t i = 0; i < total; ++i) {
+    CHECK(done[i] == i + 1);
+    CHECK(totals[i] == total);
+  }
+  CHECK_FALSE(overlapped);
+  CHECK_FALSE(result.cancelled);
+}
+
+TEST_CASE("engine: one thread and several give the same bytes, contained or not") {
+  const mrta::PluginRegistry plugins;
+  const mrta::Scenario scenario = baseline();
+  const auto files = [&](std::size_t jobs, bool contained) {
+    const mrta::Experiment experiment(scenario, plugins, options(jobs, 3, contained));
+    return mrta::result_files(scenario, experiment.run(untimed()));
+  };
+  const auto one = files(1, true);
+  const auto three = files(3, true);
+  const auto in_process = files(2, false);
+  REQUIRE(one.size() == 6);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    CAPTURE(one[i].name);
+    CHECK(one[i].content == three[i].content);
+    CHECK(one[i].content == in_process[i].content);
+  }
+}
+
+TEST_CASE("engine: a crashing plugin fails its own runs only") {
+  const mrta::PluginRegistry plugins;
+  const mrta::Scenario scenario = scenario_from(
+      "cycles = 40\nwarmup = 0\nrobots = 3\nseed = 7\nallocators = [\"local\", \"crash\"]\n"
+      "[crash]\nplugin = \"" +
+      fixture("crash") + "\"\nhow = \"segv\"\ncycle = 5\n");
+  const mrta::Experiment experiment(scenario, plugins, options(2, 2));
+  const mrta::ExperimentResult result = experiment.run(untimed());
+  REQUIRE(result.failures.size() == 2);
+  for (const mrta::RunFailure& failure : result.failures) {
+    CHECK(failure.allocator == 1);
+    CHECK(failure.message.find("SIGSEGV") != std::string::npos);
+    CHECK(failure.message.find("crash") != std::string::npos);
+  }
+  CHECK(result.failures[0].replication == 0);
+  CHECK(result.failures[1].replication == 1);
+  for (std::size_t r = 0; r < 2; ++r) {
+    REQUIRE(result.runs[r][0].has_value());
+    CHECK(result.runs[r][0]->summary.arrived > 0);
+    CHECK_FALSE(result.runs[r][1].has_value());
+  }
+  CHECK(result.describe(result.failures[1]).rfind("replication 1 (seed ", 0) == 0);
+  CHECK_FALSE(result.cancelled);
+}
+
+TEST_CASE("engine: stop_starting between runs keeps what finished") {
+  const mrta::PluginRegistry plugins;
+  for (const bool contained : {true, false}) {
+    CAPTURE(contained);
+    const mrta::Experiment experiment(baseline(), plugins, options(1, 4, contained));
+    mrta::RunSettings settings = untimed();
+    settings.progress = [&](const mrta::ProgressUpdate& update) {
+      if (update.done == 3) {
+        settings.cancel.stop_starting();
+      }
+    };
+    const mrta::ExperimentResult result = experiment.run(settings);
+    CHECK(result.cancelled);
+    CHECK(result.failures.empty());
+    std::size_t finished = 0;
+    for (const auto& replication : result.runs) {
+      for (const auto& run : replication) {
+        finished += run ? 1 : 0;
+      }
+    }
+    CHECK(finished == 3);  // one thread: the three that finished, in order
+    REQUIRE(result.runs[0][0].has_value());
+    // What finished is what an uninterrupted run gives.
+    const mrta::Experiment whole(baseline(), plugins, options(1, 1, contained));
+    const mrta::ExperimentResult full = whole.run(untimed());
+    CHECK(full.runs[0][0]->cycles == result.runs[0][0]->cycles);
+  }
+}
+
+TEST_CASE("engine: cancel abandons a run in progress between cycles, in a child process too") {
+  const mrta::PluginRegistry plugins;
+  for (const bool contained : {true, false}) {
+    CAPTURE(contained);
+    // Far too long to finish while the test waits: only a cancel ends it.
+    const mrta::Experiment experiment(baseline({"cycles=200000", "allocators=[\"local\"]"}),
+                                      plugins, options(1, 1, contained));
+    mrta::RunSettings settings = untimed();
+    std::thread canceller([token = settings.cancel] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      token.cancel();
+    });
+    const mrta::ExperimentResult result = experiment.run(settings);
+    canceller.join();
+    CHECK(result.cancelled);
+    CHECK(result.failures.empty());
+    CHECK_FALSE(result.runs[0][0].has_value());
+    CHECK(settings.cancel.cancelled());
+  }
+}
+
+TEST_CASE("engine: a sweep point gives the numbers of a run with the same values") {
+  const mrta::PluginRegistry plugins;
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / "mrtasim_engine_point.toml";
+  {
+    std::ofstream out(file);
+    out << "name = \"point\"\ncycles = 150\nwarmup = 30\nrobots = 5\nseed = 11\n"
+           "allocators = [\"local\", \"auction\", \"central\"]\n";
+  }
+  mrta::SweepDefinition definition;
+  definition.scenario_file = file;
+  definition.vary = {"robots=4,6"};
+  definition.replications = 2;
+  definition.jobs = 1;
+  const mrta::Campaign campaign(definition, plugins);
+  REQUIRE(campaign.runs() == 4);
+  mrta::RunSettings settings = untimed();
+  for (std::size_t point = 0; point < 2; ++point) {
+    mrta::ScenarioOptions scenario_options;
+    scenario_options.overrides = {point == 0 ? "robots=4" : "robots=6"};
+    const mrta::Scenario scenario = mrta::load_scenario(file, scenario_options);
+    const mrta::Experiment experiment(scenario, plugins, options(1, 2));
+    const mrta::ExperimentResult result = experiment.run(untimed());
+    for (std::size_t r = 0; r < 2; ++r) {
+      const auto record = mrta::sweep::parse_run(campaign.execute(point * 2 + r, settings));
+      REQUIRE(record.has_value());
+      CHECK(record->seed == result.seeds[r]);
+      REQUIRE(record->outcomes.size() == 3);
+      for (std::size_t a = 0; a < 3; ++a) {
+        CAPTURE(point, r, a);
+        REQUIRE(record->outcomes[a].ok);
+        CHECK(record->outcomes[a].values == mrta::metric_values(result.runs[r][a]->summary));
+      }
+    }
+  }
+  std::filesystem::remove(file);
+}
+
+TEST_CASE("engine: bad input is refused by the constructor with its code and location") {
+  const mrta::PluginRegistry plugins;
+  mrta::Scenario scenario = baseline();
+  scenario.allocators[0].plugin = "no_such_plugin";
+  try {
+    const mrta::Experiment experiment(scenario, plugins);
+    FAIL("no error");
+  } catch (const mrta::Error& error) {
+    CHECK(error.code() == mrta::ErrorCode::BadInput);
+    CHECK(std::string(error.what()).find("no_such_plugin") != std::string::npos);
+  }
+  try {
+    scenario_from("cycles = 0\n");
+    FAIL("no error");
+  } catch (const mrta::Error& error) {
+    CHECK(error.code() == mrta::ErrorCode::BadInput);
+    CHECK(error.location().file == "engine.toml");
+    CHECK(error.location().line == 1);
+    CHECK(error.location().column == 10);
+    CHECK(error.location().key == "cycles");
+  }
+  CHECK_THROWS_AS(mrta::Experiment(baseline(), plugins, options(1, 0)), mrta::Error);
+}
+
+TEST_CASE("engine: a registry with an explicit search path finds only what is on it") {
+  const mrta::PluginRegistry empty(std::vector<std::filesystem::path>{MRTASIM_FIXTURE_DIR});
+  CHECK_FALSE(empty.contains("local"));
+  CHECK(empty.contains("crash"));
+  CHECK_THROWS_AS(static_cast<void>(empty.find("local")), mrta::Error);
+  const mrta::PluginRegistry plugins;
+  const mrta::PluginInfo local = plugins.describe("local");
+  CHECK(local.name == "local");
+  CHECK(local.usable());
+  const mrta::PluginInfo auction = plugins.describe("auction");
+  CHECK(auction.answers_offers);
+  bool listed = false;
+  for (const mrta::PluginInfo& info : plugins.list()) {
+    listed = listed || info.name == "dqn";
+  }
+  CHECK(listed);
+}
