@@ -28,7 +28,8 @@ configure_file(src/version.hpp.in ${generated}/private/version.hpp @ONLY)
 set(MRTASIM_LAYERS base scenario kernel host results formats engine api)
 set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/csv.cpp src/base/input_file.cpp
     src/base/file_lock.cpp)
-set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp)
+set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp src/scenario/scenario_rules.cpp
+    src/scenario/scenario_check.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
     src/kernel/trace.cpp)
 set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/simulation.cpp src/host/isolation.cpp

@@ -12,12 +12,10 @@
 #include "toml.hpp"
 
 #include "input_file.hpp"
+#include "scenario_rules.hpp"
 
 namespace mrta {
 namespace {
-
-// Keys of an allocator's table that the host reads itself.
-const std::set<std::string, std::less<>> kHostAllocatorKeys = {"plugin", "load", "save"};
 
 class Reader {
  public:
@@ -54,8 +52,7 @@ class Reader {
   }
 
   std::int64_t integer(const toml::table& table, std::string_view prefix, std::string_view key,
-                       std::int64_t fallback, std::int64_t min,
-                       std::int64_t max = std::numeric_limits<std::int64_t>::max()) const {
+                       std::int64_t fallback, IntRange range) const {
     const toml::node* node = table.get(key);
     if (node == nullptr) {
       return fallback;
@@ -64,8 +61,8 @@ class Reader {
     if (!value) {
       fail(node, join(prefix, key), fmt::format("expected an integer, got {}", type_name(*node)));
     }
-    if (*value < min || *value > max) {
-      fail(node, join(prefix, key), range_text(*value, min, max));
+    if (!range.contains(*value)) {
+      fail(node, join(prefix, key), range_text(*value, range));
     }
     return *value;
   }
@@ -129,66 +126,8 @@ class Reader {
   }
 
  private:
-  static std::string range_text(std::int64_t value, std::int64_t min, std::int64_t max) {
-    if (max == std::numeric_limits<std::int64_t>::max()) {
-      return fmt::format("{} is out of range (must be >= {})", value, min);
-    }
-    return fmt::format("{} is out of range (must be {}..{})", value, min, max);
-  }
-
   std::string source_;
 };
-
-// What makes `text` unfit as a name written into result files and
-// terminals: invalid UTF-8 or a control character; "" when it is fit.
-std::string text_problem(std::string_view text) {
-  for (std::size_t i = 0; i < text.size();) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    if (c < 0x20 || c == 0x7f) {
-      return fmt::format("contains a control character (U+{:04X})", c);
-    }
-    // The length of a UTF-8 sequence from its lead byte; overlong forms,
-    // surrogates and code points past U+10FFFF are invalid too.
-    std::size_t length = c < 0x80           ? 1
-                         : (c >> 5) == 0x6  ? 2
-                         : (c >> 4) == 0xE  ? 3
-                         : (c >> 3) == 0x1E ? 4
-                                            : 0;
-    if (length == 0 || i + length > text.size()) {
-      return "is not valid UTF-8";
-    }
-    std::uint32_t point = length == 1 ? c : c & (0x7F >> length);
-    for (std::size_t k = 1; k < length; ++k) {
-      const auto next = static_cast<unsigned char>(text[i + k]);
-      if ((next & 0xC0) != 0x80) {
-        return "is not valid UTF-8";
-      }
-      point = (point << 6) | (next & 0x3F);
-    }
-    constexpr std::uint32_t kSmallest[] = {0, 0, 0x80, 0x800, 0x10000};
-    if (point < kSmallest[length] || point > 0x10FFFF || (point >= 0xD800 && point <= 0xDFFF)) {
-      return "is not valid UTF-8";
-    }
-    i += length;
-  }
-  return "";
-}
-
-// `text` for a message: control characters as \xNN, and every byte past
-// ASCII too when the text is not valid UTF-8.
-std::string printable(std::string_view text) {
-  const bool utf8 = text_problem(text) != "is not valid UTF-8";
-  std::string out;
-  for (const char c : text) {
-    const auto byte = static_cast<unsigned char>(c);
-    if (byte < 0x20 || byte == 0x7f || (byte >= 0x80 && !utf8)) {
-      out += fmt::format("\\x{:02X}", byte);
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
 
 // Parses the value of `--set key=value`: TOML if it parses as a TOML value,
 // else the bare text as a string (so `--set transfer.range=all` works).
@@ -257,12 +196,12 @@ void read_robots(const Reader& reader, const toml::table& root, Scenario& scenar
   if (node == nullptr) {
     // defaults below
   } else if (node->is_integer()) {
-    count = reader.integer(root, "", "robots", 7, 1, 100000);
+    count = reader.integer(root, "", "robots", 7, kRobotsRange);
   } else if (const toml::table* table = node->as_table()) {
     reader.check_keys(*table, "robots", {"count", "cpu", "mem", "start_area"});
-    count = reader.integer(*table, "robots", "count", 7, 1, 100000);
+    count = reader.integer(*table, "robots", "count", 7, kRobotsRange);
     scenario.start_area =
-        static_cast<int>(reader.integer(*table, "robots", "start_area", 0, 0, 1 << 20));
+        static_cast<int>(reader.integer(*table, "robots", "start_area", 0, kStartAreaRange));
     for (const auto& [key, out] : {std::pair{"cpu", &cpu}, std::pair{"mem", &mem}}) {
       const toml::node* capacity = table->get(key);
       const std::string name = Reader::join("robots", key);
@@ -304,26 +243,15 @@ void read_areas(const Reader& reader, const toml::table& root, Scenario& scenari
   const toml::table* table = reader.table_or_null(root, "areas");
   const toml::table& areas = table != nullptr ? *table : empty;
   reader.check_keys(areas, "areas", {"count", "probabilities", "move_period", "edges"});
-  // Every run holds an areas x areas hop matrix: keep it small.
-  scenario.n_areas = static_cast<int>(reader.integer(areas, "areas", "count", 3, 1, 1024));
+  scenario.n_areas = static_cast<int>(reader.integer(areas, "areas", "count", 3, kAreasRange));
   scenario.move_period =
-      static_cast<int>(reader.integer(areas, "areas", "move_period", 10, 0, 1 << 30));
+      static_cast<int>(reader.integer(areas, "areas", "move_period", 10, kMovePeriodRange));
   if (const toml::node* node = areas.get("probabilities")) {
     scenario.area_probabilities = numbers(reader, node, "areas.probabilities");
-    if (static_cast<int>(scenario.area_probabilities.size()) != scenario.n_areas) {
-      reader.fail(node, "areas.probabilities",
-                  fmt::format("has {} entries but areas.count is {}",
-                              scenario.area_probabilities.size(), scenario.n_areas));
-    }
-    double sum = 0;
-    for (const double p : scenario.area_probabilities) {
-      if (p < 0) {
-        reader.fail(node, "areas.probabilities", "probabilities must be >= 0");
-      }
-      sum += p;
-    }
-    if (std::abs(sum - 1.0) > 1e-6) {
-      reader.fail(node, "areas.probabilities", fmt::format("must sum to 1, they sum to {}", sum));
+    if (const std::string problem =
+            probabilities_problem(scenario.area_probabilities, scenario.n_areas);
+        !problem.empty()) {
+      reader.fail(node, "areas.probabilities", problem);
     }
   } else if (scenario.n_areas == 3) {
     // The published, deliberately imbalanced mobility (model section 3).
@@ -379,7 +307,7 @@ void read_transfer(const Reader& reader, const toml::table& root, Scenario& scen
       }
     } else {
       scenario.range_hops =
-          static_cast<int>(reader.integer(transfer, "transfer", "range", 0, 0, 1 << 20));
+          static_cast<int>(reader.integer(transfer, "transfer", "range", 0, kRangeHopsRange));
     }
   }
   scenario.transfer_at_deadline = reader.boolean(transfer, "transfer", "at_deadline", true);
@@ -392,9 +320,9 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
   reader.check_keys(tasks, "tasks",
                     {"set", "min_per_cycle", "max_per_cycle", "execution_time", "laxity"});
   scenario.min_per_cycle =
-      static_cast<int>(reader.integer(tasks, "tasks", "min_per_cycle", 2, 0, 1 << 20));
+      static_cast<int>(reader.integer(tasks, "tasks", "min_per_cycle", 2, kPerCycleRange));
   scenario.max_per_cycle =
-      static_cast<int>(reader.integer(tasks, "tasks", "max_per_cycle", 12, 0, 1 << 20));
+      static_cast<int>(reader.integer(tasks, "tasks", "max_per_cycle", 12, kPerCycleRange));
   if (scenario.max_per_cycle < scenario.min_per_cycle) {
     reader.fail(tasks.get("max_per_cycle") != nullptr ? tasks.get("max_per_cycle")
                                                       : tasks.get("min_per_cycle"),
@@ -403,8 +331,8 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
                             scenario.min_per_cycle));
   }
   scenario.execution_time =
-      static_cast<int>(reader.integer(tasks, "tasks", "execution_time", 4, 1, 1 << 20));
-  scenario.laxity = static_cast<int>(reader.integer(tasks, "tasks", "laxity", 5, 0, 1 << 20));
+      static_cast<int>(reader.integer(tasks, "tasks", "execution_time", 4, kExecutionTimeRange));
+  scenario.laxity = static_cast<int>(reader.integer(tasks, "tasks", "laxity", 5, kLaxityRange));
 
   const toml::node* set = tasks.get("set");
   if (set == nullptr) {
@@ -423,7 +351,7 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
                               *name));
     }
   } else if (const toml::array* types = set->as_array()) {
-    scenario.task_set = "custom";
+    scenario.task_set = kCustomTaskSet;
     for (const toml::node& item : *types) {
       const toml::table* type = item.as_table();
       if (type == nullptr) {
@@ -458,18 +386,9 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
         set, "tasks.set",
         fmt::format("expected a name or an array of tables, got {}", Reader::type_name(*set)));
   }
-  // A task that no robot could ever hold would fail by construction.
-  for (const TaskType& type : scenario.task_types) {
-    const bool fits_somewhere =
-        std::any_of(scenario.robots.begin(), scenario.robots.end(), [&](const RobotSpec& robot) {
-          return type.cpu <= robot.cpu_capacity && type.mem <= robot.mem_capacity;
-        });
-    if (!fits_somewhere) {
-      // With the default set, point at the robots that are too small.
-      reader.fail(set != nullptr ? set : root.get("robots"), "tasks.set",
-                  fmt::format("task type {} ({} cpu, {} mem) is larger than every robot", type.id,
-                              type.cpu, type.mem));
-    }
+  if (const TaskType* type = task_larger_than_every_robot(scenario)) {
+    // With the default set, point at the robots that are too small.
+    reader.fail(set != nullptr ? set : root.get("robots"), "tasks.set", task_too_large_text(*type));
   }
 }
 
@@ -797,7 +716,7 @@ std::uint64_t read_seed(const Reader& reader, const toml::table& root) {
         node, "seed",
         fmt::format("expected an integer or a decimal string, got {}", Reader::type_name(*node)));
   }
-  return static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, 0));
+  return static_cast<std::uint64_t>(reader.integer(root, "", "seed", 1, kSeedRange));
 }
 
 Scenario build(toml::table& root, const std::string& source, const std::filesystem::path& file,
@@ -816,17 +735,7 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   } else {
     scenario.name = file.empty() ? std::string("scenario") : file.stem().string();
   }
-  // The name is the default result directory (results/<name>) and a field
-  // of every result file: it must stay one directory inside results/.
-  std::string problem = text_problem(scenario.name);
-  if (scenario.name.empty()) {
-    problem = "is empty";
-  } else if (scenario.name == "." || scenario.name == "..") {
-    problem = "is not a directory name";
-  } else if (scenario.name.find_first_of("/\\") != std::string::npos) {
-    problem = "contains a path separator";
-  }
-  if (!problem.empty()) {
+  if (const std::string problem = scenario_name_problem(scenario.name); !problem.empty()) {
     reader.fail(
         name, "name",
         fmt::format("'{}' {}{}", printable(scenario.name), problem,
@@ -836,14 +745,14 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
     scenario.description = reader.string(node, "description");
   }
   scenario.seed = read_seed(reader, root);
-  scenario.cycles = reader.integer(root, "", "cycles", 800, 1, std::int64_t{1} << 40);
-  scenario.warmup = reader.integer(root, "", "warmup", 300, 0);
+  scenario.cycles = reader.integer(root, "", "cycles", 800, kCyclesRange);
+  scenario.warmup = reader.integer(root, "", "warmup", 300, kWarmupRange);
   if (scenario.warmup >= scenario.cycles) {
     // With the default warmup, point at the cycles that are too few.
     reader.fail(root.get("warmup") != nullptr ? root.get("warmup") : root.get("cycles"), "warmup",
                 fmt::format("{} must be below cycles ({})", scenario.warmup, scenario.cycles));
   }
-  scenario.replications = reader.integer(root, "", "replications", 1, 1);
+  scenario.replications = reader.integer(root, "", "replications", 1, kReplicationsRange);
   read_robots(reader, root, scenario);
   read_areas(reader, root, scenario);
   read_transfer(reader, root, scenario);
