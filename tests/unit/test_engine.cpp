@@ -238,13 +238,13 @@ TEST_CASE("engine: a registry with an explicit search path finds only what is on
   CHECK(empty.contains("crash"));
   CHECK_THROWS_AS(static_cast<void>(empty.find("local")), mrta::Error);
   const mrta::PluginRegistry plugins;
-  const mrta::PluginInfo local = plugins.describe("local");
+  const mrta::PluginDescription local = plugins.describe("local");
   CHECK(local.name == "local");
   CHECK(local.usable());
-  const mrta::PluginInfo auction = plugins.describe("auction");
+  const mrta::PluginDescription auction = plugins.describe("auction");
   CHECK(auction.answers_offers);
   bool listed = false;
-  for (const mrta::PluginInfo& info : plugins.list()) {
+  for (const mrta::PluginDescription& info : plugins.list()) {
     listed = listed || info.name == "dqn";
   }
   CHECK(listed);

@@ -89,7 +89,7 @@ TEST_CASE("memory: --max-memory sizes in bytes and binary units") {
     CAPTURE(bad);
     CHECK_FALSE(parse_memory_size(bad));
   }
-  const auto limit = default_memory_limit();
+  const auto limit = physical_memory_half();
   REQUIRE(limit.has_value());
   CHECK(*limit > 0);
 }

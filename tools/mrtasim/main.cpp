@@ -394,7 +394,7 @@ int command_plugins(const std::vector<std::string>& argv) {
     return kExitOk;
   }
   const mrta::PluginRegistry plugins;
-  const std::vector<mrta::PluginInfo> found = plugins.list();
+  const std::vector<mrta::PluginDescription> found = plugins.list();
   if (found.empty()) {
     std::cout << "no plugins found on the search path:\n";
     for (const auto& dir : plugins.search_path()) {
@@ -402,7 +402,7 @@ int command_plugins(const std::vector<std::string>& argv) {
     }
     return kExitOk;
   }
-  for (const mrta::PluginInfo& plugin : found) {
+  for (const mrta::PluginDescription& plugin : found) {
     if (!plugin.usable()) {
       std::cout << fmt::format("unusable: {}\n", plugin.error);
       continue;

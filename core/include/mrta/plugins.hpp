@@ -21,7 +21,7 @@ struct ParameterInfo {
   std::string description;
 };
 
-struct PluginInfo {
+struct PluginDescription {
   std::filesystem::path file;
   // When the file is no usable plugin: why (and the fields below are empty).
   std::string error;
@@ -64,9 +64,9 @@ class MRTA_API PluginRegistry {
 
   // Every mrta_*.so on the search path (the first of each name), loaded
   // and described; one that cannot be loaded is listed with its error.
-  [[nodiscard]] std::vector<PluginInfo> list() const;
+  [[nodiscard]] std::vector<PluginDescription> list() const;
   // One plugin by name or path. Throws mrta::Error (BadInput).
-  [[nodiscard]] PluginInfo describe(const std::string& name_or_path) const;
+  [[nodiscard]] PluginDescription describe(const std::string& name_or_path) const;
 
   struct Impl;
   // The shared state (the loaded libraries), for the library itself.

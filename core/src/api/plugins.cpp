@@ -16,8 +16,8 @@ const char* type_name(int type) {
   }
 }
 
-PluginInfo describe_library(const std::filesystem::path& file) {
-  PluginInfo info;
+PluginDescription describe_library(const std::filesystem::path& file) {
+  PluginDescription info;
   info.file = file;
   try {
     const auto library = PluginLibrary::load(file);
@@ -38,7 +38,7 @@ PluginInfo describe_library(const std::filesystem::path& file) {
                                  p.description != nullptr ? p.description : ""});
     }
   } catch (const PluginError& error) {
-    info = PluginInfo{};
+    info = PluginDescription{};
     info.file = file;
     info.error = error.what();
   }
@@ -73,16 +73,16 @@ bool PluginRegistry::contains(std::string_view name) const {
   }
 }
 
-std::vector<PluginInfo> PluginRegistry::list() const {
-  std::vector<PluginInfo> plugins;
+std::vector<PluginDescription> PluginRegistry::list() const {
+  std::vector<PluginDescription> plugins;
   for (const auto& file : discover_plugins(search_path())) {
     plugins.push_back(describe_library(file));
   }
   return plugins;
 }
 
-PluginInfo PluginRegistry::describe(const std::string& name_or_path) const {
-  PluginInfo info = describe_library(find(name_or_path));
+PluginDescription PluginRegistry::describe(const std::string& name_or_path) const {
+  PluginDescription info = describe_library(find(name_or_path));
   if (!info.usable()) {
     throw PluginError(info.error);
   }

@@ -30,6 +30,9 @@ Experiment::Experiment(const Scenario& scenario, const PluginRegistry& plugins,
                        const ExperimentOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& x = *impl_;
+  // A Scenario is a value a program may have changed after loading it: the
+  // loader's rules are checked again before anything is sized by it.
+  check_scenario(scenario);
   x.scenario = scenario;
   x.options = options;
   const std::int64_t replications = options.replications.value_or(scenario.replications);
