@@ -31,8 +31,9 @@ set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/csv.cpp src/base/input_fil
 set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
     src/kernel/trace.cpp)
-set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/simulation.cpp src/host/isolation.cpp
-    src/host/child_call.cpp)
+set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/host_services.cpp
+    src/host/cycle_driver.cpp src/host/allocator_setup.cpp src/host/diagnostics.cpp
+    src/host/isolation.cpp src/host/child_call.cpp)
 set(MRTASIM_results_SOURCES src/results/stats.cpp)
 set(MRTASIM_formats_SOURCES src/formats/output.cpp)
 set(MRTASIM_engine_SOURCES src/engine/sweep_spec.cpp src/engine/sweep.cpp

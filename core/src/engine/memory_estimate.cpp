@@ -71,7 +71,7 @@ Bytes trace_bytes(const Scenario& scenario, const Sizes& s) {
   return bytes;
 }
 
-// One simulation while it runs (simulation.cpp): every task it saw, a
+// One simulation while it runs (cycle_driver.cpp): every task it saw, a
 // decision time per robot turn, its per-cycle records, the hop matrix.
 Bytes simulation_bytes(const Sizes& s) {
   return s.arrivals * sizeof(Task) * kGrowth + s.cycles * s.robots * sizeof(double) * kGrowth +

@@ -1,5 +1,8 @@
 // One allocator on one trace: the kernel, the world, the plugin instance and
-// the host services of mrta/policy.h.
+// the host services of mrta/policy.h. The entry header of the host's run
+// code: simulate() is the cycle driver (cycle_driver.cpp) over the ABI
+// adapter (host_services.cpp); the preparation of an allocator is
+// allocator_setup.cpp.
 #ifndef MRTA_SIMULATION_HPP
 #define MRTA_SIMULATION_HPP
 

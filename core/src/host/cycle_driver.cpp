@@ -1,0 +1,337 @@
+// The cycle driver of a run: simulate() creates the plugin instance, drives
+// the world and the plugin through the model's cycle as kernel events
+// (model section 1) and collects the results.
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <stdexcept>
+
+#include "simulation_run.hpp"
+
+namespace mrta {
+namespace host_detail {
+namespace {
+
+// Distinct per simulation of the process, so that a handle of another run
+// (another thread, an earlier instance) never matches either.
+std::atomic<std::uint64_t> next_serial{1};
+
+}  // namespace
+
+Simulation::Simulation(const Scenario& scenario, const Trace& trace,
+                       const PreparedAllocator& allocator, std::uint64_t seed,
+                       const RunOptions& options)
+    : scenario_(scenario),
+      trace_(trace),
+      allocator_(allocator),
+      table_(allocator.library->table()),
+      options_(options),
+      world_(scenario, kernel_),
+      metrics_(scenario.cycles),
+      random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
+      stream_seed_(stream_seed_of(seed, allocator.spec.name)),
+      serial_((next_serial.fetch_add(1, std::memory_order_relaxed) & kSerialMask) << kCounterBits) {
+  world_.add_observer(&metrics_);
+  world_.add_observer(this);
+}
+
+Simulation::~Simulation() {
+  // Only after a failure (run() destroys the instance itself): the run's
+  // error is already on its way, so a second one from destroy is dropped.
+  if (self_ != nullptr) {
+    const PositionScope at(options_.position, RunPosition::Phase::Destroy, now());
+    try {
+      table_.destroy(self_);
+    } catch (...) {  // NOLINT(bugprone-empty-catch): see above
+    }
+  }
+}
+
+AllocatorResult Simulation::run() {
+  const CurrentSimulation current(this);
+  create_instance();
+  if (allocator_.spec.load_state) {
+    if (table_.load_state == nullptr) {
+      throw SimulationError(
+          fmt::format("allocator '{}': the plugin cannot load state ('load' key)", name()));
+    }
+    const PositionScope at(options_.position, RunPosition::Phase::LoadState, now());
+    call_plugin("load_state", invoke("load_state", [&] {
+                  return table_.load_state(self_, allocator_.spec.load_state->c_str());
+                }));
+  }
+  schedule_cycle(0);
+  kernel_.run_until(scenario_.cycles);
+  raise_if_failed();
+  if (allocator_.spec.save_state) {
+    if (table_.save_state == nullptr) {
+      throw SimulationError(
+          fmt::format("allocator '{}': the plugin cannot save state ('save' key)", name()));
+    }
+    const PositionScope at(options_.position, RunPosition::Phase::SaveState, now());
+    call_plugin("save_state", invoke("save_state", [&] {
+                  return table_.save_state(self_, allocator_.spec.save_state->c_str());
+                }));
+  }
+  destroy_instance();
+  AllocatorResult result;
+  result.name = name();
+  result.cycles = metrics_.records();
+  result.summary =
+      metrics_.summarise(world_, scenario_.warmup, std::move(decision_us_), options_.timing);
+  result.diagnostics = diagnostics_;
+  return result;
+}
+
+void Simulation::on_arrival(const Task& task) {
+  log("arrive", task);
+}
+
+void Simulation::on_start(const Task& task) {
+  report("start", MRTA_EVENT_STARTED, task);
+}
+
+void Simulation::on_complete(const Task& task) {
+  report("complete", MRTA_EVENT_COMPLETED, task);
+}
+
+void Simulation::on_fail(const Task& task) {
+  report("fail", MRTA_EVENT_FAILED, task);
+}
+
+void Simulation::on_postpone(const Task& task) {
+  report("postpone", MRTA_EVENT_POSTPONED, task);
+}
+
+void Simulation::on_preempt(const Task& task) {
+  report("preempt", MRTA_EVENT_PREEMPTED, task);
+}
+
+void Simulation::on_transfer(const Task& task, int from) {
+  if (options_.event_log != nullptr) {
+    options_.event_log->push_back(fmt::format("t={} transfer task={} from={} robot={} prio={}",
+                                              world_.now(), task.id, from, task.robot,
+                                              task.priority));
+  }
+  notify(MRTA_EVENT_TRANSFERRED, task);
+}
+
+std::string Simulation::plugin_error() {
+  const char* message = nullptr;
+  try {
+    message = table_.last_error(self_);
+  } catch (const std::exception& error) {
+    return fmt::format("no message (last_error threw a C++ exception through the C ABI: {})",
+                       error.what());
+  } catch (...) {
+    return "no message (last_error threw a C++ exception through the C ABI)";
+  }
+  return message != nullptr && *message != '\0' ? message : "no message";
+}
+
+std::string Simulation::where() const {
+  if (turns_[1].handle != 0) {
+    return fmt::format("in robot {}'s answer to an offer", turns_[1].robot);
+  }
+  if (turns_[0].handle != 0) {
+    return turns_[0].kind == TurnState::Kind::Coordinator
+               ? fmt::format("in the coordinator turn of area {}", turns_[0].area)
+               : fmt::format("in robot {}'s turn", turns_[0].robot);
+  }
+  return "outside any turn";
+}
+
+std::string Simulation::describe(const char* what) const {
+  if (turns_[1].handle != 0 && std::strcmp(what, "answer") == 0) {
+    return fmt::format("{} of robot {}", what, turns_[1].robot);
+  }
+  if (turns_[0].handle != 0 && std::strcmp(what, "robot_turn") == 0) {
+    return fmt::format("{} of robot {}", what, turns_[0].robot);
+  }
+  if (turns_[0].handle != 0 && std::strcmp(what, "coordinator_turn") == 0) {
+    return fmt::format("{} of area {}", what, turns_[0].area);
+  }
+  return what;
+}
+
+void Simulation::create_instance() {
+  const mrta_params params{&allocator_.spec.params};
+  const mrta_run_info info = run_info(scenario_, stream_seed_);
+  std::array<char, 1024> error{};
+  const PositionScope at(options_.position, RunPosition::Phase::Create, now());
+  try {
+    self_ = table_.create(&host_table(), &params, &info, error.data(), error.size());
+  } catch (const std::exception& thrown) {
+    throw SimulationError(
+        fmt::format("allocator '{}' ({}): create threw a C++ exception through the C ABI: {}",
+                    name(), allocator_.library->path().string(), thrown.what()));
+  } catch (...) {
+    throw SimulationError(fmt::format(
+        "allocator '{}' ({}): create threw a C++ exception (not a std::exception) through the "
+        "C ABI",
+        name(), allocator_.library->path().string()));
+  }
+  // A create that used a turn service (there is no turn yet) fails too.
+  raise_if_failed();
+  if (self_ == nullptr) {
+    error.back() = '\0';
+    throw SimulationError(fmt::format("allocator '{}' ({}): create failed: {}", name(),
+                                      allocator_.library->path().string(),
+                                      error[0] != '\0' ? error.data() : "no message"));
+  }
+}
+
+void Simulation::destroy_instance() {
+  void* self = std::exchange(self_, nullptr);
+  invoke("destroy", [&] {
+    table_.destroy(self);
+    return MRTA_OK;
+  });
+  raise_if_failed();
+}
+
+void Simulation::raise_if_failed() const {
+  if (fatal_) {
+    throw SimulationError(
+        fmt::format("allocator '{}' at cycle {}: {}", name(), fatal_->cycle, fatal_->message));
+  }
+}
+
+void Simulation::call_plugin(const char* what, mrta_status status) {
+  raise_if_failed();
+  if (status != MRTA_OK) {
+    throw SimulationError(fmt::format("allocator '{}' at cycle {}: {} failed: {}", name(), now(),
+                                      what, plugin_error()));
+  }
+}
+
+void Simulation::report(const char* what, int kind, const Task& task) {
+  log(what, task);
+  notify(kind, task);
+}
+
+void Simulation::log(const char* what, const Task& task) {
+  if (options_.event_log != nullptr) {
+    options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(),
+                                              what, task.id, task.robot, task.priority));
+  }
+}
+
+void Simulation::deliver(int kind, const Task& task) {
+  if (self_ == nullptr || failed()) {
+    return;
+  }
+  mrta_event event{};
+  event.kind = kind;
+  event.robot = task.robot;
+  event.time = world_.now();
+  event.task = to_c(task);
+  const PositionScope at(options_.position, RunPosition::Phase::OnEvent, now(), task.robot);
+  const mrta_status status = invoke("on_event", [&] {
+    if (table_.on_event_checked != nullptr) {
+      return table_.on_event_checked(self_, &event);
+    }
+    table_.on_event(self_, &event);
+    return MRTA_OK;
+  });
+  if (status != MRTA_OK && !failed()) {
+    fatal(fmt::format("on_event failed: {}", plugin_error()));
+  }
+}
+
+void Simulation::schedule_cycle(Time t) {
+  const auto index = static_cast<std::size_t>(t);
+  if (!trace_.moves[index].empty()) {
+    kernel_.schedule(t, kMove, [this, index] {
+      const auto& areas = trace_.moves[index];
+      for (std::size_t r = 0; r < areas.size(); ++r) {
+        world_.move(static_cast<int>(r), areas[r]);
+      }
+    });
+  }
+  kernel_.schedule(t, kArrive, [this, index] {
+    // An on_event of the finish phase may have failed.
+    raise_if_failed();
+    for (const Arrival& arrival : trace_.arrivals[index]) {
+      world_.arrive(arrival);
+    }
+  });
+  kernel_.schedule(t, kDecide, [this, index] { decide(index); });
+  kernel_.schedule(t, kSample, [this, t] { sample(t); });
+}
+
+template <class Call>
+void Simulation::timed_call(const char* what, Call call) {
+  mrta_status status = MRTA_OK;
+  if (options_.timing) {
+    const auto start = std::chrono::steady_clock::now();
+    status = invoke(what, call);
+    const auto end = std::chrono::steady_clock::now();
+    decision_us_.push_back(std::chrono::duration<double, std::micro>(end - start).count());
+  } else {
+    status = invoke(what, call);
+    decision_us_.push_back(0.0);
+  }
+  call_plugin(what, status);
+}
+
+void Simulation::decide(std::size_t index) {
+  // A centralised allocator's coordinators act first, one per area.
+  if (table_.coordinator_turn != nullptr) {
+    for (int area = 0; area < world_.area_count(); ++area) {
+      const TurnScope turn(*this, 0, TurnState::Kind::Coordinator, -1, area);
+      const PositionScope at(options_.position, RunPosition::Phase::CoordinatorTurn, now(), -1,
+                             area);
+      timed_call("coordinator_turn", [&] { return table_.coordinator_turn(self_, turn.handle()); });
+    }
+  }
+  for (const int robot : trace_.order[index]) {
+    const TurnScope turn(*this, 0, TurnState::Kind::Robot, robot, world_.robot(robot).area);
+    const PositionScope at(options_.position, RunPosition::Phase::RobotTurn, now(), robot,
+                           world_.robot(robot).area);
+    timed_call("robot_turn", [&] { return table_.robot_turn(self_, turn.handle()); });
+    if (open_offer_) {
+      metrics_.transfer_failed();
+      open_offer_.reset();
+    }
+  }
+  // Tasks left undecided (including tasks evicted onto a robot that had
+  // already decided) are postponed at the end of the phase (model 10).
+  world_.postpone_undecided();
+}
+
+void Simulation::sample(Time t) {
+  raise_if_failed();  // an on_event of the decide phase's postponements
+  metrics_.sample(world_);
+  if (options_.check_invariants) {
+    try {
+      world_.check_invariants();
+    } catch (const std::logic_error& error) {
+      throw SimulationError(fmt::format("allocator '{}': {}", name(), error.what()));
+    }
+  }
+  const PositionScope at(options_.position, RunPosition::Phase::EndCycle, t);
+  if (table_.end_cycle_checked != nullptr) {
+    call_plugin("end_cycle",
+                invoke("end_cycle", [&] { return table_.end_cycle_checked(self_, t); }));
+  } else if (table_.end_cycle != nullptr) {
+    call_plugin("end_cycle", invoke("end_cycle", [&] {
+                  table_.end_cycle(self_, t);
+                  return MRTA_OK;
+                }));
+  }
+  if (t + 1 < scenario_.cycles) {
+    schedule_cycle(t + 1);
+  }
+}
+
+}  // namespace host_detail
+
+AllocatorResult simulate(const Scenario& scenario, const Trace& trace,
+                         const PreparedAllocator& allocator, std::uint64_t seed,
+                         const RunOptions& options) {
+  host_detail::Simulation simulation(scenario, trace, allocator, seed, options);
+  return simulation.run();
+}
+
+}  // namespace mrta

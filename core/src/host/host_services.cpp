@@ -1,0 +1,491 @@
+// The ABI adapter of a run: the host services table of mrta/policy.h that
+// every plugin instance gets, the checks of its turn handles, and the
+// services themselves, acting on the run's world.
+#include <algorithm>
+#include <cstring>
+#include <tuple>
+
+#include "simulation_run.hpp"
+
+namespace mrta::host_detail {
+namespace {
+
+const Param* find_param(const mrta_params* params, const char* key) {
+  if (params == nullptr || key == nullptr) {
+    return nullptr;
+  }
+  for (const Param& p : *params->items) {
+    if (p.key == key) {
+      return &p;
+    }
+  }
+  return nullptr;
+}
+
+// Wraps a host service so that nothing escapes into plugin code, nothing
+// runs after a fatal error, and no call acts on a turn that has ended.
+template <class R, class F>
+R guard(const mrta_turn* handle, R on_error, F body) noexcept {
+  Simulation* sim = current_simulation;
+  // No run on this thread: a call from another thread, or after the run.
+  // There is no allocator to report it to; refuse it.
+  if (sim == nullptr || sim->failed()) {
+    return on_error;
+  }
+  const TurnState* turn = sim->check_turn(handle);
+  if (turn == nullptr) {
+    return on_error;
+  }
+  try {
+    return body(*sim, turn);
+  } catch (const std::exception& error) {
+    sim->fatal(fmt::format("host error: {}", error.what()));
+  } catch (...) {
+    sim->fatal("host error");
+  }
+  return on_error;
+}
+
+}  // namespace
+
+void Simulation::bad_turn_handle() {
+  fatal(fmt::format(
+      "used a turn handle after its call returned, or one the host never gave it ({})", where()));
+}
+
+mrta_status Simulation::robot_state(const TurnState* t, int robot, mrta_robot_state* out) {
+  if (out == nullptr || !may_see(t, robot)) {
+    return refuse(t, "robot_state", MRTA_E_BAD_ARGUMENT);
+  }
+  const Robot& r = world_.robot(robot);
+  *out = mrta_robot_state{};
+  out->robot = robot;
+  out->area = r.area;
+  out->cpu_capacity = r.cpu_capacity;
+  out->mem_capacity = r.mem_capacity;
+  out->cpu_running = r.cpu_running;
+  out->mem_running = r.mem_running;
+  out->cpu_reserved = r.cpu_reserved;
+  out->mem_reserved = r.mem_reserved;
+  out->queued = static_cast<std::int32_t>(r.queue.size());
+  out->undecided = static_cast<std::int32_t>(std::count_if(
+      r.queue.begin(), r.queue.end(), [&](TaskId id) { return world_.is_pending(id, robot); }));
+  return MRTA_OK;
+}
+
+std::size_t Simulation::running(const TurnState* t, int robot, mrta_task* buf, std::size_t cap) {
+  if (!may_see(t, robot)) {
+    refuse(t, "running", MRTA_E_BAD_ARGUMENT);
+    return 0;
+  }
+  const auto& ids = world_.robot(robot).running;
+  for (std::size_t i = 0; i < ids.size() && i < cap && buf != nullptr; ++i) {
+    buf[i] = to_c(world_.task(ids[i]));
+  }
+  return ids.size();
+}
+
+std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t cap) {
+  std::vector<TaskId> ids = pending_ids(t);
+  for (std::size_t i = 0; i < ids.size() && i < cap && buf != nullptr; ++i) {
+    buf[i] = to_c(world_.task(ids[i]));
+  }
+  return ids.size();
+}
+
+mrta_status Simulation::run_task(const TurnState* t, TaskId id, std::uint32_t flags) {
+  if (t->kind != TurnState::Kind::Robot) {
+    return refuse(t, "run", MRTA_E_NOT_ALLOWED);
+  }
+  if (!world_.is_pending(id, t->robot)) {
+    return refuse(t, "run", MRTA_E_NOT_PENDING);
+  }
+  const mrta_status status = world_.run(id, t->robot, (flags & MRTA_PREEMPT) != 0);
+  if (status != MRTA_OK) {
+    return refuse(t, "run", status);
+  }
+  if (open_offer_ && open_offer_->task == id) {
+    // The auctioneer won its own auction: a local run, no transfer (model 10).
+    metrics_.own_win();
+    open_offer_.reset();
+  }
+  return MRTA_OK;
+}
+
+mrta_status Simulation::postpone(const TurnState* t, TaskId id) {
+  if (t->kind == TurnState::Kind::Answer || !is_pending_in_turn(t, id)) {
+    return refuse(t, "postpone",
+                  t->kind == TurnState::Kind::Answer ? MRTA_E_NOT_ALLOWED : MRTA_E_NOT_PENDING);
+  }
+  close_offer_as_failed(id);
+  return world_.postpone(id);
+}
+
+std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, std::size_t cap) {
+  if (t->kind != TurnState::Kind::Robot) {
+    return refuse(t, "offer", MRTA_E_NOT_ALLOWED);
+  }
+  if (!world_.is_pending(id, t->robot)) {
+    return refuse(t, "offer", MRTA_E_NOT_PENDING);
+  }
+  const Task& task = world_.task(id);
+  if (task.transferred) {
+    return refuse(t, "offer", MRTA_E_ALREADY_MOVED);
+  }
+  if (world_.now() >= task.deadline && !scenario_.transfer_at_deadline) {
+    return refuse(t, "offer", MRTA_E_AT_DEADLINE);
+  }
+  close_offer_as_failed(open_offer_ ? open_offer_->task : id);
+  // One broadcast message, then one answer message per robot in range.
+  metrics_.messages(1);
+  OpenOffer offer;
+  offer.task = id;
+  const mrta_task info = to_c(task);
+  if (table_.answer == nullptr) {
+    ++diagnostics_.offers_without_answer;
+  } else {
+    const int from = t->robot;
+    for (const int receiver : world_.robots_in_range(from)) {
+      const TurnScope answer_turn(*this, 1, TurnState::Kind::Answer, receiver,
+                                  world_.robot(receiver).area);
+      mrta_answer answer{};
+      const PositionScope at(options_.position, RunPosition::Phase::Answer, now(), receiver,
+                             world_.robot(receiver).area, from);
+      const mrta_status status = invoke("answer", [&] {
+        return table_.answer(self_, answer_turn.handle(), &info, from, &answer);
+      });
+      if (failed()) {
+        return MRTA_ERROR;
+      }
+      if (status != MRTA_OK) {
+        fatal(fmt::format("answer of robot {} to an offer of task {} failed: {}", receiver, id,
+                          plugin_error()));
+        return MRTA_ERROR;
+      }
+      answer.robot = receiver;
+      metrics_.messages(1);
+      offer.answers.push_back(answer);
+    }
+  }
+  for (std::size_t i = 0; i < offer.answers.size() && i < cap && buf != nullptr; ++i) {
+    buf[i] = offer.answers[i];
+  }
+  const auto count = static_cast<std::int64_t>(offer.answers.size());
+  open_offer_ = std::move(offer);
+  return count;
+}
+
+std::size_t Simulation::offer_answers(const TurnState* t, mrta_answer* buf, std::size_t cap) const {
+  if (t->kind != TurnState::Kind::Robot || !open_offer_) {
+    return 0;
+  }
+  const auto& answers = open_offer_->answers;
+  for (std::size_t i = 0; i < answers.size() && i < cap && buf != nullptr; ++i) {
+    buf[i] = answers[i];
+  }
+  return answers.size();
+}
+
+mrta_status Simulation::award(const TurnState* t, TaskId id, int receiver, std::uint32_t flags) {
+  if (t->kind != TurnState::Kind::Robot) {
+    return refuse(t, "award", MRTA_E_NOT_ALLOWED);
+  }
+  if (!open_offer_ || open_offer_->task != id) {
+    return refuse(t, "award", MRTA_E_NO_OFFER);
+  }
+  const auto& answers = open_offer_->answers;
+  if (std::none_of(answers.begin(), answers.end(),
+                   [&](const mrta_answer& a) { return a.robot == receiver; })) {
+    return refuse(t, "award", MRTA_E_OUT_OF_RANGE);
+  }
+  const mrta_status status = world_.reserve(id, receiver, (flags & MRTA_PREEMPT) != 0);
+  if (status != MRTA_OK) {
+    return refuse(t, "award", status);
+  }
+  metrics_.messages(1);
+  open_offer_.reset();
+  return MRTA_OK;
+}
+
+mrta_status Simulation::assign(const TurnState* t, TaskId id, int robot, std::uint32_t flags) {
+  const mrta_status checked = check_placement(t, id, robot);
+  if (checked != MRTA_OK) {
+    return refuse(t, "assign", checked);
+  }
+  const mrta_status status = world_.run(id, robot, (flags & MRTA_PREEMPT) != 0);
+  return status == MRTA_OK ? status : refuse(t, "assign", status);
+}
+
+mrta_status Simulation::enqueue(const TurnState* t, TaskId id, int robot) {
+  const mrta_status checked = check_placement(t, id, robot);
+  return checked == MRTA_OK ? world_.enqueue(id, robot) : refuse(t, "enqueue", checked);
+}
+
+std::size_t Simulation::area_robots(const TurnState* t, std::int32_t* buf, std::size_t cap) {
+  // A robot does not know who shares its area (model 3); only an area
+  // coordinator does.
+  if (t->kind != TurnState::Kind::Coordinator) {
+    refuse(t, "area_robots", MRTA_E_NOT_ALLOWED);
+    return 0;
+  }
+  std::size_t count = 0;
+  for (int r = 0; r < world_.robot_count(); ++r) {
+    if (world_.robot(r).area == t->area) {
+      if (buf != nullptr && count < cap) {
+        buf[count] = r;
+      }
+      ++count;
+    }
+  }
+  return count;
+}
+
+std::int32_t Simulation::eviction_cost(const TurnState* t, TaskId id, int robot, double* freed) {
+  if (!world_.has_task(id) || !may_see(t, robot)) {
+    refuse(t, "eviction_cost", MRTA_E_BAD_ARGUMENT);
+    return 0;
+  }
+  const World::EvictionPlan plan = world_.eviction_plan(world_.task(id), robot);
+  if (freed != nullptr) {
+    *freed = plan.freed;
+  }
+  return plan.possible ? 1 : 0;
+}
+
+mrta_status Simulation::refuse(const TurnState* t, const char* service, mrta_status status) {
+  metrics_.invalid_action();
+  const std::int64_t negated = -static_cast<std::int64_t>(status);
+  const bool known = negated > 0 && negated < static_cast<std::int64_t>(Diagnostics::kCodes);
+  ++diagnostics_.refused[known ? static_cast<std::size_t>(negated) : 0];
+  if (!diagnostics_.first_refusal) {
+    Diagnostics::Refusal first;
+    first.cycle = world_.now();
+    first.turn = t->kind == TurnState::Kind::Robot    ? "robot"
+                 : t->kind == TurnState::Kind::Answer ? "answer"
+                                                      : "coordinator";
+    first.robot = t->robot;
+    first.area = t->area;
+    first.service = service;
+    first.status = status;
+    diagnostics_.first_refusal = first;
+  }
+  return status;
+}
+
+mrta_status Simulation::check_placement(const TurnState* t, TaskId id, int robot) const {
+  if (t->kind != TurnState::Kind::Coordinator) {
+    return MRTA_E_NOT_ALLOWED;
+  }
+  if (!is_pending_in_turn(t, id)) {
+    return MRTA_E_NOT_PENDING;
+  }
+  if (!robot_exists(robot) || world_.robot(robot).area != t->area) {
+    return MRTA_E_OUT_OF_RANGE;
+  }
+  return MRTA_OK;
+}
+
+bool Simulation::robot_exists(int robot) const {
+  return robot >= 0 && robot < world_.robot_count();
+}
+
+bool Simulation::may_see(const TurnState* t, int robot) const {
+  if (!robot_exists(robot)) {
+    return false;
+  }
+  if (t->kind == TurnState::Kind::Coordinator) {
+    return world_.robot(robot).area == t->area;
+  }
+  return robot == t->robot;
+}
+
+std::vector<TaskId> Simulation::pending_ids(const TurnState* t) const {
+  std::vector<TaskId> ids;
+  if (t->kind == TurnState::Kind::Coordinator) {
+    // The area pool: every undecided task queued on a robot of the area,
+    // new arrivals included, in queue order (model 6.4).
+    for (int r = 0; r < world_.robot_count(); ++r) {
+      if (world_.robot(r).area != t->area) {
+        continue;
+      }
+      for (const TaskId id : world_.robot(r).queue) {
+        if (world_.is_pending(id, r)) {
+          ids.push_back(id);
+        }
+      }
+    }
+    std::sort(ids.begin(), ids.end(), [this](TaskId a, TaskId b) {
+      const Task& x = world_.task(a);
+      const Task& y = world_.task(b);
+      return std::tie(x.priority, x.deadline, x.id) < std::tie(y.priority, y.deadline, y.id);
+    });
+  } else if (t->kind == TurnState::Kind::Robot) {
+    for (const TaskId id : world_.robot(t->robot).queue) {
+      if (world_.is_pending(id, t->robot)) {
+        ids.push_back(id);
+      }
+    }
+  }
+  return ids;
+}
+
+bool Simulation::is_pending_in_turn(const TurnState* t, TaskId id) const {
+  if (!world_.has_task(id)) {
+    return false;
+  }
+  if (t->kind == TurnState::Kind::Coordinator) {
+    const Task& task = world_.task(id);
+    return world_.robot(task.robot).area == t->area && world_.is_pending(id, task.robot);
+  }
+  return world_.is_pending(id, t->robot);
+}
+
+void Simulation::close_offer_as_failed(TaskId id) {
+  if (open_offer_ && open_offer_->task == id) {
+    metrics_.transfer_failed();
+    open_offer_.reset();
+  }
+}
+
+const mrta_host& Simulation::host_table() {
+  static const mrta_host host = [] {
+    mrta_host h{};
+    h.abi_version = MRTA_ABI_VERSION;
+    h.struct_size = sizeof(mrta_host);
+    h.param_bool = [](const mrta_params* p, const char* key, std::int32_t* out) -> std::int32_t {
+      const Param* param = find_param(p, key);
+      if (param == nullptr || param->type != Param::Type::Bool || out == nullptr) {
+        return 0;
+      }
+      *out = param->as_bool ? 1 : 0;
+      return 1;
+    };
+    h.param_int = [](const mrta_params* p, const char* key, std::int64_t* out) -> std::int32_t {
+      const Param* param = find_param(p, key);
+      if (param == nullptr || param->type != Param::Type::Int || out == nullptr) {
+        return 0;
+      }
+      *out = param->as_int;
+      return 1;
+    };
+    h.param_double = [](const mrta_params* p, const char* key, double* out) -> std::int32_t {
+      const Param* param = find_param(p, key);
+      if (param == nullptr || out == nullptr ||
+          (param->type != Param::Type::Double && param->type != Param::Type::Int)) {
+        return 0;
+      }
+      *out = param->as_double;
+      return 1;
+    };
+    h.param_string = [](const mrta_params* p, const char* key, char* buf,
+                        std::size_t cap) -> std::int64_t {
+      const Param* param = find_param(p, key);
+      if (param == nullptr || param->type != Param::Type::String) {
+        return -1;
+      }
+      if (buf != nullptr && cap > 0) {
+        const std::size_t n = std::min(cap - 1, param->as_string.size());
+        std::memcpy(buf, param->as_string.data(), n);
+        buf[n] = '\0';
+      }
+      return static_cast<std::int64_t>(param->as_string.size());
+    };
+    h.param_count = [](const mrta_params* p) -> std::size_t {
+      return p == nullptr ? 0 : p->items->size();
+    };
+    h.param_key = [](const mrta_params* p, std::size_t i) -> const char* {
+      return p == nullptr || i >= p->items->size() ? "" : (*p->items)[i].key.c_str();
+    };
+    // The facts of a turn stay readable after a failure, and a bad handle
+    // reads as robot 0 of area 0: plugins index their arrays with them, and
+    // the run's error is reported when the call returns.
+    h.now = [](const mrta_turn* t) -> std::int64_t {
+      Simulation* sim = current_simulation;
+      if (sim == nullptr) {
+        return -1;
+      }
+      sim->check_turn(t);
+      return sim->now();
+    };
+    h.turn_robot = [](const mrta_turn* t) -> std::int32_t {
+      Simulation* sim = current_simulation;
+      const TurnState* turn = sim != nullptr ? sim->check_turn(t) : nullptr;
+      return turn != nullptr ? turn->robot : 0;
+    };
+    h.turn_area = [](const mrta_turn* t) -> std::int32_t {
+      Simulation* sim = current_simulation;
+      const TurnState* turn = sim != nullptr ? sim->check_turn(t) : nullptr;
+      return turn != nullptr ? turn->area : 0;
+    };
+    h.robot_state = [](const mrta_turn* t, std::int32_t robot, mrta_robot_state* out) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.robot_state(turn, robot, out);
+      });
+    };
+    h.running = [](const mrta_turn* t, std::int32_t robot, mrta_task* buf, std::size_t cap) {
+      return guard(t, std::size_t{0}, [&](Simulation& s, const TurnState* turn) {
+        return s.running(turn, robot, buf, cap);
+      });
+    };
+    h.pending = [](const mrta_turn* t, mrta_task* buf, std::size_t cap) {
+      return guard(t, std::size_t{0},
+                   [&](Simulation& s, const TurnState* turn) { return s.pending(turn, buf, cap); });
+    };
+    h.run = [](mrta_turn* t, std::uint64_t task, std::uint32_t flags) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.run_task(turn, task, flags);
+      });
+    };
+    h.postpone = [](mrta_turn* t, std::uint64_t task) {
+      return guard(t, mrta_status{MRTA_ERROR},
+                   [&](Simulation& s, const TurnState* turn) { return s.postpone(turn, task); });
+    };
+    h.offer = [](mrta_turn* t, std::uint64_t task, mrta_answer* answers, std::size_t cap) {
+      return guard(t, std::int64_t{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.offer(turn, task, answers, cap);
+      });
+    };
+    h.award = [](mrta_turn* t, std::uint64_t task, std::int32_t receiver, std::uint32_t flags) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.award(turn, task, receiver, flags);
+      });
+    };
+    h.assign = [](mrta_turn* t, std::uint64_t task, std::int32_t robot, std::uint32_t flags) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.assign(turn, task, robot, flags);
+      });
+    };
+    h.enqueue = [](mrta_turn* t, std::uint64_t task, std::int32_t robot) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.enqueue(turn, task, robot);
+      });
+    };
+    h.area_robots = [](const mrta_turn* t, std::int32_t* buf, std::size_t cap) {
+      return guard(t, std::size_t{0}, [&](Simulation& s, const TurnState* turn) {
+        return s.area_robots(turn, buf, cap);
+      });
+    };
+    h.eviction_cost = [](const mrta_turn* t, std::uint64_t task, std::int32_t robot,
+                         double* freed) {
+      return guard(t, std::int32_t{0}, [&](Simulation& s, const TurnState* turn) {
+        return s.eviction_cost(turn, task, robot, freed);
+      });
+    };
+    h.random_u64 = [](const mrta_turn* t) {
+      return guard(t, std::uint64_t{0},
+                   [](Simulation& s, const TurnState*) { return s.random().next_u64(); });
+    };
+    h.random_unit = [](const mrta_turn* t) {
+      return guard(t, 0.0, [](Simulation& s, const TurnState*) { return s.random().unit(); });
+    };
+    h.offer_answers = [](const mrta_turn* t, mrta_answer* buf, std::size_t cap) {
+      return guard(t, std::size_t{0}, [&](Simulation& s, const TurnState* turn) {
+        return s.offer_answers(turn, buf, cap);
+      });
+    };
+    return h;
+  }();
+  return host;
+}
+
+}  // namespace mrta::host_detail
