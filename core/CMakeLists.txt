@@ -27,15 +27,17 @@ configure_file(src/version.hpp.in ${generated}/private/version.hpp @ONLY)
 # the kernel, the world, toml++ or Boost.
 set(MRTASIM_LAYERS base scenario kernel host results formats engine api)
 set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/csv.cpp src/base/input_file.cpp
-    src/base/file_lock.cpp)
+    src/base/file_lock.cpp src/base/atomic_file.cpp)
 set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
     src/kernel/trace.cpp)
 set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/host_services.cpp
     src/host/cycle_driver.cpp src/host/allocator_setup.cpp src/host/diagnostics.cpp
     src/host/isolation.cpp src/host/child_call.cpp)
-set(MRTASIM_results_SOURCES src/results/stats.cpp)
-set(MRTASIM_formats_SOURCES src/formats/output.cpp)
+set(MRTASIM_results_SOURCES src/results/stats.cpp src/results/metric_registry.cpp
+    src/results/aggregation.cpp)
+set(MRTASIM_formats_SOURCES src/formats/replications.cpp src/formats/csv_files.cpp
+    src/formats/summary_json.cpp src/formats/console_tables.cpp)
 set(MRTASIM_engine_SOURCES src/engine/sweep_spec.cpp src/engine/sweep.cpp
     src/engine/memory_estimate.cpp)
 set(MRTASIM_api_SOURCES src/api/version.cpp)

@@ -11,7 +11,6 @@
 
 #include "output.hpp"
 #include "random.hpp"
-#include "stats.hpp"
 #include "toml.hpp"
 #include "version.hpp"
 
@@ -498,12 +497,10 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
     for (const std::string& value : entry.display) {
       point_fields += "," + csv_field(value);
     }
-    // samples[a][k]: allocator a's values of metric k over the replications;
-    // finished[r][a]: its outcome in replication r, for the pairs.
-    std::vector<std::vector<std::vector<double>>> samples(
-        n_allocators, std::vector<std::vector<double>>(metrics.size()));
-    std::vector<std::vector<const Outcome*>> finished;
-    std::deque<RunRecord> records;  // stable addresses for `finished`
+    // runs[r][a]: allocator a's values in replication r, null when it
+    // failed; replications whose file is not Done are left out.
+    std::deque<RunValues> values;  // stable addresses for `runs`
+    std::vector<std::vector<const RunValues*>> runs;
     for (std::size_t r = 0; r < manifest.replications; ++r) {
       auto [status, loaded] = inspect_run(dir, manifest, p, r);
       if (status.state != RunState::Done) {
@@ -511,54 +508,37 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
         continue;
       }
       ++tables.done;
-      const RunRecord* record = &records.emplace_back(std::move(*loaded));
-      auto& row = finished.emplace_back(n_allocators, nullptr);
+      const RunRecord& record = *loaded;
+      auto& row = runs.emplace_back(n_allocators, nullptr);
       for (std::size_t a = 0; a < n_allocators; ++a) {
-        const Outcome& o = record->outcomes[a];
-        row[a] = o.ok ? &o : nullptr;
+        const Outcome& o = record.outcomes[a];
         if (!o.ok) {
           tables.failures.push_back(fmt::format("point {} ({}) replication {}: {}: {}", p,
                                                 describe_point(manifest, p), r, o.allocator,
                                                 o.error));
           continue;
         }
-        tables.runs_csv += fmt::format("{},{},{},{},{},{}", scenario, point_fields, r, record->seed,
+        tables.runs_csv += fmt::format("{},{},{},{},{},{}", scenario, point_fields, r, record.seed,
                                        version, csv_field(o.allocator));
         tables.runs_csv += metric_fields(o.values, o.timed);
         tables.runs_csv += "\n";
-        for (std::size_t k = 0; k < metrics.size(); ++k) {
-          if (!metrics[k].timing || o.timed) {
-            samples[a][k].push_back(o.values[k]);
-          }
-        }
+        row[a] = &values.emplace_back(RunValues{o.timed, o.values});
       }
     }
-    for (std::size_t a = 0; a < n_allocators; ++a) {
-      for (std::size_t b = a + 1; b < n_allocators; ++b) {
-        for (std::size_t k = 0; k < metrics.size(); ++k) {
-          std::vector<double> values_a;
-          std::vector<double> values_b;
-          for (const auto& outcomes : finished) {
-            const Outcome* oa = outcomes[a];
-            const Outcome* ob = outcomes[b];
-            if (oa != nullptr && ob != nullptr &&
-                (!metrics[k].timing || (oa->timed && ob->timed))) {
-              values_a.push_back(oa->values[k]);
-              values_b.push_back(ob->values[k]);
-            }
-          }
-          tables.paired_csv +=
-              fmt::format("{},{},{},{},{},{}\n", scenario, point_fields,
-                          csv_field(manifest.allocators[a]), csv_field(manifest.allocators[b]),
-                          metrics[k].name, paired_fields(values_a, values_b));
-        }
+    const Aggregates aggregates = aggregate(manifest.allocators, runs);
+    for (const Aggregates::Pair& pair : aggregates.pairs) {
+      for (std::size_t k = 0; k < metrics.size(); ++k) {
+        tables.paired_csv += fmt::format("{},{},{},{},{},{}\n", scenario, point_fields,
+                                         csv_field(manifest.allocators[pair.a]),
+                                         csv_field(manifest.allocators[pair.b]), metrics[k].name,
+                                         paired_fields(pair.differences[k]));
       }
     }
     for (std::size_t a = 0; a < n_allocators; ++a) {
       for (std::size_t k = 0; k < metrics.size(); ++k) {
         tables.aggregate_csv += fmt::format("{},{},{},{},{}\n", scenario, point_fields,
                                             csv_field(manifest.allocators[a]), metrics[k].name,
-                                            estimate_fields(samples[a][k]));
+                                            estimate_fields(aggregates.estimates[a][k]));
       }
     }
   }

@@ -1,5 +1,8 @@
 // Result files: summary.json and cycles.csv, written atomically; with
-// replications also runs.csv, aggregate.csv, paired.csv and cycles_all.csv.
+// replications also runs.csv, aggregate.csv, paired.csv and cycles_all.csv;
+// and the console tables. The entry header of the formats layer: the CSV
+// files are csv_files.cpp, summary.json summary_json.cpp, the tables
+// console_tables.cpp; every statistic comes from mrta::aggregate.
 #ifndef MRTA_OUTPUT_HPP
 #define MRTA_OUTPUT_HPP
 
@@ -13,6 +16,7 @@
 
 #include <mrta/results.hpp>
 
+#include "atomic_file.hpp"
 #include "csv.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
@@ -20,16 +24,6 @@
 #include "errors.hpp"
 
 namespace mrta {
-
-// Writes `content` to a temporary file beside `path`, flushes it, then
-// renames it over `path`: a reader sees the old file or the new one, never
-// half of one. The data and the rename are flushed to disk (fsync) first, so
-// a power loss cannot leave the name over an incomplete file. Throws
-// IoError naming the path.
-void write_atomically(const std::filesystem::path& path, const std::string& content);
-// Whether `path` is one of write_atomically's temporary files (".NAME.tmp.*"),
-// left behind when a process was killed while writing.
-bool is_temporary_file(const std::filesystem::path& path);
 
 struct RunReport {
   const Scenario* scenario = nullptr;
@@ -52,16 +46,19 @@ struct Replications {
 // replication is the plain run), else derive_seed(seed, "replication:<r>").
 std::uint64_t replication_seed(std::uint64_t seed, std::size_t replication);
 
+// mrta::aggregate over the runs of `replications` (a failed run is absent).
+Aggregates aggregate(const Replications& replications);
+
 // The metric columns of a runs.csv row, each preceded by a comma: counts
 // without decimals, the rest with 6; the timing ones empty when not `timed`.
 std::string metric_fields(const std::vector<double>& values, bool timed);
-// "n,mean,sd,ci95_low,ci95_high" of a sample (Student t), "0,,,," when empty:
-// the statistics columns of aggregate.csv.
-std::string estimate_fields(const std::vector<double>& sample);
+// "n,mean,sd,ci95_low,ci95_high" of an estimate, "0,,,," when there is none
+// (no run had the metric): the statistics columns of aggregate.csv.
+std::string estimate_fields(const std::optional<Estimate>& estimate);
 // "n,mean_diff,sd_diff,ci95_low,ci95_high,welch_ci95_low,welch_ci95_high" of
-// the paired differences a[i] - b[i] (same replications), "0,,,,,," when
-// empty: the statistics columns of paired.csv.
-std::string paired_fields(const std::vector<double>& a, const std::vector<double>& b);
+// a paired difference, "0,,,,,," when there is none: the statistics columns
+// of paired.csv.
+std::string paired_fields(const std::optional<PairedDifference>& paired);
 
 // `replications`, when given with more than one replication, adds the
 // "replications", "aggregate" and "paired" blocks.
