@@ -199,7 +199,9 @@ TEST_CASE("engine: a sweep point gives the numbers of a run with the same values
       CHECK(record->seed == result.seeds[r]);
       REQUIRE(record->outcomes.size() == 3);
       for (std::size_t a = 0; a < 3; ++a) {
-        CAPTURE(point, r, a);
+        CAPTURE(point);
+        CAPTURE(r);
+        CAPTURE(a);
         REQUIRE(record->outcomes[a].ok);
         CHECK(record->outcomes[a].values == mrta::metric_values(result.runs[r][a]->summary));
       }

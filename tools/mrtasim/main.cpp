@@ -388,8 +388,9 @@ int command_plugins(const std::vector<std::string>& argv) {
   po::positional_options_description positional;
   po::variables_map vm;
   if (!parse(argv,
-             "usage: mrtasim plugins\n\nSearch path: next to the mrtasim binary, "
-             "<binary>/../lib/mrtasim/plugins, then MRTASIM_PLUGIN_PATH (colon-separated).",
+             "usage: mrtasim plugins\n\nSearch path: the plugin folder of the installation "
+             "(<libdir>/mrtasim/plugins, beside libmrtasim), then MRTASIM_PLUGIN_PATH "
+             "(colon-separated).",
              options, positional, vm)) {
     return kExitOk;
   }
