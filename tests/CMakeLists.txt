@@ -45,7 +45,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/plot/CMakeLists.txt)
   add_subdirectory(plot)
 endif()
 
-# toml++ is pinned to its compiled library (core/src/toml.hpp): including it
+# toml++ is pinned to its compiled library (core/src/base/toml.hpp): including it
 # in the header-only form, explicitly or by default, stops the compilation.
 get_target_property(toml_includes tomlplusplus::tomlplusplus INTERFACE_INCLUDE_DIRECTORIES)
 list(REMOVE_ITEM toml_includes ${CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES})
@@ -57,7 +57,7 @@ foreach(form IN ITEMS explicit default)
   endif()
   add_test(NAME toml_pin.${form}
            COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only ${definition} ${toml_includes}
-                   -x c++ ${PROJECT_SOURCE_DIR}/core/src/toml.hpp)
+                   -x c++ ${PROJECT_SOURCE_DIR}/core/src/base/toml.hpp)
   set_tests_properties(toml_pin.${form} PROPERTIES
                        PASS_REGULAR_EXPRESSION "must link the compiled toml\\+\\+ library")
 endforeach()

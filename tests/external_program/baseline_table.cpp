@@ -55,8 +55,9 @@ int main(int argc, char** argv) {
     const std::size_t completed = *mrta::metric_index("completed_window");
     for (std::size_t a = 0; a < aggregates.allocators.size(); ++a) {
       if (const auto& e = aggregates.estimates[a][completed]) {
-        std::cout << aggregates.allocators[a] << ": " << e->mean << " completed in the window, 95% CI ["
-                  << e->ci95_low << ", " << e->ci95_high << "]\n";
+        std::cout << aggregates.allocators[a] << ": " << e->mean
+                  << " completed in the window, 95% CI [" << e->ci95_low << ", " << e->ci95_high
+                  << "]\n";
       }
     }
 

@@ -30,8 +30,7 @@ mrta::Scenario baseline(const std::vector<std::string>& overrides = {}) {
   mrta::ScenarioOptions options;
   options.overrides = {"cycles=120", "warmup=20"};
   options.overrides.insert(options.overrides.end(), overrides.begin(), overrides.end());
-  return mrta::load_scenario(std::string(MRTASIM_SOURCE_DIR) + "/scenarios/baseline.toml",
-                             options);
+  return mrta::load_scenario(std::string(MRTASIM_SOURCE_DIR) + "/scenarios/baseline.toml", options);
 }
 
 mrta::ExperimentOptions options(std::size_t jobs, std::int64_t replications,

@@ -1,4 +1,4 @@
-// The memory estimate of a run (core/src/memory_estimate.hpp): it grows
+// The memory estimate of a run (core/src/engine/memory_estimate.hpp): it grows
 // with what the commands hold, names the key that drives it, and the
 // --max-memory sizes parse.
 #include <doctest/doctest.h>

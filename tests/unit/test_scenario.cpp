@@ -702,7 +702,7 @@ TEST_CASE("scenario: areas.count is bounded (each run holds a count x count hop 
 // two (the __builtin_unreachable of its non-ASCII whitespace test, reached
 // by code points such as U+038A and U+FEBF where whitespace may stand) and
 // aborts on an internal assertion on the third; the compiled library
-// mrtasim is pinned to (core/src/toml.hpp) refuses all three as syntax
+// mrtasim is pinned to (core/src/base/toml.hpp) refuses all three as syntax
 // errors. The inputs are the fuzz corpus files of the same names.
 TEST_CASE("scenario: inputs that break toml++'s header-only parser are syntax errors") {
   struct Case {

@@ -1,4 +1,4 @@
-// Statistics over replications (core/src/stats.hpp): Student-t quantiles,
+// Statistics over replications (core/src/results/stats.hpp): Student-t quantiles,
 // mean / sd / 95% interval, paired differences against Welch's interval.
 // Every expected value is worked out in the comments.
 #include <doctest/doctest.h>

@@ -1,4 +1,4 @@
-// The sweep engine (core/src/sweep.hpp): run files that never read as valid
+// The sweep engine (core/src/engine/sweep.hpp): run files that never read as valid
 // unless whole, the manifest, run states, and the tables built from files.
 #include <doctest/doctest.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-// The campaign of `mrtasim sweep` (core/src/sweep_spec.hpp): --vary lists and
+// The campaign of `mrtasim sweep` (core/src/engine/sweep_spec.hpp): --vary lists and
 // ranges, the --where expression, and the expansion into points with --zip.
 #include <doctest/doctest.h>
 

@@ -15,7 +15,6 @@
 #include <string_view>
 #include <thread>
 
-
 namespace mrtasim {
 
 namespace {
@@ -154,7 +153,6 @@ std::optional<std::int64_t> replications_option(const po::variables_map& vm) {
   }
   return value;
 }
-
 
 void add_memory_option(po::options_description& options) {
   options.add_options()(

@@ -19,7 +19,8 @@ Failure describe_failure(const std::string& command, const std::exception_ptr& f
                                        error.what(), command)};
   } catch (const mrta::Error& error) {
     switch (error.code()) {
-      case mrta::ErrorCode::BadInput: return {kExitBadInput, fmt::format("mrtasim: {}", error.what())};
+      case mrta::ErrorCode::BadInput:
+        return {kExitBadInput, fmt::format("mrtasim: {}", error.what())};
       case mrta::ErrorCode::PluginFailure:
         return {kExitRunFailed, fmt::format("mrtasim: {}", error.what())};
       case mrta::ErrorCode::Io: return {kExitIoError, fmt::format("mrtasim: {}", error.what())};

@@ -21,8 +21,8 @@
 #include <thread>
 #include <vector>
 
-#include <mrta/mrtasim.hpp>
 #include <mrta/policy.h>
+#include <mrta/mrtasim.hpp>
 
 #include "cli.hpp"
 #include "progress.hpp"
@@ -32,9 +32,9 @@ namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 using mrtasim::add_jobs_option;
-using mrtasim::bad_input;
 using mrtasim::add_replications_option;
 using mrtasim::add_scenario_options;
+using mrtasim::bad_input;
 using mrtasim::jobs_option;
 using mrtasim::kExitBadInput;
 using mrtasim::kExitOk;
@@ -410,11 +410,10 @@ int command_plugins(const std::vector<std::string>& argv) {
     }
     std::cout << fmt::format("{} {} (ABI {}) — {}\n  file: {}\n", plugin.name, plugin.version,
                              plugin.abi_version, plugin.description, plugin.file.string());
-    std::cout << fmt::format("  capabilities: robot turn{}{}{}{}\n",
-                             plugin.answers_offers ? ", answer offers" : "",
-                             plugin.coordinator ? ", coordinator" : "",
-                             plugin.events ? ", events" : "",
-                             plugin.state ? ", save/load state" : "");
+    std::cout << fmt::format(
+        "  capabilities: robot turn{}{}{}{}\n", plugin.answers_offers ? ", answer offers" : "",
+        plugin.coordinator ? ", coordinator" : "", plugin.events ? ", events" : "",
+        plugin.state ? ", save/load state" : "");
     for (const mrta::ParameterInfo& p : plugin.parameters) {
       std::cout << fmt::format("  {} ({}, default {}{}): {}\n", p.name, p.type,
                                p.default_value.empty() ? "-" : p.default_value,

@@ -123,8 +123,8 @@ int report_tables(const fs::path& dir, const mrta::SweepOutcome::Tables& tables,
   }
   if (!quiet) {
     std::cout << fmt::format(
-        "wrote runs.csv, aggregate.csv and paired.csv ({} of {} runs) into {}\n", tables.done,
-        runs, dir.string());
+        "wrote runs.csv, aggregate.csv and paired.csv ({} of {} runs) into {}\n", tables.done, runs,
+        dir.string());
   }
   return tables.missing == 0 && tables.failures.empty() ? kExitOk : kExitRunFailed;
 }
@@ -265,8 +265,9 @@ int command_sweep(const std::vector<std::string>& argv) {
     return run_campaign(o, nullptr);
   }
   if (o.shard) {
-    bad_input(fmt::format("{} cannot be combined with an MPI job: the ranks already split the campaign",
-                          o.shard->source));
+    bad_input(
+        fmt::format("{} cannot be combined with an MPI job: the ranks already split the campaign",
+                    o.shard->source));
   }
   // Under mpirun every rank reads and checks the same campaign; only rank 0
   // touches the result directory. No exception may leave while MPI is up
@@ -346,17 +347,16 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
                               o.shard->count, o.shard->source, status.in_slice)
                 : std::string();
     std::cout << campaign->points_listing();
-    std::cout << fmt::format("{} points x {} replications = {} runs, each of {} allocators ({}){}\n",
-                             campaign->points(), replications, n_runs,
-                             campaign->allocators().size(),
-                             fmt::join(campaign->allocators(), ", "), shard_note);
-    std::cout << fmt::format("{}: {} of these runs are done, {} to run{}\n", dir.string(),
-                             status.done, status.todo,
-                             status.stale > 0 && !o.force
-                                 ? fmt::format(" ({} of them made from other inputs: the sweep "
-                                               "refuses them without --force)",
-                                               status.stale)
-                                 : std::string());
+    std::cout << fmt::format(
+        "{} points x {} replications = {} runs, each of {} allocators ({}){}\n", campaign->points(),
+        replications, n_runs, campaign->allocators().size(),
+        fmt::join(campaign->allocators(), ", "), shard_note);
+    std::cout << fmt::format(
+        "{}: {} of these runs are done, {} to run{}\n", dir.string(), status.done, status.todo,
+        status.stale > 0 && !o.force ? fmt::format(" ({} of them made from other inputs: the sweep "
+                                                   "refuses them without --force)",
+                                                   status.stale)
+                                     : std::string());
     if (o.shard) {
       std::cout << "runs of this shard (point replication):\n";
       for (const std::size_t index : mrta::shard_runs(n_runs, o.shard)) {

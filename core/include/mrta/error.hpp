@@ -39,8 +39,8 @@ MRTA_API std::string_view error_code_name(ErrorCode code);
 // unknown. `file` may also be "--set" for a command-line override.
 struct SourceLocation {
   std::string file;
-  int line = 0;    // 1-based
-  int column = 0;  // 1-based
+  int line = 0;     // 1-based
+  int column = 0;   // 1-based
   std::string key;  // the dotted key, e.g. "tasks.max_per_cycle"
 
   [[nodiscard]] bool known() const { return !file.empty() || !key.empty(); }

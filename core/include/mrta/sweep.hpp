@@ -43,7 +43,7 @@ struct SweepDefinition {
 struct Shard {
   std::size_t index = 0;  // 0-based
   std::size_t count = 1;
-  std::string source;     // e.g. "--shard 2/8", for messages
+  std::string source;  // e.g. "--shard 2/8", for messages
 };
 
 // Where each run is computed: on this machine's thread pool by default, or
@@ -64,8 +64,8 @@ class RunDealer {
 // that ignores it.
 struct SweepListener {
   virtual ~SweepListener() = default;
-  virtual void warning(const std::string& /*text*/) {}   // e.g. a damaged run file
-  virtual void plan(const std::string& /*text*/) {}      // what is about to run
+  virtual void warning(const std::string& /*text*/) {}  // e.g. a damaged run file
+  virtual void plan(const std::string& /*text*/) {}     // what is about to run
   // Just before the runs start: `runs` of them (the progress callback of
   // SweepSettings.run then counts them).
   virtual void starting(std::size_t /*runs*/) {}
@@ -89,15 +89,15 @@ struct SweepStatus {
   std::size_t done = 0;      // of them, already finished before
   std::size_t todo = 0;      // of them, to run (missing, damaged, stale)
   std::size_t broken = 0;
-  std::size_t stale = 0;     // made from other inputs (refused without force)
+  std::size_t stale = 0;  // made from other inputs (refused without force)
 };
 
 struct SweepOutcome {
   SweepStatus before;
-  std::size_t ran = 0;        // runs finished and stored now
-  std::size_t failed = 0;     // allocator runs among them that failed
-  bool completed = true;      // false: stopped or cancelled before the end
-  double seconds = 0;         // wall time of the runs
+  std::size_t ran = 0;     // runs finished and stored now
+  std::size_t failed = 0;  // allocator runs among them that failed
+  bool completed = true;   // false: stopped or cancelled before the end
+  double seconds = 0;      // wall time of the runs
   // Why the campaign could not go on (a full disk, a failed rank), "" when
   // it did; what finished is kept, and the tables are not rebuilt.
   std::string stopped_by;

@@ -38,8 +38,7 @@ class IoError : public Error {
 // cycle and the call.
 class SimulationError : public Error {
  public:
-  explicit SimulationError(const std::string& message)
-      : Error(ErrorCode::PluginFailure, message) {}
+  explicit SimulationError(const std::string& message) : Error(ErrorCode::PluginFailure, message) {}
 };
 
 // The run was abandoned because its CancellationToken was cancelled: not a

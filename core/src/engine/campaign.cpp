@@ -393,18 +393,19 @@ SweepOutcome Campaign::run(const SweepSettings& settings) const {
     listener->warning("warning: a sweep saves no allocator state (`save` is ignored)");
   }
   const std::string shard_note =
-      settings.shard ? fmt::format(" (shard {}/{}, from {}: {} runs)", settings.shard->index + 1,
-                                   settings.shard->count, settings.shard->source,
-                                   todo.status.in_slice)
-                     : std::string();
+      settings.shard
+          ? fmt::format(" (shard {}/{}, from {}: {} runs)", settings.shard->index + 1,
+                        settings.shard->count, settings.shard->source, todo.status.in_slice)
+          : std::string();
   if (listener != nullptr) {
     std::string plan = "all done";
     if (!todo.runs.empty()) {
       plan = fmt::format(
           "{} to run{} on {}", todo.runs.size(),
           todo.status.broken > 0 ? fmt::format(" ({} damaged)", todo.status.broken) : std::string(),
-          settings.dealer != nullptr ? settings.dealer->describe()
-                                     : fmt::format("{} threads", std::min(c.jobs, todo.runs.size())));
+          settings.dealer != nullptr
+              ? settings.dealer->describe()
+              : fmt::format("{} threads", std::min(c.jobs, todo.runs.size())));
     }
     listener->plan(fmt::format("sweep of {} points x {} replications = {} runs{}: {}",
                                manifest.points.size(), replications, manifest.runs(), shard_note,

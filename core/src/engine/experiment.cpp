@@ -39,8 +39,7 @@ Experiment::Experiment(const Scenario& scenario, const PluginRegistry& plugins,
   if (replications < 1) {
     throw ScenarioError(
         fmt::format("{}replications: {} is out of range (must be >= 1)",
-                    options.replications_source.empty() ? ""
-                                                        : options.replications_source + ": ",
+                    options.replications_source.empty() ? "" : options.replications_source + ": ",
                     replications),
         {options.replications_source, 0, 0, "replications"});
   }
@@ -130,40 +129,38 @@ ExperimentResult Experiment::run(const RunSettings& settings) const {
   std::mutex progress_mutex;
   std::size_t done = 0;
   const bool contained = x.options.contain_failures;
-  run_pool(total, x.options.jobs, contained, settings.cancel,
-           [&](std::size_t job, ContainedRunner* runner) {
-             const std::size_t r = job / n_allocators;
-             const std::size_t a = job % n_allocators;
-             const Trace* trace = nullptr;
-             if (x.file_trace) {
-               trace = &*x.file_trace;
-             } else if (runner == nullptr) {
-               std::call_once(made[r],
-                              [&] { traces[r] = generate_trace(x.scenario, x.seeds[r]); });
-               trace = &*traces[r];
-             }
-             const PreparedAllocator& allocator = r == 0 ? x.allocators[a] : x.unsaved[a];
-             try {
-               result.runs[r][a] =
-                   runner != nullptr
-                       ? runner->simulate(x.scenario, trace, x.seeds[r], allocator, x.seeds[r],
-                                          options)
-                       : simulate(x.scenario, *trace, allocator, x.seeds[r], options);
-             } catch (const RunCancelled&) {
-               cancelled[job] = 1;
-             } catch (const SimulationError& error) {
-               errors[job] = error.what();
-             }
-             if (remaining[r].fetch_sub(1) == 1) {
-               traces[r].reset();
-             }
-             if (settings.progress) {
-               const std::lock_guard lock(progress_mutex);
-               const std::string what =
-                   fmt::format("{} replication {}", x.allocators[a].spec.name, r);
-               settings.progress({++done, total, what});
-             }
-           });
+  run_pool(
+      total, x.options.jobs, contained, settings.cancel,
+      [&](std::size_t job, ContainedRunner* runner) {
+        const std::size_t r = job / n_allocators;
+        const std::size_t a = job % n_allocators;
+        const Trace* trace = nullptr;
+        if (x.file_trace) {
+          trace = &*x.file_trace;
+        } else if (runner == nullptr) {
+          std::call_once(made[r], [&] { traces[r] = generate_trace(x.scenario, x.seeds[r]); });
+          trace = &*traces[r];
+        }
+        const PreparedAllocator& allocator = r == 0 ? x.allocators[a] : x.unsaved[a];
+        try {
+          result.runs[r][a] =
+              runner != nullptr
+                  ? runner->simulate(x.scenario, trace, x.seeds[r], allocator, x.seeds[r], options)
+                  : simulate(x.scenario, *trace, allocator, x.seeds[r], options);
+        } catch (const RunCancelled&) {
+          cancelled[job] = 1;
+        } catch (const SimulationError& error) {
+          errors[job] = error.what();
+        }
+        if (remaining[r].fetch_sub(1) == 1) {
+          traces[r].reset();
+        }
+        if (settings.progress) {
+          const std::lock_guard lock(progress_mutex);
+          const std::string what = fmt::format("{} replication {}", x.allocators[a].spec.name, r);
+          settings.progress({++done, total, what});
+        }
+      });
   for (std::size_t job = 0; job < total; ++job) {
     if (!errors[job].empty()) {
       result.failures.push_back({job / n_allocators, job % n_allocators, std::move(errors[job])});

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <optional>
-#include <filesystem>
 #include <vector>
 
 #include <fmt/format.h>

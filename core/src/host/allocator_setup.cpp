@@ -97,8 +97,8 @@ PreparedAllocator prepare_allocator(const AllocatorSpec& spec, PluginCache* cach
   PreparedAllocator prepared;
   prepared.spec = spec;
   try {
-    prepared.library = cache != nullptr ? cache->load(spec.plugin)
-                                        : PluginLibrary::load(find_plugin(spec.plugin));
+    prepared.library =
+        cache != nullptr ? cache->load(spec.plugin) : PluginLibrary::load(find_plugin(spec.plugin));
   } catch (const PluginError& error) {
     // Point at the scenario: the `plugin` key, or where the allocator is named.
     if (spec.where.empty()) {
