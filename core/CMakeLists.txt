@@ -34,7 +34,7 @@ set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel
     src/kernel/trace.cpp)
 set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/host_services.cpp
     src/host/cycle_driver.cpp src/host/allocator_setup.cpp src/host/diagnostics.cpp
-    src/host/isolation.cpp src/host/child_call.cpp)
+    src/host/isolation.cpp src/host/child_call.cpp src/host/plugin_registry.cpp)
 set(MRTASIM_results_SOURCES src/results/stats.cpp src/results/metric_registry.cpp
     src/results/aggregation.cpp)
 set(MRTASIM_formats_SOURCES src/formats/replications.cpp src/formats/csv_files.cpp
@@ -42,7 +42,7 @@ set(MRTASIM_formats_SOURCES src/formats/replications.cpp src/formats/csv_files.c
 set(MRTASIM_engine_SOURCES src/engine/sweep_spec.cpp src/engine/sweep.cpp
     src/engine/memory_estimate.cpp src/engine/run_pool.cpp src/engine/experiment.cpp
     src/engine/campaign.cpp)
-set(MRTASIM_api_SOURCES src/api/version.cpp src/api/plugins.cpp src/api/writers.cpp)
+set(MRTASIM_api_SOURCES src/api/version.cpp src/api/writers.cpp)
 
 include(${PROJECT_SOURCE_DIR}/cmake/toml_pin.cmake)
 set(below "")
@@ -90,3 +90,5 @@ set_target_properties(mrtasim PROPERTIES
   EXPORT_NAME mrtasim)
 install(TARGETS mrtasim EXPORT mrtasimTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# The layers, bottom up, for the test that no layer calls up (tests/).
+set(MRTASIM_LAYERS ${MRTASIM_LAYERS} PARENT_SCOPE)

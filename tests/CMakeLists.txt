@@ -88,3 +88,15 @@ if(NOT MRTASIM_SANITIZE)
                                                    SKIP_RETURN_CODE 77 TIMEOUT 300)
   endforeach()
 endif()
+
+# No layer of the library calls a function a higher layer defines
+# (docs/architecture.md, "Layers"): read from the object files.
+find_program(MRTASIM_NM NAMES nm REQUIRED)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(layer_arguments "")
+foreach(layer IN LISTS MRTASIM_LAYERS)
+  list(APPEND layer_arguments "${layer}=$<JOIN:$<TARGET_OBJECTS:mrtasim_${layer}>,:>")
+endforeach()
+add_test(NAME layers.no_upward_calls
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py
+                 ${MRTASIM_NM} ${layer_arguments})

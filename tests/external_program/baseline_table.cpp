@@ -14,13 +14,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    // The scenario, with overrides in the --set grammar of the tool.
-    mrta::ScenarioOptions options;
-    options.overrides = {"allocators=[\"local\", \"auction\"]"};
-    const mrta::Scenario scenario = mrta::load_scenario(argv[1], options);
-
     // Plugins from the installed plugin folder and MRTASIM_PLUGIN_PATH.
     const mrta::PluginRegistry plugins;
+    // The scenario, with overrides in the --set grammar of the tool; the
+    // registry tells the tables of allocators it no longer lists.
+    const mrta::Scenario scenario = mrta::load_scenario(
+        argv[1], mrta::scenario_options(plugins, {"allocators=[\"local\", \"auction\"]"}));
     mrta::ExperimentOptions experiment_options;
     experiment_options.replications = 3;
     const mrta::Experiment experiment(scenario, plugins, experiment_options);

@@ -84,17 +84,8 @@ std::vector<std::string> scenario_overrides(const ScenarioArgs& args) {
   return overrides;
 }
 
-mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides,
-                                       const mrta::PluginRegistry& plugins) {
-  mrta::ScenarioOptions options;
-  options.overrides = std::move(overrides);
-  // The registry is copied: copies share its loaded plugins.
-  options.is_allocator = [plugins](std::string_view name) { return plugins.contains(name); };
-  return options;
-}
-
 mrta::Scenario load(const ScenarioArgs& args, const mrta::PluginRegistry& plugins) {
-  return mrta::load_scenario(args.file, scenario_options(scenario_overrides(args), plugins));
+  return mrta::load_scenario(args.file, mrta::scenario_options(plugins, scenario_overrides(args)));
 }
 
 std::string scenario_copy(const ScenarioArgs& args, const char* command) {

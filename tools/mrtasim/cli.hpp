@@ -36,9 +36,6 @@ void add_scenario_options(po::options_description& options, ScenarioArgs& args);
 // The scenario options as overrides, in the order they apply: --set, then
 // --seed, then --allocators. Throws mrta::Error on a bad --allocators.
 std::vector<std::string> scenario_overrides(const ScenarioArgs& args);
-// Loader options: `overrides`, and `plugins` to tell allocator tables.
-mrta::ScenarioOptions scenario_options(std::vector<std::string> overrides,
-                                       const mrta::PluginRegistry& plugins);
 mrta::Scenario load(const ScenarioArgs& args, const mrta::PluginRegistry& plugins);
 
 // The scenario file as given (before --set), with a leading comment naming

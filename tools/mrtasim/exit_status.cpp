@@ -28,7 +28,9 @@ Failure describe_failure(const std::string& command, const std::exception_ptr& f
         return {kExitInterrupted, fmt::format("mrtasim: {}", error.what())};
       case mrta::ErrorCode::Internal: break;
     }
-    return {kExitIoError, fmt::format("mrtasim: internal error: {}", error.what())};
+    // The library's message says it is internal ("internal error: ...",
+    // "out of memory ...").
+    return {kExitIoError, fmt::format("mrtasim: {}", error.what())};
   } catch (const std::filesystem::filesystem_error& error) {
     return {kExitIoError, fmt::format("mrtasim: {}", error.what())};
   } catch (const std::bad_alloc&) {

@@ -131,12 +131,14 @@ int command_run(const std::vector<std::string>& argv) {
              options, positional, vm)) {
     return kExitOk;
   }
+  // The options first, then the scenario (as the messages' order was).
+  const std::size_t jobs = jobs_option(vm);
   const mrta::PluginRegistry plugins;
   const mrta::Scenario scenario = load(args, plugins);
   mrta::ExperimentOptions experiment_options;
   experiment_options.replications = replications_option(vm);
   experiment_options.replications_source = vm.count("replications") != 0 ? "--replications" : "";
-  experiment_options.jobs = jobs_option(vm);
+  experiment_options.jobs = jobs;
   experiment_options.contain_failures = !in_process;
   experiment_options.max_memory = mrtasim::memory_limit(vm);
   // Every plugin is loaded, checked and created once, the memory estimated
@@ -416,7 +418,7 @@ int command_plugins(const std::vector<std::string>& argv) {
         plugin.state ? ", save/load state" : "");
     for (const mrta::ParameterInfo& p : plugin.parameters) {
       std::cout << fmt::format("  {} ({}, default {}{}): {}\n", p.name, p.type,
-                               p.default_value.empty() ? "-" : p.default_value,
+                               p.has_default ? p.default_value : "-",
                                p.limits.empty() ? "" : ", " + p.limits, p.description);
     }
   }

@@ -134,12 +134,39 @@ int collect(const fs::path& dir, bool quiet) {
   return report_tables(dir, tables, tables.done + tables.missing, quiet);
 }
 
-// What the library tells while the sweep works, on standard error, and the
-// progress of the runs.
-struct StderrListener : mrta::SweepListener {
-  void warning(const std::string& text) override { std::cerr << "mrtasim: " << text << "\n"; }
-  void plan(const std::string& text) override { std::cerr << "mrtasim: " << text << "\n"; }
-  void starting(std::size_t runs) override { progress.emplace(runs, true); }
+// What the library tells while the sweep works, on standard error (unless
+// quiet), and the progress of the runs. Ctrl-C is caught from the moment
+// the runs start (on this machine's threads), no sooner: before, it stops
+// the process as usual.
+struct SweepListener final : mrta::SweepListener {
+  SweepListener(bool quiet, bool catch_signals) : quiet(quiet), catch_signals(catch_signals) {}
+  SweepListener(const SweepListener&) = delete;
+  SweepListener& operator=(const SweepListener&) = delete;
+  ~SweepListener() override { finished(); }
+  void warning(const std::string& text) override {
+    if (!quiet) {
+      std::cerr << "mrtasim: " << text << "\n";
+    }
+  }
+  void plan(const std::string& text) override { warning(text); }
+  void starting(std::size_t runs) override {
+    progress.emplace(runs, !quiet);
+    if (catch_signals) {
+      caught = true;
+      std::signal(SIGINT, on_stop_signal);
+      std::signal(SIGTERM, on_stop_signal);
+    }
+  }
+  void finished() override {
+    if (caught) {
+      caught = false;
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
+    }
+  }
+  bool quiet;
+  bool catch_signals;
+  bool caught = false;
   std::optional<Progress> progress;
 };
 
@@ -341,7 +368,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   const std::size_t n_runs = campaign->runs();
   const std::size_t replications = campaign->replications();
   if (o.dry_run) {
-    const mrta::SweepStatus status = campaign->status(dir, o.shard);
+    const mrta::SweepStatus status = campaign->status(dir, o.shard, o.force);
     const std::string shard_note =
         o.shard ? fmt::format(" (shard {}/{}, from {}: {} runs)", o.shard->index + 1,
                               o.shard->count, o.shard->source, status.in_slice)
@@ -365,7 +392,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
     }
     return kExitOk;
   }
-  StderrListener listener;
+  SweepListener listener(o.quiet, !mpi);
   std::optional<MpiDealer> dealer;
   if (mpi) {
     dealer.emplace(*mpi);
@@ -376,7 +403,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
   settings.shard = o.shard;
   settings.run = run;
   settings.dealer = dealer ? &*dealer : nullptr;
-  settings.listener = o.quiet ? nullptr : &listener;
+  settings.listener = &listener;
   settings.scenario_copy = scenario_copy(args, "sweep");
   // The progress line counts the runs left when the sweep starts.
   settings.run.progress = [&listener](const mrta::ProgressUpdate& /*update*/) {
@@ -384,25 +411,8 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
       listener.progress->done();
     }
   };
-  if (!mpi) {
-    stop_token = settings.run.cancel;
-    std::signal(SIGINT, on_stop_signal);
-    std::signal(SIGTERM, on_stop_signal);
-  }
-  mrta::SweepOutcome outcome;
-  try {
-    outcome = campaign->run(settings);
-  } catch (...) {
-    if (!mpi) {
-      std::signal(SIGINT, SIG_DFL);
-      std::signal(SIGTERM, SIG_DFL);
-    }
-    throw;
-  }
-  if (!mpi) {
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-  }
+  stop_token = settings.run.cancel;
+  const mrta::SweepOutcome outcome = campaign->run(settings);
   if (listener.progress) {
     listener.progress->finish();
   }

@@ -46,8 +46,12 @@ class MRTA_API CancellationToken {
   std::shared_ptr<State> state_;
 };
 
-// One run finished (or failed). Calls arrive one at a time, in order:
-// `done` goes 1, 2, ..., `total`.
+// One run finished (or failed). Calls arrive one at a time (under a lock
+// of the engine, from its worker threads: keep them short), in order:
+// `done` goes 1, 2, ..., up to `total` (less when stopped or cancelled:
+// runs abandoned or never started are not reported). `what` lives for the
+// call only. An exception from the callback stops the work and leaves
+// Experiment::run (the results are lost).
 struct ProgressUpdate {
   std::size_t done = 0;
   std::size_t total = 0;

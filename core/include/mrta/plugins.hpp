@@ -4,6 +4,7 @@
 #define MRTA_PLUGINS_HPP
 
 #include <mrta/export.hpp>
+#include <mrta/scenario.hpp>
 
 #include <filesystem>
 #include <memory>
@@ -16,7 +17,8 @@ namespace mrta {
 struct ParameterInfo {
   std::string name;
   std::string type;           // "bool", "int", "number" or "string"
-  std::string default_value;  // as the plugin declares it, "" for none
+  bool has_default = false;   // whether the plugin declares a default
+  std::string default_value;  // as the plugin declares it
   std::string limits;         // e.g. ">= 1", "in [0, 1)"; "" when anything goes
   std::string description;
 };
@@ -63,7 +65,8 @@ class MRTA_API PluginRegistry {
   [[nodiscard]] bool contains(std::string_view name) const;
 
   // Every mrta_*.so on the search path (the first of each name), loaded
-  // and described; one that cannot be loaded is listed with its error.
+  // (once, as for the runs) and described; one that cannot be loaded is
+  // listed with its error.
   [[nodiscard]] std::vector<PluginDescription> list() const;
   // One plugin by name or path. Throws mrta::Error (BadInput).
   [[nodiscard]] PluginDescription describe(const std::string& name_or_path) const;
@@ -75,6 +78,14 @@ class MRTA_API PluginRegistry {
  private:
   std::shared_ptr<Impl> impl_;
 };
+
+// Loader options whose allocator tables are told by `plugins`: a top-level
+// table named like a plugin is an allocator's (listed or not), anything
+// else that is no scenario section is an error. Use it for a scenario that
+// holds tables of allocators it does not list (e.g. after an
+// `allocators=[...]` override), as the tool does.
+MRTA_API ScenarioOptions scenario_options(const PluginRegistry& plugins,
+                                          std::vector<std::string> overrides = {});
 
 }  // namespace mrta
 

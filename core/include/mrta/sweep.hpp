@@ -69,13 +69,20 @@ struct SweepListener {
   // Just before the runs start: `runs` of them (the progress callback of
   // SweepSettings.run then counts them).
   virtual void starting(std::size_t /*runs*/) {}
+  // Right after the last run (before the tables are rebuilt).
+  virtual void finished() {}
 };
 
 struct SweepSettings {
   std::filesystem::path out;  // the result directory
   bool force = false;         // redo runs made by another version or from other inputs
   std::optional<Shard> shard;
-  RunSettings run;  // timing (off by default for a sweep), invariants, progress, cancel
+  // Invariants, progress, cancel; timing is off by default for a sweep: its
+  // wall-clock metrics depend on the machine's load, and without them every
+  // run file is byte-identical whatever runs it.
+  RunSettings run;
+
+  SweepSettings() { run.timing = false; }
   RunDealer* dealer = nullptr;
   SweepListener* listener = nullptr;
   // Written as DIR/scenario.toml when not empty: the scenario as given,
@@ -144,14 +151,18 @@ class MRTA_API Campaign {
   // child killed from outside, cancelled). For MPI workers.
   [[nodiscard]] std::string execute(std::size_t run, const RunSettings& settings) const;
 
-  // The state of `dir` for this campaign (nothing is written).
+  // The state of `dir` for this campaign (nothing is written). Refuses, as
+  // run() would, a directory of another campaign or mrtasim version, unless
+  // `force`.
   [[nodiscard]] SweepStatus status(const std::filesystem::path& dir,
-                                   const std::optional<Shard>& shard) const;
+                                   const std::optional<Shard>& shard, bool force = false) const;
   // Runs what `dir` lacks (of the shard): takes the directory's locks,
   // refuses another campaign's directory or stale runs without `force`,
   // writes the manifest, stores each run as it finishes, then (without a
-  // shard) rebuilds the tables. Throws mrta::Error: BadInput for a refused
-  // directory, Io when the campaign cannot go on (what finished is kept).
+  // shard) rebuilds the tables. Throws mrta::Error (BadInput) for a refused
+  // directory, before any run. When the campaign cannot go on (a full
+  // disk, a failed rank), it returns with `stopped_by` set: what finished
+  // is kept.
   SweepOutcome run(const SweepSettings& settings) const;
 
   struct Impl;

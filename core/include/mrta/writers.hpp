@@ -18,6 +18,10 @@ namespace mrta {
 // removed; new keys do not raise it).
 inline constexpr int kSummaryFormatVersion = 1;
 
+// Every function below that takes an ExperimentResult refuses a cancelled
+// one (mrta::Error, ErrorCode::Cancelled): its statistics would cover only
+// the runs that happened to finish. Its values stay readable in the result.
+
 struct OutputFile {
   std::string name;  // e.g. "summary.json"
   std::string content;

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "errors.hpp"
 #include "output.hpp"
 
 namespace mrta {
@@ -16,6 +17,14 @@ struct Views {
 };
 
 Views views(const Scenario& scenario, const ExperimentResult& result) {
+  if (result.cancelled) {
+    // Means over the replications that happened to finish, with nothing in
+    // the files to say so, would be plausible wrong numbers.
+    throw Error(ErrorCode::Cancelled,
+                fmt::format("the experiment on {} was stopped before all its runs finished: no "
+                            "result file or table is made from a partial result",
+                            result.scenario));
+  }
   Views v;
   v.report.scenario = &scenario;
   v.report.seed = scenario.seed;
@@ -48,20 +57,22 @@ std::string ExperimentResult::describe(const RunFailure& failure) const {
 }
 
 Aggregates ExperimentResult::aggregates() const {
-  std::vector<std::vector<RunValues>> values(runs.size());
-  std::vector<std::vector<const RunValues*>> table(runs.size());
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    values[r].resize(runs[r].size());
-    for (std::size_t a = 0; a < runs[r].size(); ++a) {
-      if (runs[r][a]) {
-        values[r][a] = {runs[r][a]->summary.timed, metric_values(runs[r][a]->summary)};
-        table[r].push_back(&values[r][a]);
-      } else {
-        table[r].push_back(nullptr);
+  return guarded([&]() -> Aggregates {
+    std::vector<std::vector<RunValues>> values(runs.size());
+    std::vector<std::vector<const RunValues*>> table(runs.size());
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      values[r].resize(runs[r].size());
+      for (std::size_t a = 0; a < runs[r].size(); ++a) {
+        if (runs[r][a]) {
+          values[r][a] = {runs[r][a]->summary.timed, metric_values(runs[r][a]->summary)};
+          table[r].push_back(&values[r][a]);
+        } else {
+          table[r].push_back(nullptr);
+        }
       }
     }
-  }
-  return aggregate(allocators, table);
+    return aggregate(allocators, table);
+  });
 }
 
 std::string summary_json(const Scenario& scenario, const ExperimentResult& result) {
@@ -90,18 +101,20 @@ std::string paired_csv(const Scenario& scenario, const ExperimentResult& result)
 }
 
 std::vector<OutputFile> result_files(const Scenario& scenario, const ExperimentResult& result) {
-  const Views v = views(scenario, result);
-  std::vector<OutputFile> files = {
-      {"summary.json", summary_json(v.report, &v.replications)},
-      {"cycles.csv", cycles_csv(v.report)},
-      {"runs.csv", runs_csv(v.replications)},
-      {"aggregate.csv", aggregate_csv(v.replications)},
-      {"paired.csv", paired_csv(v.replications)},
-  };
-  if (result.replications() > 1) {
-    files.push_back({"cycles_all.csv", cycles_all_csv(v.replications)});
-  }
-  return files;
+  return guarded([&]() -> std::vector<OutputFile> {
+    const Views v = views(scenario, result);
+    std::vector<OutputFile> files = {
+        {"summary.json", summary_json(v.report, &v.replications)},
+        {"cycles.csv", cycles_csv(v.report)},
+        {"runs.csv", runs_csv(v.replications)},
+        {"aggregate.csv", aggregate_csv(v.replications)},
+        {"paired.csv", paired_csv(v.replications)},
+    };
+    if (result.replications() > 1) {
+      files.push_back({"cycles_all.csv", cycles_all_csv(v.replications)});
+    }
+    return files;
+  });
 }
 
 std::string results_table(const Scenario& scenario, const ExperimentResult& result) {
@@ -110,13 +123,17 @@ std::string results_table(const Scenario& scenario, const ExperimentResult& resu
 }
 
 void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
-  write_atomically(path, content);
+  guarded([&] {
+    write_atomically(path, content);
+  });
 }
 
 void write_files(const std::filesystem::path& dir, const std::vector<OutputFile>& files) {
-  for (const OutputFile& file : files) {
-    write_atomically(dir / file.name, file.content);
-  }
+  guarded([&] {
+    for (const OutputFile& file : files) {
+      write_atomically(dir / file.name, file.content);
+    }
+  });
 }
 
 }  // namespace mrta

@@ -2,6 +2,7 @@
 
 #include <sys/mman.h>
 
+#include <atomic>
 #include <new>
 
 namespace mrta {
@@ -16,7 +17,9 @@ std::shared_ptr<CancellationToken::State> make_shared_state() {
   if (page == MAP_FAILED) {
     throw std::bad_alloc();
   }
+  static std::atomic<std::uint64_t> next_id{1};
   auto* state = new (page) CancellationToken::State();
+  state->id = next_id.fetch_add(1);
   return {state, [](CancellationToken::State* s) {
             s->~State();
             ::munmap(s, sizeof(CancellationToken::State));

@@ -15,6 +15,10 @@ struct CancellationToken::State {
   enum Level : std::int32_t { kRunning = 0, kStopStarting = 1, kCancel = 2 };
   // Lock-free, so a store is async-signal-safe and works across processes.
   std::atomic<std::int32_t> level{kRunning};
+  // Unique per token in this process: a child process forked while another
+  // token lived at the same address must not take this one for it
+  // (isolation.cpp starts a new child for a new token).
+  std::uint64_t id = 0;
 
   [[nodiscard]] bool stopping() const noexcept {
     return level.load(std::memory_order_relaxed) >= kStopStarting;

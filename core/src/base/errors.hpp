@@ -5,6 +5,9 @@
 
 #include <mrta/error.hpp>
 
+#include <exception>
+#include <filesystem>
+#include <new>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -47,6 +50,28 @@ class RunCancelled : public Error {
  public:
   explicit RunCancelled(const std::string& message) : Error(ErrorCode::Cancelled, message) {}
 };
+
+// Runs `body` and turns whatever else it throws into an mrta::Error, so that
+// nothing but mrta::Error leaves the public API (docs/api.md, "Errors"):
+// exhausted memory is Internal with the message below, a file system error
+// Io, any other exception Internal ("internal error: ...").
+inline constexpr const char* kOutOfMemoryMessage =
+    "out of memory (the run needed more than the estimate that --max-memory checks; see "
+    "docs/scenarios.md, \"Memory\")";
+template <class Body>
+decltype(auto) guarded(Body&& body) {
+  try {
+    return body();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::Internal, kOutOfMemoryMessage);
+  } catch (const std::filesystem::filesystem_error& error) {
+    throw Error(ErrorCode::Io, error.what());
+  } catch (const std::exception& error) {
+    throw Error(ErrorCode::Internal, std::string("internal error: ") + error.what());
+  }
+}
 
 // "file:line:col" (as a Param's or an AllocatorSpec's `where`) as a
 // location with `key`; a text of another form (e.g. "--set") is its file.

@@ -83,10 +83,7 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
   PluginCache& cache = plugins.impl().cache;
   ProbeCache probed;
   sw::FileDigests digests;
-  ScenarioOptions scenario_options;
-  scenario_options.is_allocator = [&plugins](std::string_view name) {
-    return plugins.contains(name);
-  };
+  ScenarioOptions scenario_options = mrta::scenario_options(plugins);
   for (std::size_t p = 0; p < points.size(); ++p) {
     const sw::Point& point = points[p];
     sw::Manifest::PointEntry entry;
@@ -234,17 +231,48 @@ Todo scan(const fs::path& dir, const sw::Manifest& manifest, const std::optional
   return todo;
 }
 
+// The manifest already in `dir`, if any. Refuses (ScenarioError) a
+// directory of another mrtasim version or made from other inputs, or a
+// damaged manifest, unless `force`.
+std::optional<sw::Manifest> previous_manifest(const fs::path& dir, const sw::Manifest& manifest,
+                                              bool force) {
+  const fs::path manifest_file = dir / "sweep.toml";
+  std::optional<sw::Manifest> previous;
+  if (fs::exists(manifest_file)) {
+    try {
+      previous = sw::read_manifest(manifest_file);
+    } catch (const ScenarioError&) {
+      if (!force) {
+        throw;
+      }
+    }
+  }
+  if (previous && !force &&
+      (previous->version != manifest.version || previous->fingerprint != manifest.fingerprint)) {
+    throw ScenarioError(fmt::format(
+        "{}: this campaign was made {}; --force redoes its runs (or choose another --out)",
+        manifest_file.string(),
+        previous->version != manifest.version
+            ? fmt::format("by mrtasim {} (this is {})", previous->version, manifest.version)
+            : std::string("from other scenario inputs (the scenario file, or --set, --seed, "
+                          "--allocators differ)")));
+  }
+  return previous;
+}
+
 }  // namespace
 
 Campaign::Campaign(const SweepDefinition& definition, const PluginRegistry& plugins)
     : impl_(std::make_unique<Impl>()) {
-  impl_->definition = definition;
-  impl_->contained = definition.contain_failures;
-  impl_->jobs = pool_threads(definition.jobs, definition.contain_failures);
-  if (definition.vary.empty()) {
-    throw ScenarioError("sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
-  }
-  prepare(*impl_, plugins);
+  guarded([&] {
+    impl_->definition = definition;
+    impl_->contained = definition.contain_failures;
+    impl_->jobs = pool_threads(definition.jobs, definition.contain_failures);
+    if (definition.vary.empty()) {
+      throw ScenarioError("sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
+    }
+    prepare(*impl_, plugins);
+  });
 }
 
 Campaign::~Campaign() = default;
@@ -313,179 +341,173 @@ std::string Campaign::points_listing() const {
 }
 
 std::string Campaign::execute(std::size_t run, const RunSettings& settings) const {
-  const Impl& c = *impl_;
-  const std::size_t point = run / c.manifest.replications;
-  return sw::serialize(sw::execute(c.setups.at(point), c.manifest, point,
-                                   run % c.manifest.replications, run_options(settings),
-                                   c.contained ? &c.runners.local() : nullptr));
+  return guarded([&]() -> std::string {
+    const Impl& c = *impl_;
+    const std::size_t point = run / c.manifest.replications;
+    return sw::serialize(sw::execute(c.setups.at(point), c.manifest, point,
+                                     run % c.manifest.replications, run_options(settings),
+                                     c.contained ? &c.runners.local() : nullptr));
+  });
 }
 
-SweepStatus Campaign::status(const fs::path& dir, const std::optional<Shard>& shard) const {
-  return scan(dir, impl_->manifest, shard, nullptr).status;
+SweepStatus Campaign::status(const fs::path& dir, const std::optional<Shard>& shard,
+                             bool force) const {
+  return guarded([&] {
+    static_cast<void>(previous_manifest(dir, impl_->manifest, force));
+    return scan(dir, impl_->manifest, shard, nullptr).status;
+  });
 }
 
 SweepOutcome Campaign::run(const SweepSettings& settings) const {
-  const Impl& c = *impl_;
-  const sw::Manifest& manifest = c.manifest;
-  const std::size_t replications = manifest.replications;
-  const fs::path& dir = settings.out;
-  const fs::path manifest_file = dir / "sweep.toml";
-  SweepListener* listener = settings.listener;
-  // Two sweeps into one directory (docs/sweeps.md): a short exclusive lock
-  // while the manifest is compared and written, and for the whole campaign a
-  // shared lock on sweep.running, which processes of one campaign (shards)
-  // hold together and which keeps any other campaign out.
-  fs::create_directories(dir);
-  FileLock manifest_lock(dir / "sweep.lock");
-  manifest_lock.acquire(FileLock::Mode::Exclusive);
-  FileLock running_lock(dir / "sweep.running");
-  std::optional<sw::Manifest> previous;
-  if (fs::exists(manifest_file)) {
-    try {
-      previous = sw::read_manifest(manifest_file);
-    } catch (const ScenarioError&) {
-      if (!settings.force) {
-        throw;
+  return guarded([&]() -> SweepOutcome {
+    const Impl& c = *impl_;
+    const sw::Manifest& manifest = c.manifest;
+    const std::size_t replications = manifest.replications;
+    const fs::path& dir = settings.out;
+    const fs::path manifest_file = dir / "sweep.toml";
+    SweepListener* listener = settings.listener;
+    // Two sweeps into one directory (docs/sweeps.md): a short exclusive lock
+    // while the manifest is compared and written, and for the whole campaign a
+    // shared lock on sweep.running, which processes of one campaign (shards)
+    // hold together and which keeps any other campaign out.
+    fs::create_directories(dir);
+    FileLock manifest_lock(dir / "sweep.lock");
+    manifest_lock.acquire(FileLock::Mode::Exclusive);
+    FileLock running_lock(dir / "sweep.running");
+    const std::optional<sw::Manifest> previous = previous_manifest(dir, manifest, settings.force);
+    const Todo todo = scan(dir, manifest, settings.shard, listener);
+    if (todo.status.stale > 0 && !settings.force) {
+      throw ScenarioError(
+          fmt::format("{}: {} finished runs of this campaign were {}; --force redoes them",
+                      (dir / "runs").string(), todo.status.stale, todo.stale_detail));
+    }
+    // The same campaign (shards of one job, a resume) has the same manifest to
+    // the byte: other points, replications or --where are another campaign,
+    // whose sweep.toml would replace the one a running sweep builds on.
+    const bool same_campaign =
+        previous && sw::manifest_toml(*previous) == sw::manifest_toml(manifest);
+    // Under the manifest lock nobody else is between these two steps, so the
+    // exclusive probe and the shared lock cannot let a rival in.
+    if (!same_campaign && !running_lock.try_acquire(FileLock::Mode::Exclusive)) {
+      throw ScenarioError(fmt::format(
+          "{}: another sweep of a different campaign is running into this directory (it holds "
+          "{}); wait for it to finish or choose another --out",
+          dir.string(), running_lock.file().string()));
+    }
+    if (!running_lock.try_acquire(FileLock::Mode::Shared)) {
+      throw ScenarioError(
+          fmt::format("{}: another sweep is taking this directory over; try again", dir.string()));
+    }
+    fs::create_directories(dir / "runs");
+    write_atomically(manifest_file, sw::manifest_toml(manifest));
+    if (!settings.scenario_copy.empty()) {
+      write_atomically(dir / "scenario.toml", settings.scenario_copy);
+    }
+    remove_temporaries(dir / "runs");
+    manifest_lock.release();
+    if (listener != nullptr && c.dropped_save) {
+      listener->warning("warning: a sweep saves no allocator state (`save` is ignored)");
+    }
+    const std::string shard_note =
+        settings.shard
+            ? fmt::format(" (shard {}/{}, from {}: {} runs)", settings.shard->index + 1,
+                          settings.shard->count, settings.shard->source, todo.status.in_slice)
+            : std::string();
+    if (listener != nullptr) {
+      std::string plan = "all done";
+      if (!todo.runs.empty()) {
+        plan = fmt::format(
+            "{} to run{} on {}", todo.runs.size(),
+            todo.status.broken > 0 ? fmt::format(" ({} damaged)", todo.status.broken) : std::string(),
+            settings.dealer != nullptr
+                ? settings.dealer->describe()
+                : fmt::format("{} threads", std::min(c.jobs, todo.runs.size())));
       }
+      listener->plan(fmt::format("sweep of {} points x {} replications = {} runs{}: {}",
+                                 manifest.points.size(), replications, manifest.runs(), shard_note,
+                                 plan));
     }
-  }
-  if (previous && !settings.force &&
-      (previous->version != manifest.version || previous->fingerprint != manifest.fingerprint)) {
-    throw ScenarioError(fmt::format(
-        "{}: this campaign was made {}; --force redoes its runs (or choose another --out)",
-        manifest_file.string(),
-        previous->version != manifest.version
-            ? fmt::format("by mrtasim {} (this is {})", previous->version, manifest.version)
-            : std::string("from other scenario inputs (the scenario file, or --set, --seed, "
-                          "--allocators differ)")));
-  }
-  const Todo todo = scan(dir, manifest, settings.shard, listener);
-  if (todo.status.stale > 0 && !settings.force) {
-    throw ScenarioError(
-        fmt::format("{}: {} finished runs of this campaign were {}; --force redoes them",
-                    (dir / "runs").string(), todo.status.stale, todo.stale_detail));
-  }
-  // The same campaign (shards of one job, a resume) has the same manifest to
-  // the byte: other points, replications or --where are another campaign,
-  // whose sweep.toml would replace the one a running sweep builds on.
-  const bool same_campaign =
-      previous && sw::manifest_toml(*previous) == sw::manifest_toml(manifest);
-  // Under the manifest lock nobody else is between these two steps, so the
-  // exclusive probe and the shared lock cannot let a rival in.
-  if (!same_campaign && !running_lock.try_acquire(FileLock::Mode::Exclusive)) {
-    throw ScenarioError(fmt::format(
-        "{}: another sweep of a different campaign is running into this directory (it holds "
-        "{}); wait for it to finish or choose another --out",
-        dir.string(), running_lock.file().string()));
-  }
-  if (!running_lock.try_acquire(FileLock::Mode::Shared)) {
-    throw ScenarioError(
-        fmt::format("{}: another sweep is taking this directory over; try again", dir.string()));
-  }
-  fs::create_directories(dir / "runs");
-  write_atomically(manifest_file, sw::manifest_toml(manifest));
-  if (!settings.scenario_copy.empty()) {
-    write_atomically(dir / "scenario.toml", settings.scenario_copy);
-  }
-  remove_temporaries(dir / "runs");
-  manifest_lock.release();
-  if (listener != nullptr && c.dropped_save) {
-    listener->warning("warning: a sweep saves no allocator state (`save` is ignored)");
-  }
-  const std::string shard_note =
-      settings.shard
-          ? fmt::format(" (shard {}/{}, from {}: {} runs)", settings.shard->index + 1,
-                        settings.shard->count, settings.shard->source, todo.status.in_slice)
-          : std::string();
-  if (listener != nullptr) {
-    std::string plan = "all done";
-    if (!todo.runs.empty()) {
-      plan = fmt::format(
-          "{} to run{} on {}", todo.runs.size(),
-          todo.status.broken > 0 ? fmt::format(" ({} damaged)", todo.status.broken) : std::string(),
-          settings.dealer != nullptr
-              ? settings.dealer->describe()
-              : fmt::format("{} threads", std::min(c.jobs, todo.runs.size())));
-    }
-    listener->plan(fmt::format("sweep of {} points x {} replications = {} runs{}: {}",
-                               manifest.points.size(), replications, manifest.runs(), shard_note,
-                               plan));
-  }
 
-  SweepOutcome outcome;
-  outcome.before = todo.status;
-  std::atomic<std::size_t> failed_here{0};
-  std::atomic<std::size_t> stored{0};
-  std::mutex progress_mutex;
-  std::size_t progress_done = 0;
-  const auto store = [&](std::size_t run, const std::string& text) {
-    const std::size_t point = run / replications;
-    const auto record = sw::parse_run(text);
-    // From a dealer the text comes from another process, perhaps another
-    // host: it is written only if it is this run of this campaign.
-    if (!record || record->point != manifest.points[point].id ||
-        record->replication != run % replications ||
-        record->fingerprint != manifest.points[point].fingerprint ||
-        record->version != manifest.version) {
-      throw std::runtime_error(fmt::format(
-          "run {} (point {}, replication {}) came back {}", run, point, run % replications,
-          record ? "from another campaign (a rank with other inputs?)" : "damaged"));
+    SweepOutcome outcome;
+    outcome.before = todo.status;
+    std::atomic<std::size_t> failed_here{0};
+    std::atomic<std::size_t> stored{0};
+    std::mutex progress_mutex;
+    std::size_t progress_done = 0;
+    const auto store = [&](std::size_t run, const std::string& text) {
+      const std::size_t point = run / replications;
+      const auto record = sw::parse_run(text);
+      // From a dealer the text comes from another process, perhaps another
+      // host: it is written only if it is this run of this campaign.
+      if (!record || record->point != manifest.points[point].id ||
+          record->replication != run % replications ||
+          record->fingerprint != manifest.points[point].fingerprint ||
+          record->version != manifest.version) {
+        throw std::runtime_error(fmt::format(
+            "run {} (point {}, replication {}) came back {}", run, point, run % replications,
+            record ? "from another campaign (a rank with other inputs?)" : "damaged"));
+      }
+      for (const sw::Outcome& o : record->outcomes) {
+        failed_here += o.ok ? 0 : 1;
+      }
+      write_atomically(sw::run_file(dir, manifest.points[point].id, run % replications), text);
+      ++stored;
+      if (settings.run.progress) {
+        const std::lock_guard lock(progress_mutex);
+        const std::string what = fmt::format("point {} replication {}", point, run % replications);
+        settings.run.progress({++progress_done, todo.runs.size(), what});
+      }
+    };
+    const RunOptions options = run_options(settings.run);
+    if (listener != nullptr) {
+      listener->starting(todo.runs.size());
     }
-    for (const sw::Outcome& o : record->outcomes) {
-      failed_here += o.ok ? 0 : 1;
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      if (settings.dealer != nullptr) {
+        settings.dealer->deal(todo.runs, store);
+      } else {
+        run_pool(todo.runs.size(), c.jobs, c.contained, settings.run.cancel,
+                 [&](std::size_t i, ContainedRunner* runner) {
+                   const std::size_t run = todo.runs[i];
+                   const std::size_t point = run / replications;
+                   std::string text;
+                   try {
+                     text = sw::serialize(sw::execute(c.setups.at(point), manifest, point,
+                                                      run % replications, options, runner));
+                   } catch (const RunCancelled&) {
+                     return;  // no result: run again when resumed
+                   }
+                   store(run, text);
+                 });
+        outcome.completed = !settings.run.cancel.stopping();
+      }
+    } catch (const std::exception& error) {
+      // Not bad input: the campaign could not go on (a full disk, a rank that
+      // failed). What finished is on disk.
+      outcome.completed = false;
+      outcome.stopped_by = error.what();
     }
-    write_atomically(sw::run_file(dir, manifest.points[point].id, run % replications), text);
-    ++stored;
-    if (settings.run.progress) {
-      const std::lock_guard lock(progress_mutex);
-      const std::string what = fmt::format("point {} replication {}", point, run % replications);
-      settings.run.progress({++progress_done, todo.runs.size(), what});
+    if (listener != nullptr) {
+      listener->finished();
     }
-  };
-  const RunOptions options = run_options(settings.run);
-  if (listener != nullptr) {
-    listener->starting(todo.runs.size());
-  }
-  const auto start = std::chrono::steady_clock::now();
-  try {
-    if (settings.dealer != nullptr) {
-      settings.dealer->deal(todo.runs, store);
-    } else {
-      run_pool(todo.runs.size(), c.jobs, c.contained, settings.run.cancel,
-               [&](std::size_t i, ContainedRunner* runner) {
-                 const std::size_t run = todo.runs[i];
-                 const std::size_t point = run / replications;
-                 std::string text;
-                 try {
-                   text = sw::serialize(sw::execute(c.setups.at(point), manifest, point,
-                                                    run % replications, options, runner));
-                 } catch (const RunCancelled&) {
-                   return;  // no result: run again when resumed
-                 }
-                 store(run, text);
-               });
-      outcome.completed = !settings.run.cancel.stopping();
+    outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    outcome.ran = stored.load();
+    outcome.failed = failed_here.load();
+    if (!settings.shard && outcome.stopped_by.empty()) {
+      outcome.table_status = write_tables(dir, manifest);
+      outcome.tables = true;
     }
-  } catch (const std::exception& error) {
-    // Not bad input: the campaign could not go on (a full disk, a rank that
-    // failed). What finished is on disk.
-    outcome.completed = false;
-    outcome.stopped_by = error.what();
-  }
-  outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  outcome.ran = stored.load();
-  outcome.failed = failed_here.load();
-  if (!settings.shard && outcome.stopped_by.empty()) {
-    outcome.table_status = write_tables(dir, manifest);
-    outcome.tables = true;
-  }
-  return outcome;
+    return outcome;
+  });
 }
 
 SweepOutcome::Tables collect_sweep(const fs::path& dir) {
-  const sw::Manifest manifest = sw::read_manifest(dir / "sweep.toml");
-  remove_temporaries(dir / "runs");
-  return write_tables(dir, manifest);
+  return guarded([&]() -> SweepOutcome::Tables {
+    const sw::Manifest manifest = sw::read_manifest(dir / "sweep.toml");
+    remove_temporaries(dir / "runs");
+    return write_tables(dir, manifest);
+  });
 }
 
 std::vector<std::size_t> shard_runs(std::size_t runs, const std::optional<Shard>& shard) {

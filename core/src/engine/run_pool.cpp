@@ -51,8 +51,18 @@ void run_pool(std::size_t tasks, std::size_t jobs, bool contained, const Cancell
   };
   const std::size_t threads = std::min(pool_threads(jobs, contained), tasks);
   std::vector<std::thread> others;
-  for (std::size_t t = 1; t < threads; ++t) {
-    others.emplace_back(worker);
+  try {
+    for (std::size_t t = 1; t < threads; ++t) {
+      others.emplace_back(worker);
+    }
+  } catch (...) {
+    // No thread to be had: the ones started finish their task, and the
+    // failure is the pool's (never a joinable thread destroyed).
+    next.store(tasks);
+    for (std::thread& thread : others) {
+      thread.join();
+    }
+    throw;
   }
   worker();
   for (std::thread& thread : others) {

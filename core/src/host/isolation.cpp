@@ -24,6 +24,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "cancellation.hpp"
 #include "child_call.hpp"
 #include "run_position.hpp"
 #include "trace.hpp"
@@ -375,6 +376,10 @@ struct ContainedRunner::Child {
   SharedPosition position;
   pid_t pid = -1;
   int fd = -1;  // the parent's end of the socket pair
+  // The cancellation state the child was forked with: it shares that page
+  // only, so a run with another token needs a new child.
+  const CancellationToken::State* cancel = nullptr;
+  std::uint64_t cancel_id = 0;
 };
 
 ContainedRunner::ContainedRunner() = default;
@@ -443,9 +448,17 @@ AllocatorResult ContainedRunner::simulate(const Scenario& scenario, const Trace*
   job.options.position = nullptr;
   // A child that died between runs (killed from outside) lost no run: a
   // new one takes the job.
+  // A token made after the child was forked is not mapped in it (and one
+  // at the same address would be another token's stale page).
+  if (child_ && (child_->cancel != options.cancel ||
+                 (options.cancel != nullptr && child_->cancel_id != options.cancel->id))) {
+    stop(false);
+  }
   for (int attempt = 0;; ++attempt) {
     if (!child_) {
       start();
+      child_->cancel = options.cancel;
+      child_->cancel_id = options.cancel != nullptr ? options.cancel->id : 0;
     }
     RunPosition* position = child_->position.get();
     position->store({0, RunPosition::Phase::Host, -1, -1, -1});

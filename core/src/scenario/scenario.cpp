@@ -806,14 +806,18 @@ const std::set<std::string, std::less<>>& scenario_keys() {
 
 Scenario parse_scenario(std::string_view text, std::string_view source_name,
                         const ScenarioOptions& options) {
-  toml::table root = parse_document(text, std::string(source_name));
-  return build(root, std::string(source_name), {}, options);
+  return guarded([&]() -> Scenario {
+    toml::table root = parse_document(text, std::string(source_name));
+    return build(root, std::string(source_name), {}, options);
+  });
 }
 
 Scenario load_scenario(const std::filesystem::path& file, const ScenarioOptions& options) {
-  const std::string document = read_input_file(file, "scenario", kMaxScenarioBytes);
-  toml::table root = parse_document(document, file.string());
-  return build(root, file.string(), file, options);
+  return guarded([&]() -> Scenario {
+    const std::string document = read_input_file(file, "scenario", kMaxScenarioBytes);
+    toml::table root = parse_document(document, file.string());
+    return build(root, file.string(), file, options);
+  });
 }
 
 const std::vector<TaskType>& balanced_task_set() {

@@ -1,6 +1,8 @@
 // mrta::PluginRegistry (mrta/plugins.hpp) over the plugin host's cache.
+// In the host layer, so that the engine can use it without calling up.
 #include <mrta/plugins.hpp>
 
+#include "errors.hpp"
 #include "plugin_registry.hpp"
 
 namespace mrta {
@@ -16,11 +18,11 @@ const char* type_name(int type) {
   }
 }
 
-PluginDescription describe_library(const std::filesystem::path& file) {
+PluginDescription describe_library(PluginCache& cache, const std::filesystem::path& file) {
   PluginDescription info;
   info.file = file;
   try {
-    const auto library = PluginLibrary::load(file);
+    const auto library = cache.load(file.string());
     const mrta_policy& t = library->table();
     info.name = t.name != nullptr ? t.name : "";
     info.version = t.version != nullptr ? t.version : "";
@@ -33,7 +35,7 @@ PluginDescription describe_library(const std::filesystem::path& file) {
     for (std::size_t i = 0; i < t.n_params; ++i) {
       const mrta_param_spec& p = t.params[i];
       info.parameters.push_back({p.name != nullptr ? p.name : "", type_name(p.type),
-                                 p.default_value != nullptr ? p.default_value : "",
+                                 p.default_value != nullptr, p.default_value != nullptr ? p.default_value : "",
                                  limits_text(p.type, library->limits(i)),
                                  p.description != nullptr ? p.description : ""});
     }
@@ -61,7 +63,9 @@ const std::vector<std::filesystem::path>& PluginRegistry::search_path() const {
 }
 
 std::filesystem::path PluginRegistry::find(const std::string& name_or_path) const {
-  return find_plugin(name_or_path, search_path());
+  return guarded([&]() -> std::filesystem::path {
+    return find_plugin(name_or_path, search_path());
+  });
 }
 
 bool PluginRegistry::contains(std::string_view name) const {
@@ -74,19 +78,31 @@ bool PluginRegistry::contains(std::string_view name) const {
 }
 
 std::vector<PluginDescription> PluginRegistry::list() const {
-  std::vector<PluginDescription> plugins;
-  for (const auto& file : discover_plugins(search_path())) {
-    plugins.push_back(describe_library(file));
-  }
-  return plugins;
+  return guarded([&]() -> std::vector<PluginDescription> {
+    std::vector<PluginDescription> plugins;
+    for (const auto& file : discover_plugins(search_path())) {
+      plugins.push_back(describe_library(impl_->cache, file));
+    }
+    return plugins;
+  });
 }
 
 PluginDescription PluginRegistry::describe(const std::string& name_or_path) const {
-  PluginDescription info = describe_library(find(name_or_path));
-  if (!info.usable()) {
-    throw PluginError(info.error);
-  }
-  return info;
+  return guarded([&]() -> PluginDescription {
+    PluginDescription info = describe_library(impl_->cache, find(name_or_path));
+    if (!info.usable()) {
+      throw PluginError(info.error);
+    }
+    return info;
+  });
+}
+
+ScenarioOptions scenario_options(const PluginRegistry& plugins, std::vector<std::string> overrides) {
+  ScenarioOptions options;
+  options.overrides = std::move(overrides);
+  // A copy of the registry: copies share its loaded plugins.
+  options.is_allocator = [plugins](std::string_view name) { return plugins.contains(name); };
+  return options;
 }
 
 }  // namespace mrta
