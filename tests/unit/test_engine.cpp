@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -249,4 +250,100 @@ TEST_CASE("engine: a registry with an explicit search path finds only what is on
     listed = listed || info.name == "dqn";
   }
   CHECK(listed);
+}
+
+TEST_CASE("engine: Campaign::execute with a new token each time (a child forked before it)") {
+  const mrta::PluginRegistry plugins;
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / "mrtasim_engine_tokens.toml";
+  {
+    std::ofstream out(file);
+    out << "name = \"tokens\"\ncycles = 60\nwarmup = 10\nrobots = 4\nallocators = [\"local\"]\n";
+  }
+  mrta::SweepDefinition definition;
+  definition.scenario_file = file;
+  definition.vary = {"robots=3,4"};
+  definition.jobs = 1;
+  const mrta::Campaign campaign(definition, plugins);
+  std::vector<std::string> texts;
+  for (std::size_t run = 0; run < 2; ++run) {
+    // Each RunSettings has its own token, made after the first child.
+    mrta::RunSettings settings = untimed();
+    texts.push_back(campaign.execute(run, settings));
+    const auto record = mrta::sweep::parse_run(texts.back());
+    REQUIRE(record.has_value());
+    CAPTURE(texts.back());
+    CHECK(record->outcomes.at(0).ok);
+  }
+  // A token cancelled before the run: the run is no result.
+  mrta::RunSettings cancelled = untimed();
+  cancelled.cancel.cancel();
+  CHECK_THROWS_AS(static_cast<void>(campaign.execute(0, cancelled)), mrta::Error);
+  // And a fresh one again gives the first run's bytes.
+  CHECK(campaign.execute(0, untimed()) == texts[0]);
+  std::filesystem::remove(file);
+}
+
+TEST_CASE("engine: a sweep directory of another campaign is refused, also by status()") {
+  const mrta::PluginRegistry plugins;
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "mrtasim_engine_other_campaign";
+  std::filesystem::remove_all(dir);
+  const std::filesystem::path file = dir.string() + ".toml";
+  const auto write_scenario = [&](int cycles) {
+    std::ofstream out(file);
+    out << "name = \"other\"\ncycles = " << cycles << "\nwarmup = 5\nallocators = [\"local\"]\n";
+  };
+  write_scenario(20);
+  mrta::SweepDefinition definition;
+  definition.scenario_file = file;
+  definition.vary = {"robots=3,4"};
+  definition.jobs = 1;
+  mrta::SweepSettings settings;
+  settings.out = dir;
+  const mrta::SweepOutcome outcome = mrta::Campaign(definition, plugins).run(settings);
+  CHECK(outcome.completed);
+  CHECK(outcome.ran == 2);
+  write_scenario(21);
+  const mrta::Campaign other(definition, plugins);
+  CHECK_THROWS_AS(static_cast<void>(other.status(dir, std::nullopt)), mrta::Error);
+  CHECK_THROWS_AS(static_cast<void>(other.run(settings)), mrta::Error);
+  CHECK(other.status(dir, std::nullopt, true).todo == 2);
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove(file);
+}
+
+TEST_CASE("engine: the writers refuse a cancelled result") {
+  const mrta::PluginRegistry plugins;
+  const mrta::Scenario scenario = baseline();
+  const mrta::Experiment experiment(scenario, plugins, options(1, 2));
+  mrta::RunSettings settings = untimed();
+  settings.cancel.stop_starting();
+  const mrta::ExperimentResult result = experiment.run(settings);
+  REQUIRE(result.cancelled);
+  try {
+    static_cast<void>(mrta::result_files(scenario, result));
+    FAIL("no error");
+  } catch (const mrta::Error& error) {
+    CHECK(error.code() == mrta::ErrorCode::Cancelled);
+  }
+  CHECK_THROWS_AS(static_cast<void>(mrta::results_table(scenario, result)), mrta::Error);
+}
+
+TEST_CASE("engine: a Scenario changed in a program is checked before anything uses it") {
+  const mrta::PluginRegistry plugins;
+  mrta::Scenario scenario = baseline();
+  scenario.max_per_cycle = -3;
+  for (const auto& use : std::vector<std::function<void()>>{
+           [&] { static_cast<void>(mrta::environment_trace_csv(scenario)); },
+           [&] { mrta::check_allocator_tables(scenario, plugins); },
+           [&] { const mrta::Experiment experiment(scenario, plugins); }}) {
+    try {
+      use();
+      FAIL("no error");
+    } catch (const mrta::Error& error) {
+      CHECK(error.code() == mrta::ErrorCode::BadInput);
+      CHECK(error.location().key == "tasks.max_per_cycle");
+    }
+  }
 }
