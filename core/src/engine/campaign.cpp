@@ -343,6 +343,9 @@ std::string Campaign::points_listing() const {
 std::string Campaign::execute(std::size_t run, const RunSettings& settings) const {
   return guarded([&]() -> std::string {
     const Impl& c = *impl_;
+    if (run >= c.manifest.runs()) {
+      throw ScenarioError(fmt::format("run {} of a campaign of {} runs", run, c.manifest.runs()));
+    }
     const std::size_t point = run / c.manifest.replications;
     return sw::serialize(sw::execute(c.setups.at(point), c.manifest, point,
                                      run % c.manifest.replications, run_options(settings),
