@@ -11,10 +11,6 @@
 namespace mrta {
 namespace {
 
-Estimate from_stats(const stats::Estimate& e) {
-  return Estimate{e.n, e.mean, e.sd, e.ci95_low, e.ci95_high};
-}
-
 // Whether metric k exists in a run: the run finished and, for a timing
 // metric, was timed.
 bool usable(const RunValues* run, std::size_t k) {
@@ -27,7 +23,7 @@ Estimate estimate(std::span<const double> values) {
   if (values.empty()) {
     throw Error(ErrorCode::BadInput, "estimate: no values");
   }
-  return from_stats(stats::estimate(values));
+  return stats::estimate(values);
 }
 
 PairedDifference paired_difference(std::span<const double> a, std::span<const double> b) {
@@ -38,7 +34,7 @@ PairedDifference paired_difference(std::span<const double> a, std::span<const do
                             a.size(), b.size()));
   }
   const stats::Paired p = stats::compare_paired(a, b);
-  return PairedDifference{from_stats(p.difference), p.welch.low, p.welch.high};
+  return PairedDifference{p.difference, p.welch.low, p.welch.high};
 }
 
 Aggregates aggregate(const std::vector<std::string>& allocators,

@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <span>
 
+#include <mrta/results.hpp>
+
 namespace mrta::stats {
 
 // Regularized incomplete beta function I_x(a, b), a, b > 0, x in [0, 1],
@@ -27,14 +29,9 @@ double student_t_quantile(double p, double df);
 
 // Mean, sample standard deviation (divisor n - 1) and the two-sided 95%
 // interval mean -/+ t(0.975, n - 1) * sd / sqrt(n). With n = 1 there is no
-// spread to estimate: sd is 0 and the interval is the mean itself.
-struct Estimate {
-  std::size_t n = 0;
-  double mean = 0;
-  double sd = 0;
-  double ci95_low = 0;
-  double ci95_high = 0;
-};
+// spread to estimate: sd is 0 and the interval is the mean itself. The
+// public type (mrta/results.hpp), so results need no conversion.
+using Estimate = ::mrta::Estimate;
 
 // REQUIRES: !values.empty() (throws std::invalid_argument otherwise).
 Estimate estimate(std::span<const double> values);
