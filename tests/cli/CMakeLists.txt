@@ -87,7 +87,9 @@ add_test(NAME cli.external_plugin
 set_tests_properties(cli.external_plugin PROPERTIES TIMEOUT 300)
 # Install into a temporary prefix, build tests/external_program (the
 # example of docs/api.md) against it and run it.
+# In a sanitizer build the program is built with the same sanitizers: the
+# library it links needs their runtime loaded first.
 add_test(NAME cli.external_program
          COMMAND ${cli_driver} external_program ${PROJECT_BINARY_DIR} ${CMAKE_COMMAND}
-                 ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER})
+                 ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER} "${MRTASIM_SANITIZE}")
 set_tests_properties(cli.external_program PROPERTIES TIMEOUT 300)

@@ -949,8 +949,15 @@ PY
       fail "docs/api.md does not hold tests/external_program/baseline_table.cpp verbatim"
     # Away from the build tree, so only the installed package can be found.
     cp -r "$root/tests/external_program" "$work/program_src"
+    sanitize=${5:-}
+    flags=()
+    if [[ -n $sanitize ]]; then
+      flags=(-DCMAKE_CXX_FLAGS="-fsanitize=$sanitize -fno-omit-frame-pointer"
+             -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=$sanitize")
+    fi
     run 0 "$cmake" -S "$work/program_src" -B "$work/program" -G "$generator" \
-      -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release
+      -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_BUILD_TYPE=Release \
+      "${flags[@]}"
     run 0 "$cmake" --build "$work/program"
     (cd "$work" && env -u MRTASIM_PLUGIN_PATH "$work/program/baseline_table" \
       "$root/scenarios/baseline.toml" "$work/from_program" >"$work/out" 2>"$work/err")
