@@ -64,6 +64,32 @@ add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(tools)
 
+# The Python package (python/, docs/python.md): on when pybind11 is found
+# (Debian: pybind11-dev python3-dev). Debian's own Python by default, whose
+# numpy, pandas and pytest the tests use; -DPython3_EXECUTABLE=... for another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 CONFIG QUIET)
+# Not in sanitizer builds: an instrumented extension cannot be loaded into
+# an uninstrumented interpreter (the sanitizer runtime must come first).
+if(Python3_FOUND AND pybind11_FOUND AND NOT MRTASIM_SANITIZE)
+  set(MRTASIM_PYTHON_DEFAULT ON)
+else()
+  set(MRTASIM_PYTHON_DEFAULT OFF)
+endif()
+option(MRTASIM_PYTHON "Build the Python package mrtasim (needs pybind11)" ${MRTASIM_PYTHON_DEFAULT})
+if(MRTASIM_PYTHON)
+  if(NOT (Python3_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "MRTASIM_PYTHON is ON but Python 3 (with its headers) or pybind11 was not "
+                        "found (Debian: pybind11-dev python3-dev)")
+  endif()
+  add_subdirectory(python)
+endif()
+message(STATUS "mrtasim Python package: ${MRTASIM_PYTHON}")
+
 if(MRTASIM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -100,3 +100,20 @@ endforeach()
 add_test(NAME layers.no_upward_calls
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py
                  ${MRTASIM_NM} ${layer_arguments})
+
+# The Python package's tests (python/tests, pytest), one CTest test per
+# file, with the build's package on PYTHONPATH. Skipped (77) without pytest.
+if(MRTASIM_PYTHON)
+  find_program(BASH_EXECUTABLE bash REQUIRED)
+  file(GLOB MRTASIM_PYTEST_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  foreach(file IN LISTS MRTASIM_PYTEST_FILES)
+    get_filename_component(name ${file} NAME_WE)
+    string(REGEX REPLACE "^test_" "" name ${name})
+    add_test(NAME python.${name}
+             COMMAND ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python_test.sh
+                     ${Python3_EXECUTABLE} ${file})
+    set_tests_properties(python.${name} PROPERTIES
+      SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS python
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MRTASIM_SOURCE_DIR=${PROJECT_SOURCE_DIR};MRTASIM_TOOL=$<TARGET_FILE:mrtasim_tool>;MRTASIM_FIXTURE_DIR=${CMAKE_CURRENT_BINARY_DIR}/fixtures")
+  endforeach()
+endif()

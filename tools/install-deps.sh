@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages mrtasim needs to build, test and benchmark
-# (clang and libclang-rt-dev: the libFuzzer targets of tests/fuzz).
+# (clang and libclang-rt-dev: the libFuzzer targets of tests/fuzz; pybind11
+# and Python's headers, numpy, pandas and pytest: the Python package).
 # Run as root (or with sudo). Every library comes from Debian; nothing is
 # downloaded at build time.
 set -euo pipefail
@@ -11,6 +12,7 @@ packages=(
   libeigen3-dev libfmt-dev libtomlplusplus-dev
   doctest-dev libbenchmark-dev
   python3-matplotlib chromium
+  pybind11-dev python3-dev python3-numpy python3-pandas python3-pytest
   clang libclang-rt-dev
 )
 if [ "$(id -u)" -ne 0 ]; then

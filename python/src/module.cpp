@@ -1,0 +1,611 @@
+// mrtasim._core: the Python bindings over the public C++ API (docs/python.md).
+// C++ stays the engine: every simulation runs in libmrtasim, with the GIL
+// released; Python sees scenarios, plugins, results and errors.
+#include <mrta/mrtasim.hpp>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdio>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace py = pybind11;
+
+namespace {
+
+// ---- Errors: mrta::Error as mrtasim.Error and its subclasses ----
+
+py::object error_class(mrta::ErrorCode code) {
+  const py::module_ errors = py::module_::import("mrtasim.errors");
+  switch (code) {
+    case mrta::ErrorCode::BadInput: return errors.attr("BadInputError");
+    case mrta::ErrorCode::PluginFailure: return errors.attr("PluginFailureError");
+    case mrta::ErrorCode::Io: return errors.attr("IOFailureError");
+    case mrta::ErrorCode::Cancelled: return errors.attr("CancelledError");
+    case mrta::ErrorCode::Internal: break;
+  }
+  return errors.attr("InternalError");
+}
+
+void raise_error(const mrta::Error& error) {
+  const mrta::SourceLocation& at = error.location();
+  const py::object instance = error_class(error.code())(
+      error.what(), at.file.empty() ? py::object(py::none()) : py::object(py::str(at.file)),
+      at.line > 0 ? py::object(py::int_(at.line)) : py::object(py::none()),
+      at.column > 0 ? py::object(py::int_(at.column)) : py::object(py::none()),
+      at.key.empty() ? py::object(py::none()) : py::object(py::str(at.key)));
+  PyErr_SetObject(instance.get_type().ptr(), instance.ptr());
+}
+
+// ---- Overrides: a dict {key: value} or a list of "key=value" strings ----
+
+std::string toml_value(const py::handle& value) {
+  if (py::isinstance<py::bool_>(value)) {
+    return value.cast<bool>() ? "true" : "false";
+  }
+  if (py::isinstance<py::int_>(value)) {
+    return py::str(value).cast<std::string>();
+  }
+  if (py::isinstance<py::float_>(value)) {
+    return py::repr(value).cast<std::string>();
+  }
+  if (py::isinstance<py::str>(value)) {
+    std::string out = "\"";
+    for (const char c : value.cast<std::string>()) {
+      if (c == '"' || c == '\\') {
+        out += '\\';
+      }
+      out += c;
+    }
+    return out + "\"";
+  }
+  if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+    std::string out = "[";
+    bool first = true;
+    for (const py::handle item : value) {
+      out += (first ? "" : ", ") + toml_value(item);
+      first = false;
+    }
+    return out + "]";
+  }
+  throw py::type_error("an override value must be a bool, int, float, str or a list of them, not " +
+                       py::str(value.get_type()).cast<std::string>());
+}
+
+std::vector<std::string> overrides_of(const py::object& set) {
+  std::vector<std::string> out;
+  if (set.is_none()) {
+    return out;
+  }
+  if (py::isinstance<py::dict>(set)) {
+    for (const auto& [key, value] : set.cast<py::dict>()) {
+      out.push_back(py::str(key).cast<std::string>() + "=" + toml_value(value));
+    }
+    return out;
+  }
+  for (const py::handle item : set) {
+    out.push_back(item.cast<std::string>());
+  }
+  return out;
+}
+
+// One registry for the module: plugins are loaded once and shared.
+const mrta::PluginRegistry& registry() {
+  static const mrta::PluginRegistry plugins;
+  return plugins;
+}
+
+mrta::Scenario load(const std::filesystem::path& path, const py::object& set) {
+  return mrta::load_scenario(path, mrta::scenario_options(registry(), overrides_of(set)));
+}
+
+// ---- Running with the GIL released, Ctrl-C cancelling through the token ----
+
+// Runs `work` on a thread of its own while this (the Python) thread waits
+// without the GIL, looking for signals every 50 ms: a KeyboardInterrupt
+// cancels the work through `cancel` and is raised once it has stopped.
+template <class Result>
+Result run_interruptible(const mrta::CancellationToken& cancel,
+                         const std::function<Result()>& work) {
+  std::optional<Result> result;
+  std::exception_ptr failure;
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false;
+  std::thread worker([&] {
+    try {
+      result.emplace(work());
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    const std::lock_guard lock(mutex);
+    done = true;
+    finished.notify_all();
+  });
+  bool interrupted = false;
+  for (;;) {
+    {
+      const py::gil_scoped_release release;
+      std::unique_lock lock(mutex);
+      if (finished.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) {
+        break;
+      }
+    }
+    if (!interrupted && PyErr_CheckSignals() != 0) {
+      interrupted = true;
+      cancel.cancel();
+    }
+  }
+  {
+    const py::gil_scoped_release release;
+    worker.join();
+  }
+  if (interrupted) {
+    throw py::error_already_set();
+  }
+  if (failure) {
+    std::rethrow_exception(failure);
+  }
+  return std::move(*result);
+}
+
+// A progress line on stderr at every tenth of the runs (no GIL needed).
+mrta::ProgressCallback progress_printer(bool enabled) {
+  if (!enabled) {
+    return {};
+  }
+  auto last = std::make_shared<std::size_t>(0);
+  return [last](const mrta::ProgressUpdate& update) {
+    const std::size_t decile = update.done * 10 / update.total;
+    if (decile > *last || update.done == update.total) {
+      *last = decile;
+      std::fprintf(stderr, "mrtasim: %zu/%zu runs\n", update.done, update.total);
+    }
+  };
+}
+
+// ---- Results ----
+
+// What mrtasim.run gives: the scenario it ran and every run's values.
+struct Result {
+  mrta::Scenario scenario;
+  mrta::ExperimentResult result;
+};
+
+py::dtype cycle_dtype() {
+  // The layout of mrta::CycleRecord, field by field, so that cycles() is a
+  // view of the records without a copy.
+  using R = mrta::CycleRecord;
+  py::list names;
+  py::list formats;
+  py::list offsets;
+  const auto field = [&](const char* name, const char* format, std::size_t offset) {
+    names.append(name);
+    formats.append(format);
+    offsets.append(offset);
+  };
+  field("cycle", "<i8", offsetof(R, cycle));
+  field("arrived", "<u8", offsetof(R, arrived));
+  field("completed_1", "<u8", offsetof(R, completed));
+  field("completed_2", "<u8", offsetof(R, completed) + 8);
+  field("completed_3", "<u8", offsetof(R, completed) + 16);
+  field("failed_1", "<u8", offsetof(R, failed));
+  field("failed_2", "<u8", offsetof(R, failed) + 8);
+  field("failed_3", "<u8", offsetof(R, failed) + 16);
+  field("queued", "<u8", offsetof(R, queued));
+  field("reserved", "<u8", offsetof(R, reserved));
+  field("running", "<u8", offsetof(R, running));
+  field("cpu_payload", "<f8", offsetof(R, cpu_payload));
+  field("cpu_overhead", "<f8", offsetof(R, cpu_overhead));
+  field("mem_payload", "<f8", offsetof(R, mem_payload));
+  field("mem_overhead", "<f8", offsetof(R, mem_overhead));
+  field("transfers_succeeded", "<u8", offsetof(R, transfers_succeeded));
+  field("transfers_failed", "<u8", offsetof(R, transfers_failed));
+  field("own_wins", "<u8", offsetof(R, own_wins));
+  field("preemptions", "<u8", offsetof(R, preemptions));
+  field("messages", "<u8", offsetof(R, messages));
+  field("invalid_actions", "<u8", offsetof(R, invalid_actions));
+  py::dict spec;
+  spec["names"] = names;
+  spec["formats"] = formats;
+  spec["offsets"] = offsets;
+  spec["itemsize"] = sizeof(R);
+  return py::dtype::from_args(spec);
+}
+
+std::size_t allocator_index(const Result& r, const std::string& name) {
+  for (std::size_t a = 0; a < r.result.allocators.size(); ++a) {
+    if (r.result.allocators[a] == name) {
+      return a;
+    }
+  }
+  throw py::key_error("no allocator '" + name + "' in this result");
+}
+
+py::dict summary_dict(const mrta::AllocatorResult& run) {
+  py::dict out;
+  const auto& metrics = mrta::summary_metrics();
+  const std::vector<double> values = mrta::metric_values(run.summary);
+  for (std::size_t k = 0; k < metrics.size(); ++k) {
+    if (metrics[k].timing && !run.summary.timed) {
+      out[metrics[k].name] = py::none();
+    } else if (metrics[k].integer) {
+      out[metrics[k].name] = static_cast<std::int64_t>(values[k]);
+    } else {
+      out[metrics[k].name] = values[k];
+    }
+  }
+  return out;
+}
+
+py::dict estimate_dict(const std::optional<mrta::Estimate>& e) {
+  py::dict out;
+  out["n"] = e ? e->n : 0;
+  out["mean"] = e ? py::object(py::float_(e->mean)) : py::none();
+  out["sd"] = e ? py::object(py::float_(e->sd)) : py::none();
+  out["ci95_low"] = e ? py::object(py::float_(e->ci95_low)) : py::none();
+  out["ci95_high"] = e ? py::object(py::float_(e->ci95_high)) : py::none();
+  return out;
+}
+
+// Selects `allocators` (by name) among the scenario's tables, listed or not.
+void select_allocators(mrta::Scenario& scenario, const std::vector<std::string>& names) {
+  std::vector<mrta::AllocatorSpec> all = scenario.allocators;
+  all.insert(all.end(), scenario.unlisted_allocators.begin(), scenario.unlisted_allocators.end());
+  std::vector<mrta::AllocatorSpec> listed;
+  for (const std::string& name : names) {
+    const auto found = std::find_if(all.begin(), all.end(),
+                                    [&](const mrta::AllocatorSpec& s) { return s.name == name; });
+    if (found != all.end()) {
+      listed.push_back(*found);
+    } else {
+      mrta::AllocatorSpec spec;
+      spec.name = name;
+      spec.plugin = name;
+      listed.push_back(spec);
+    }
+  }
+  std::vector<mrta::AllocatorSpec> unlisted;
+  for (const mrta::AllocatorSpec& spec : all) {
+    if (std::find(names.begin(), names.end(), spec.name) == names.end()) {
+      unlisted.push_back(spec);
+    }
+  }
+  scenario.allocators = std::move(listed);
+  scenario.unlisted_allocators = std::move(unlisted);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "The C++ core of mrtasim (libmrtasim); use the mrtasim package.";
+  m.attr("__version__") = mrta::library_version();
+  m.attr("FORMAT_VERSION") = mrta::kSummaryFormatVersion;
+
+  py::register_exception_translator([](std::exception_ptr failure) {
+    try {
+      if (failure) {
+        std::rethrow_exception(failure);
+      }
+    } catch (const mrta::Error& error) {
+      raise_error(error);
+    }
+  });
+
+  py::class_<mrta::Scenario>(m, "Scenario",
+                             "A scenario (docs/scenarios.md) as a value: read it, change its "
+                             "simple fields, run it.")
+      .def_static("load", &load, py::arg("path"), py::arg("set") = py::none(),
+                  "Reads a scenario file; `set` overrides keys as `--set` does: a dict "
+                  "{key: value} or a list of 'key=value' strings.")
+      .def_static(
+          "from_toml",
+          [](const std::string& text, const std::string& name, const py::object& set) {
+            return mrta::parse_scenario(text, name,
+                                        mrta::scenario_options(registry(), overrides_of(set)));
+          },
+          py::arg("text"), py::arg("name") = "<string>", py::arg("set") = py::none(),
+          "Reads a scenario from TOML text; `name` stands for the file in messages.")
+      .def_readwrite("name", &mrta::Scenario::name)
+      .def_readwrite("description", &mrta::Scenario::description)
+      .def_readwrite("seed", &mrta::Scenario::seed)
+      .def_readwrite("cycles", &mrta::Scenario::cycles)
+      .def_readwrite("warmup", &mrta::Scenario::warmup)
+      .def_readwrite("replications", &mrta::Scenario::replications)
+      .def_property_readonly("file",
+                             [](const mrta::Scenario& s) {
+                               return s.file.empty() ? py::object(py::none())
+                                                     : py::object(py::str(s.file.string()));
+                             })
+      .def_property_readonly("robots", [](const mrta::Scenario& s) { return s.robots.size(); })
+      .def_property_readonly("areas", [](const mrta::Scenario& s) { return s.n_areas; })
+      .def_property_readonly("allocators",
+                             [](const mrta::Scenario& s) {
+                               std::vector<std::string> names;
+                               for (const auto& spec : s.allocators) {
+                                 names.push_back(spec.name);
+                               }
+                               return names;
+                             })
+      .def("__repr__", [](const mrta::Scenario& s) {
+        return "<mrtasim.Scenario '" + s.name + "': " + std::to_string(s.robots.size()) +
+               " robots, " + std::to_string(s.cycles) + " cycles>";
+      });
+
+  m.def(
+      "plugins",
+      [] {
+        py::list out;
+        for (const mrta::PluginDescription& p : registry().list()) {
+          py::dict d;
+          d["file"] = p.file.string();
+          if (!p.usable()) {
+            d["error"] = p.error;
+            out.append(d);
+            continue;
+          }
+          d["name"] = p.name;
+          d["version"] = p.version;
+          d["description"] = p.description;
+          d["abi_version"] = p.abi_version;
+          py::list capabilities;
+          capabilities.append("robot_turn");
+          if (p.answers_offers) capabilities.append("answer");
+          if (p.coordinator) capabilities.append("coordinator_turn");
+          if (p.events) capabilities.append("on_event");
+          if (p.state) capabilities.append("state");
+          d["capabilities"] = capabilities;
+          py::list parameters;
+          for (const mrta::ParameterInfo& q : p.parameters) {
+            py::dict qd;
+            qd["name"] = q.name;
+            qd["type"] = q.type;
+            qd["default"] = q.has_default ? py::object(py::str(q.default_value)) : py::none();
+            qd["limits"] = q.limits;
+            qd["description"] = q.description;
+            parameters.append(qd);
+          }
+          d["parameters"] = parameters;
+          out.append(d);
+        }
+        return out;
+      },
+      "The allocator plugins found, with their parameters and capabilities.");
+
+  m.def(
+      "search_path",
+      [] {
+        std::vector<std::string> out;
+        for (const auto& dir : registry().search_path()) {
+          out.push_back(dir.string());
+        }
+        return out;
+      },
+      "The folders searched for plugins, in order.");
+
+  py::class_<Result, std::shared_ptr<Result>>(m, "Result", "Every run of mrtasim.run.")
+      .def_property_readonly("scenario", [](const Result& r) { return r.scenario; })
+      .def_property_readonly("allocators", [](const Result& r) { return r.result.allocators; })
+      .def_property_readonly("seeds", [](const Result& r) { return r.result.seeds; })
+      .def_property_readonly("replications",
+                             [](const Result& r) { return r.result.replications(); })
+      .def_property_readonly("cancelled", [](const Result& r) { return r.result.cancelled; })
+      .def_property_readonly("failures",
+                             [](const Result& r) {
+                               py::list out;
+                               for (const mrta::RunFailure& f : r.result.failures) {
+                                 py::dict d;
+                                 d["replication"] = f.replication;
+                                 d["allocator"] = r.result.allocators.at(f.allocator);
+                                 d["message"] = f.message;
+                                 out.append(d);
+                               }
+                               return out;
+                             })
+      .def(
+          "summaries",
+          [](const Result& r) {
+            py::list out;
+            for (std::size_t rep = 0; rep < r.result.runs.size(); ++rep) {
+              for (std::size_t a = 0; a < r.result.runs[rep].size(); ++a) {
+                if (const auto& run = r.result.runs[rep][a]) {
+                  py::dict d = summary_dict(*run);
+                  d["replication"] = rep;
+                  d["seed"] = r.result.seeds[rep];
+                  d["allocator"] = r.result.allocators[a];
+                  out.append(d);
+                }
+              }
+            }
+            return out;
+          },
+          "One dict per finished run: replication, seed, allocator and the summary metrics "
+          "(runs.csv's columns).")
+      .def(
+          "summary",
+          [](const Result& r, const std::string& allocator, std::size_t replication) {
+            const std::size_t a = allocator_index(r, allocator);
+            if (replication >= r.result.runs.size() || !r.result.runs[replication][a]) {
+              throw py::key_error("no finished run of '" + allocator + "' in replication " +
+                                  std::to_string(replication));
+            }
+            return summary_dict(*r.result.runs[replication][a]);
+          },
+          py::arg("allocator"), py::arg("replication") = 0)
+      .def(
+          "cycles",
+          [](const std::shared_ptr<Result>& r, const std::string& allocator,
+             std::size_t replication) {
+            const std::size_t a = allocator_index(*r, allocator);
+            if (replication >= r->result.runs.size() || !r->result.runs[replication][a]) {
+              throw py::key_error("no finished run of '" + allocator + "' in replication " +
+                                  std::to_string(replication));
+            }
+            const std::vector<mrta::CycleRecord>& cycles = r->result.runs[replication][a]->cycles;
+            // A view of the records, kept alive by the result: no copy.
+            py::array view(cycle_dtype(), {cycles.size()}, {sizeof(mrta::CycleRecord)},
+                           cycles.data(), py::cast(r));
+            py::detail::array_proxy(view.ptr())->flags &=
+                ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+            return view;
+          },
+          py::arg("allocator"), py::arg("replication") = 0,
+          "The per-cycle records of one run as a NumPy structured array (a read-only view, "
+          "no copy; cycles.csv's columns).")
+      .def(
+          "aggregates",
+          [](const Result& r) {
+            const mrta::Aggregates aggregates = r.result.aggregates();
+            py::list out;
+            const auto& metrics = mrta::summary_metrics();
+            for (std::size_t a = 0; a < aggregates.allocators.size(); ++a) {
+              for (std::size_t k = 0; k < metrics.size(); ++k) {
+                py::dict d = estimate_dict(aggregates.estimates[a][k]);
+                d["allocator"] = aggregates.allocators[a];
+                d["metric"] = metrics[k].name;
+                out.append(d);
+              }
+            }
+            return out;
+          },
+          "Mean, sd and 95% interval per (allocator, metric): aggregate.csv as dicts.")
+      .def(
+          "paired",
+          [](const Result& r) {
+            const mrta::Aggregates aggregates = r.result.aggregates();
+            py::list out;
+            const auto& metrics = mrta::summary_metrics();
+            for (const auto& pair : aggregates.pairs) {
+              for (std::size_t k = 0; k < metrics.size(); ++k) {
+                const auto& p = pair.differences[k];
+                py::dict d = estimate_dict(p ? std::optional(p->difference) : std::nullopt);
+                d["allocator_a"] = aggregates.allocators[pair.a];
+                d["allocator_b"] = aggregates.allocators[pair.b];
+                d["metric"] = metrics[k].name;
+                d["welch_ci95_low"] = p ? py::object(py::float_(p->welch_ci95_low)) : py::none();
+                d["welch_ci95_high"] = p ? py::object(py::float_(p->welch_ci95_high)) : py::none();
+                out.append(d);
+              }
+            }
+            return out;
+          },
+          "Paired differences a - b per pair and metric: paired.csv as dicts.")
+      .def(
+          "table", [](const Result& r) { return mrta::results_table(r.scenario, r.result); },
+          "The console table of `mrtasim run`.")
+      .def(
+          "files",
+          [](const Result& r) {
+            py::dict out;
+            for (const mrta::OutputFile& f : mrta::result_files(r.scenario, r.result)) {
+              out[py::str(f.name)] = f.content;
+            }
+            return out;
+          },
+          "The result files of `mrtasim run` as {name: text}.")
+      .def(
+          "write",
+          [](const Result& r, const std::filesystem::path& dir) {
+            std::filesystem::create_directories(dir);
+            mrta::write_files(dir, mrta::result_files(r.scenario, r.result));
+          },
+          py::arg("dir"), "Writes the result files into `dir` (made if missing), atomically.");
+
+  m.def(
+      "_run",
+      [](const py::object& scenario, const py::object& allocators, const py::object& replications,
+         std::size_t jobs, bool timing, bool progress, bool contain_failures,
+         std::uint64_t max_memory, const py::object& set) {
+        auto result = std::make_shared<Result>();
+        if (py::isinstance<mrta::Scenario>(scenario)) {
+          result->scenario = scenario.cast<mrta::Scenario>();
+          if (!set.is_none()) {
+            throw py::value_error(
+                "set= applies when the scenario is a path; change the "
+                "Scenario's fields instead");
+          }
+        } else {
+          result->scenario = load(scenario.cast<std::filesystem::path>(), set);
+        }
+        if (!allocators.is_none()) {
+          select_allocators(result->scenario, allocators.cast<std::vector<std::string>>());
+        }
+        mrta::ExperimentOptions options;
+        if (!replications.is_none()) {
+          options.replications = replications.cast<std::int64_t>();
+        }
+        options.replications_source = "replications=";
+        options.jobs = jobs;
+        options.contain_failures = contain_failures;
+        options.max_memory = max_memory;
+        mrta::RunSettings settings;
+        settings.timing = timing;
+        settings.progress = progress_printer(progress);
+        const mrta::Scenario& s = result->scenario;
+        result->result = run_interruptible<mrta::ExperimentResult>(settings.cancel, [&] {
+          const mrta::Experiment experiment(s, registry(), options);
+          return experiment.run(settings);
+        });
+        return result;
+      },
+      py::arg("scenario"), py::arg("allocators"), py::arg("replications"), py::arg("jobs"),
+      py::arg("timing"), py::arg("progress"), py::arg("contain_failures"), py::arg("max_memory"),
+      py::arg("set"));
+
+  m.def(
+      "_sweep",
+      [](const std::filesystem::path& scenario, const std::vector<std::string>& vary,
+         const std::vector<std::string>& zip, const std::string& where, const py::object& set,
+         const py::object& replications, const std::filesystem::path& out, std::size_t jobs,
+         bool force, bool timing, bool progress, bool contain_failures) {
+        mrta::SweepDefinition definition;
+        definition.scenario_file = scenario;
+        definition.overrides = overrides_of(set);
+        definition.vary = vary;
+        definition.zip = zip;
+        definition.where = where;
+        if (!replications.is_none()) {
+          definition.replications = replications.cast<std::int64_t>();
+        }
+        definition.replications_source = "replications=";
+        definition.jobs = jobs;
+        definition.contain_failures = contain_failures;
+        mrta::SweepSettings settings;
+        settings.force = force;
+        settings.run.timing = timing;
+        settings.run.progress = progress_printer(progress);
+        const mrta::SweepOutcome outcome =
+            run_interruptible<mrta::SweepOutcome>(settings.run.cancel, [&] {
+              const mrta::Campaign campaign(definition, registry());
+              settings.out = out.empty() ? campaign.default_directory() : out;
+              return campaign.run(settings);
+            });
+        py::dict d;
+        d["out"] = settings.out.string();
+        d["ran"] = outcome.ran;
+        d["already_done"] = outcome.before.done;
+        d["failed"] = outcome.failed;
+        d["completed"] = outcome.completed;
+        d["seconds"] = outcome.seconds;
+        d["stopped_by"] = outcome.stopped_by.empty() ? py::object(py::none())
+                                                     : py::object(py::str(outcome.stopped_by));
+        d["failures"] = outcome.table_status.failures;
+        return d;
+      },
+      py::arg("scenario"), py::arg("vary"), py::arg("zip"), py::arg("where"), py::arg("set"),
+      py::arg("replications"), py::arg("out"), py::arg("jobs"), py::arg("force"), py::arg("timing"),
+      py::arg("progress"), py::arg("contain_failures"));
+}
