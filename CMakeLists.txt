@@ -71,8 +71,12 @@ if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif()
 find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
-set(PYBIND11_FINDPYTHON ON)
-find_package(pybind11 CONFIG QUIET)
+if(Python3_FOUND AND NOT (DEFINED MRTASIM_PYTHON AND NOT MRTASIM_PYTHON))
+  # Only with Python's headers: pybind11's own search would else fail the
+  # configure step.
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+endif()
 # Not in sanitizer builds: an instrumented extension cannot be loaded into
 # an uninstrumented interpreter (the sanitizer runtime must come first).
 if(Python3_FOUND AND pybind11_FOUND AND NOT MRTASIM_SANITIZE)

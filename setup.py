@@ -36,7 +36,10 @@ class CMakeBuildPy(build_py):
         shutil.rmtree(stage, ignore_errors=True)
         subprocess.run(["cmake", "--install", str(build), "--prefix", str(stage)], check=True)
         target = pathlib.Path(self.build_lib) / "mrtasim"
-        shutil.copytree(stage / "mrtasim", target, dirs_exist_ok=True)
+        # The links of the library's versioned names stay links, and the
+        # CMake package (for C++ builds) stays out of a Python wheel.
+        shutil.copytree(stage / "mrtasim", target, symlinks=True, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns("cmake", "__pycache__"))
 
 
 class BinaryDistribution(Distribution):

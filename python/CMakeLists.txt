@@ -23,12 +23,17 @@ endforeach()
 add_custom_target(mrtasim_python_sources ALL DEPENDS ${copied})
 add_dependencies(mrtasim_python mrtasim_python_sources)
 
-# Installed into Python's platform library folder under the prefix; the
+# Installed into Python's library folder under the prefix
+# (lib/python3.X/dist-packages, on Debian's sys.path for /usr/local); the
 # extension finds libmrtasim relative to itself.
 if(NOT DEFINED MRTASIM_PYTHON_INSTALL_DIR)
   set(MRTASIM_PYTHON_INSTALL_DIR
-      ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE STRING
+      lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages CACHE STRING
       "Where `cmake --install` puts the mrtasim Python package (relative to the prefix)")
+endif()
+if(IS_ABSOLUTE "${MRTASIM_PYTHON_INSTALL_DIR}")
+  message(FATAL_ERROR "MRTASIM_PYTHON_INSTALL_DIR must be relative to the install prefix: "
+                      "${MRTASIM_PYTHON_INSTALL_DIR}")
 endif()
 file(RELATIVE_PATH libdir_from_package ${CMAKE_INSTALL_PREFIX}/${MRTASIM_PYTHON_INSTALL_DIR}/mrtasim
      ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR})
@@ -42,7 +47,7 @@ set(build_rpath "$ORIGIN/${padding}${libdir_from_build_package}")
 set_target_properties(mrtasim_python PROPERTIES INSTALL_RPATH "${build_rpath}")
 install(TARGETS mrtasim_python LIBRARY DESTINATION ${MRTASIM_PYTHON_INSTALL_DIR}/mrtasim)
 install(CODE "
-  file(GLOB extension \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${MRTASIM_PYTHON_INSTALL_DIR}/mrtasim/_core*${CMAKE_SHARED_MODULE_SUFFIX}\")
-  file(RPATH_CHANGE FILE \"\${extension}\" OLD_RPATH \"${build_rpath}\"
-       NEW_RPATH \"$ORIGIN/${libdir_from_package}\")")
+  file(RPATH_CHANGE
+       FILE \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${MRTASIM_PYTHON_INSTALL_DIR}/mrtasim/$<TARGET_FILE_NAME:mrtasim_python>\"
+       OLD_RPATH \"${build_rpath}\" NEW_RPATH \"$ORIGIN/${libdir_from_package}\")")
 install(FILES ${MRTASIM_PYTHON_SOURCES} DESTINATION ${MRTASIM_PYTHON_INSTALL_DIR}/mrtasim)

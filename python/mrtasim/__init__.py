@@ -8,6 +8,7 @@ The engine is the C++ library libmrtasim: every simulation runs there, with
 the GIL released; Ctrl-C cancels it. See docs/python.md.
 """
 
+import atexit as _atexit
 import os as _os
 
 from . import _core
@@ -45,8 +46,15 @@ def run(scenario, allocators=None, replications=None, jobs=0, progress=False,
     """
     if isinstance(scenario, _os.PathLike):
         scenario = _os.fspath(scenario)
-    if allocators is not None:
+    if not isinstance(scenario, (str, Scenario)):
+        raise TypeError(f"scenario must be a path or a mrtasim.Scenario, not {type(scenario).__name__}")
+    if isinstance(allocators, str):
+        allocators = allocators.split(",")  # "local,auction", as --allocators
+    elif allocators is not None:
         allocators = list(allocators)
+    replications = _whole("replications", replications)
+    jobs = _whole("jobs", jobs)
+    max_memory = _whole("max_memory", max_memory)
     return _core._run(scenario, allocators, replications, jobs, timing, progress,
                       contain_failures, max_memory, set)
 
@@ -59,9 +67,22 @@ def sweep(scenario, vary, zip=(), where="", set=None, replications=None, out=Non
     already_done, failed, completed, seconds, stopped_by, failures."""
     if isinstance(vary, str):
         vary = [vary]
+    if isinstance(zip, str):
+        zip = [zip]
+    replications = _whole("replications", replications)
+    jobs = _whole("jobs", jobs)
     return _core._sweep(_os.fspath(scenario), list(vary), list(zip), where, set, replications,
                         _os.fspath(out) if out is not None else "", jobs, force, timing,
                         progress, contain_failures)
+
+
+def _whole(name, value):
+    """An integer argument (or None), as int; a TypeError otherwise."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not hasattr(value, "__index__"):
+        raise TypeError(f"{name} must be an integer, not {type(value).__name__}")
+    return value.__index__()
 
 
 def plugins():
@@ -83,10 +104,10 @@ def _to_pandas(self):
         import pandas
     except ImportError as error:  # pragma: no cover - depends on the machine
         raise ImportError("Result.to_pandas() needs pandas (Debian: python3-pandas)") from error
-    rows = self.summaries()
-    columns = ["replication", "seed", "allocator"] + [
-        key for key in (rows[0] if rows else {}) if key not in ("replication", "seed", "allocator")]
-    return pandas.DataFrame(rows, columns=columns)
+    columns = ["replication", "seed", "allocator", *_core.SUMMARY_METRICS]
+    return pandas.DataFrame(self.summaries(), columns=columns)
 
 
 Result.to_pandas = _to_pandas
+# Work still running at exit (in a daemon thread) is cancelled and waited for.
+_atexit.register(_core._cancel_all)

@@ -10,14 +10,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdio>
 #include <exception>
 #include <functional>
+#include <list>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -40,10 +43,17 @@ py::object error_class(mrta::ErrorCode code) {
   return errors.attr("InternalError");
 }
 
+// Text from C++ (messages, paths, plugin output) as str, whatever its
+// bytes: an undecodable byte must not turn an error into another one.
+py::str text(const std::string& bytes) {
+  return py::reinterpret_steal<py::str>(
+      PyUnicode_DecodeUTF8(bytes.data(), static_cast<Py_ssize_t>(bytes.size()), "replace"));
+}
+
 void raise_error(const mrta::Error& error) {
   const mrta::SourceLocation& at = error.location();
   const py::object instance = error_class(error.code())(
-      error.what(), at.file.empty() ? py::object(py::none()) : py::object(py::str(at.file)),
+      text(error.what()), at.file.empty() ? py::object(py::none()) : py::object(text(at.file)),
       at.line > 0 ? py::object(py::int_(at.line)) : py::object(py::none()),
       at.column > 0 ? py::object(py::int_(at.column)) : py::object(py::none()),
       at.key.empty() ? py::object(py::none()) : py::object(py::str(at.key)));
@@ -56,19 +66,41 @@ std::string toml_value(const py::handle& value) {
   if (py::isinstance<py::bool_>(value)) {
     return value.cast<bool>() ? "true" : "false";
   }
-  if (py::isinstance<py::int_>(value)) {
-    return py::str(value).cast<std::string>();
+  if (py::isinstance<py::bool_>(value) || py::hasattr(value, "dtype")) {
+    // NumPy scalars: their Python value (numpy.bool_ is no bool).
+    if (py::hasattr(value, "item") && !py::isinstance<py::bool_>(value)) {
+      return toml_value(value.attr("item")());
+    }
+  }
+  if (PyIndex_Check(value.ptr()) != 0) {
+    return py::str(py::int_(py::reinterpret_borrow<py::object>(value))).cast<std::string>();
   }
   if (py::isinstance<py::float_>(value)) {
-    return py::repr(value).cast<std::string>();
+    const double x = value.cast<double>();
+    if (std::isnan(x)) {
+      return "nan";
+    }
+    if (std::isinf(x)) {
+      return x > 0 ? "inf" : "-inf";
+    }
+    return py::repr(py::float_(x)).cast<std::string>();
   }
   if (py::isinstance<py::str>(value)) {
+    // A TOML basic string: quotes, backslashes and control characters
+    // escaped, so the value reaches the scenario unchanged.
     std::string out = "\"";
     for (const char c : value.cast<std::string>()) {
+      const auto byte = static_cast<unsigned char>(c);
       if (c == '"' || c == '\\') {
         out += '\\';
+        out += c;
+      } else if (byte < 0x20 || byte == 0x7f) {
+        char escaped[8];
+        std::snprintf(escaped, sizeof escaped, "\\u%04X", static_cast<unsigned>(byte));
+        out += escaped;
+      } else {
+        out += c;
       }
-      out += c;
     }
     return out + "\"";
   }
@@ -96,6 +128,10 @@ std::vector<std::string> overrides_of(const py::object& set) {
     }
     return out;
   }
+  if (py::isinstance<py::str>(set)) {
+    out.push_back(set.cast<std::string>());  // one "key=value"
+    return out;
+  }
   for (const py::handle item : set) {
     out.push_back(item.cast<std::string>());
   }
@@ -114,12 +150,45 @@ mrta::Scenario load(const std::filesystem::path& path, const py::object& set) {
 
 // ---- Running with the GIL released, Ctrl-C cancelling through the token ----
 
+// The work in progress, so that the interpreter's exit can cancel it and
+// wait for it (mrtasim/__init__.py registers cancel_all with atexit): a run
+// left going in a daemon thread would otherwise meet a finalized
+// interpreter, and unloaded plugins.
+struct ActiveWork {
+  std::mutex mutex;
+  std::condition_variable idle;
+  std::list<mrta::CancellationToken> tokens;
+};
+ActiveWork& active_work() {
+  static auto* work = new ActiveWork();  // never destroyed: used at exit
+  return *work;
+}
+
+void cancel_all(double timeout_seconds) {
+  ActiveWork& work = active_work();
+  const py::gil_scoped_release release;
+  std::unique_lock lock(work.mutex);
+  for (const mrta::CancellationToken& token : work.tokens) {
+    token.cancel();
+  }
+  work.idle.wait_for(lock, std::chrono::duration<double>(timeout_seconds),
+                     [&] { return work.tokens.empty(); });
+}
+
 // Runs `work` on a thread of its own while this (the Python) thread waits
-// without the GIL, looking for signals every 50 ms: a KeyboardInterrupt
-// cancels the work through `cancel` and is raised once it has stopped.
+// without the GIL, looking for signals every 50 ms: a KeyboardInterrupt (or
+// any exception a signal handler raises) cancels the work through `cancel`
+// and is raised once the work has stopped. Signals while it stops are
+// dropped: the first one is the one raised.
 template <class Result>
 Result run_interruptible(const mrta::CancellationToken& cancel,
                          const std::function<Result()>& work) {
+  ActiveWork& registry_of_work = active_work();
+  std::list<mrta::CancellationToken>::iterator registered;
+  {
+    const std::lock_guard lock(registry_of_work.mutex);
+    registered = registry_of_work.tokens.insert(registry_of_work.tokens.end(), cancel);
+  }
   std::optional<Result> result;
   std::exception_ptr failure;
   std::mutex mutex;
@@ -135,7 +204,7 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
     done = true;
     finished.notify_all();
   });
-  bool interrupted = false;
+  std::optional<py::error_already_set> interrupt;
   for (;;) {
     {
       const py::gil_scoped_release release;
@@ -144,17 +213,24 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
         break;
       }
     }
-    if (!interrupted && PyErr_CheckSignals() != 0) {
-      interrupted = true;
-      cancel.cancel();
+    if (PyErr_CheckSignals() != 0) {
+      if (!interrupt) {
+        interrupt.emplace();  // takes the pending exception
+        cancel.cancel();
+      } else {
+        PyErr_Clear();
+      }
     }
   }
   {
     const py::gil_scoped_release release;
     worker.join();
+    const std::lock_guard lock(registry_of_work.mutex);
+    registry_of_work.tokens.erase(registered);
+    registry_of_work.idle.notify_all();
   }
-  if (interrupted) {
-    throw py::error_already_set();
+  if (interrupt) {
+    throw *interrupt;
   }
   if (failure) {
     std::rethrow_exception(failure);
@@ -294,6 +370,13 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "The C++ core of mrtasim (libmrtasim); use the mrtasim package.";
   m.attr("__version__") = mrta::library_version();
   m.attr("FORMAT_VERSION") = mrta::kSummaryFormatVersion;
+  {
+    py::list names;
+    for (const mrta::MetricInfo& metric : mrta::summary_metrics()) {
+      names.append(metric.name);
+    }
+    m.attr("SUMMARY_METRICS") = py::tuple(names);  // runs.csv's metric columns
+  }
 
   py::register_exception_translator([](std::exception_ptr failure) {
     try {
@@ -328,7 +411,7 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("file",
                              [](const mrta::Scenario& s) {
                                return s.file.empty() ? py::object(py::none())
-                                                     : py::object(py::str(s.file.string()));
+                                                     : py::object(text(s.file.string()));
                              })
       .def_property_readonly("robots", [](const mrta::Scenario& s) { return s.robots.size(); })
       .def_property_readonly("areas", [](const mrta::Scenario& s) { return s.n_areas; })
@@ -385,6 +468,9 @@ PYBIND11_MODULE(_core, m) {
       },
       "The allocator plugins found, with their parameters and capabilities.");
 
+  m.def("_cancel_all", &cancel_all, py::arg("timeout_seconds") = 30.0,
+        "Cancels the work in progress and waits for it (at the interpreter's exit).");
+
   m.def(
       "search_path",
       [] {
@@ -410,7 +496,7 @@ PYBIND11_MODULE(_core, m) {
                                  py::dict d;
                                  d["replication"] = f.replication;
                                  d["allocator"] = r.result.allocators.at(f.allocator);
-                                 d["message"] = f.message;
+                                 d["message"] = text(f.message);
                                  out.append(d);
                                }
                                return out;
@@ -519,8 +605,19 @@ PYBIND11_MODULE(_core, m) {
       .def(
           "write",
           [](const Result& r, const std::filesystem::path& dir) {
-            std::filesystem::create_directories(dir);
-            mrta::write_files(dir, mrta::result_files(r.scenario, r.result));
+            const std::vector<mrta::OutputFile> files = mrta::result_files(r.scenario, r.result);
+            std::error_code error;
+            std::filesystem::create_directories(dir, error);
+            if (error) {
+              throw mrta::Error(mrta::ErrorCode::Io,
+                                dir.string() + ": cannot make the directory: " + error.message());
+            }
+            // As `mrtasim run` does: a cycles_all.csv of an earlier
+            // replicated run would not belong to these results.
+            if (r.result.replications() == 1) {
+              std::filesystem::remove(dir / "cycles_all.csv", error);
+            }
+            mrta::write_files(dir, files);
           },
           py::arg("dir"), "Writes the result files into `dir` (made if missing), atomically.");
 
@@ -532,7 +629,7 @@ PYBIND11_MODULE(_core, m) {
         auto result = std::make_shared<Result>();
         if (py::isinstance<mrta::Scenario>(scenario)) {
           result->scenario = scenario.cast<mrta::Scenario>();
-          if (!set.is_none()) {
+          if (!overrides_of(set).empty()) {
             throw py::value_error(
                 "set= applies when the scenario is a path; change the "
                 "Scenario's fields instead");
@@ -547,7 +644,7 @@ PYBIND11_MODULE(_core, m) {
         if (!replications.is_none()) {
           options.replications = replications.cast<std::int64_t>();
         }
-        options.replications_source = "replications=";
+        options.replications_source = replications.is_none() ? "" : "replications=";
         options.jobs = jobs;
         options.contain_failures = contain_failures;
         options.max_memory = max_memory;
@@ -580,7 +677,7 @@ PYBIND11_MODULE(_core, m) {
         if (!replications.is_none()) {
           definition.replications = replications.cast<std::int64_t>();
         }
-        definition.replications_source = "replications=";
+        definition.replications_source = replications.is_none() ? "" : "replications=";
         definition.jobs = jobs;
         definition.contain_failures = contain_failures;
         mrta::SweepSettings settings;

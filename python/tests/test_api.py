@@ -6,10 +6,11 @@ import json
 import subprocess
 import sys
 
-import numpy
 import pytest
 
-import mrtasim
+numpy = pytest.importorskip("numpy")
+
+import mrtasim  # noqa: E402
 
 SHORT = {"cycles": 120, "warmup": 20}
 
@@ -145,3 +146,39 @@ def test_the_readme_line(baseline):
     assert "30 replications" not in out and "3 replications" in out
     for name in ["local", "auction", "pauction", "central"]:
         assert name in out
+
+
+def test_overrides_reach_the_scenario_unchanged():
+    scenario = mrtasim.Scenario.from_toml('cycles = 30\nwarmup = 5\nallocators = ["local"]\n',
+                                          set={"description": 'say "hi"\n\tand\\go'})
+    assert scenario.description == 'say "hi"\n\tand\\go'
+    assert mrtasim.Scenario.from_toml("cycles = 30\nwarmup = 5\n",
+                                      set={"cycles": numpy.int64(40)}).cycles == 40
+    assert mrtasim.Scenario.from_toml("cycles = 30\nwarmup = 5\n", set="cycles=50").cycles == 50
+
+
+def test_arguments_of_the_wrong_type():
+    with pytest.raises(TypeError):
+        mrtasim.run(5)
+    with pytest.raises(TypeError):
+        mrtasim.run("x.toml", replications=2.0)
+
+
+def test_allocators_as_one_string(baseline):
+    result = mrtasim.run(baseline, allocators="local,central", set=SHORT)
+    assert result.allocators == ["local", "central"]
+
+
+def test_write_removes_a_stale_cycles_all(baseline, tmp_path):
+    mrtasim.run(baseline, allocators=["local"], replications=2, set=SHORT).write(tmp_path)
+    assert (tmp_path / "cycles_all.csv").exists()
+    mrtasim.run(baseline, allocators=["local"], replications=1, set=SHORT).write(tmp_path)
+    assert not (tmp_path / "cycles_all.csv").exists()
+
+
+def test_to_pandas_without_runs_has_every_column(baseline):
+    pytest.importorskip("pandas")
+    import mrtasim as m
+    columns = ["replication", "seed", "allocator", *m._core.SUMMARY_METRICS]
+    result = mrtasim.run(baseline, allocators=["local"], set=SHORT)
+    assert list(result.to_pandas().columns) == columns

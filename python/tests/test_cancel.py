@@ -11,7 +11,8 @@ import sys, mrtasim
 print("started", flush=True)
 try:
     # Far too long to finish while the test waits: only a cancel ends it.
-    mrtasim.run(sys.argv[1], allocators=["local"], set={"cycles": 200000}, jobs=1)
+    mrtasim.run(sys.argv[1], allocators=["local"], replications=1, set={"cycles": 200000},
+                jobs=1)
 except KeyboardInterrupt:
     print("interrupted", flush=True)
     sys.exit(7)
