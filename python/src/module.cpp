@@ -23,6 +23,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace py = pybind11;
@@ -265,6 +266,11 @@ py::dtype cycle_dtype() {
   // The layout of mrta::CycleRecord, field by field, so that cycles() is a
   // view of the records without a copy.
   using R = mrta::CycleRecord;
+  // Every field below, 8 bytes each, and nothing else: a new member of
+  // CycleRecord must be added here too (a test compares the rows with
+  // cycles.csv).
+  static_assert(sizeof(R) == 21 * 8 && std::is_standard_layout_v<R>,
+                "CycleRecord changed: update the NumPy dtype of Result.cycles");
   py::list names;
   py::list formats;
   py::list offsets;

@@ -96,6 +96,12 @@ def test_cycles_are_a_numpy_view(baseline):
     assert not cycles.flags.owndata  # a view of the C++ records
     completed = cycles["completed_1"] + cycles["completed_2"] + cycles["completed_3"]
     assert int(completed.sum()) == result.summary("local")["completed"]
+    # Every row is cycles.csv's, column by column.
+    rows = list(csv.DictReader(io.StringIO(result.files()["cycles.csv"])))
+    assert len(rows) == len(cycles)
+    for row, record in zip(rows, cycles):
+        for name in cycles.dtype.names:
+            assert float(row[name]) == pytest.approx(float(record[name]), abs=1e-6), name
     del result  # the view keeps the records alive
     assert int(cycles["arrived"].sum()) > 0
 
