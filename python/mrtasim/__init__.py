@@ -60,10 +60,11 @@ def run(scenario, allocators=None, replications=None, jobs=0, progress=False,
 
 
 def sweep(scenario, vary, zip=(), where="", set=None, replications=None, out=None,
-          jobs=0, force=False, progress=False, timing=False, contain_failures=True):
+          jobs=0, force=False, progress=False, timing=False, contain_failures=True,
+          max_memory=0):
     """A resumable parameter campaign, as `mrtasim sweep` (docs/sweeps.md):
     the same grammar (vary=["robots=7,14,20"], zip, where) and the same
-    result directory, resumed when run again. Returns a dict: out, ran,
+    result directory, resumed when run again; max_memory as in run(). Returns a dict: out, ran,
     already_done, failed, completed, seconds, stopped_by, failures."""
     if isinstance(vary, str):
         vary = [vary]
@@ -71,9 +72,10 @@ def sweep(scenario, vary, zip=(), where="", set=None, replications=None, out=Non
         zip = [zip]
     replications = _whole("replications", replications)
     jobs = _whole("jobs", jobs)
+    max_memory = _whole("max_memory", max_memory)
     return _core._sweep(_os.fspath(scenario), list(vary), list(zip), where, set, replications,
                         _os.fspath(out) if out is not None else "", jobs, force, timing,
-                        progress, contain_failures)
+                        progress, contain_failures, max_memory)
 
 
 def _whole(name, value):

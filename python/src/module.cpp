@@ -673,7 +673,7 @@ PYBIND11_MODULE(_core, m) {
       [](const std::filesystem::path& scenario, const std::vector<std::string>& vary,
          const std::vector<std::string>& zip, const std::string& where, const py::object& set,
          const py::object& replications, const std::filesystem::path& out, std::size_t jobs,
-         bool force, bool timing, bool progress, bool contain_failures) {
+         bool force, bool timing, bool progress, bool contain_failures, std::uint64_t max_memory) {
         mrta::SweepDefinition definition;
         definition.scenario_file = scenario;
         definition.overrides = overrides_of(set);
@@ -686,6 +686,7 @@ PYBIND11_MODULE(_core, m) {
         definition.replications_source = replications.is_none() ? "" : "replications=";
         definition.jobs = jobs;
         definition.contain_failures = contain_failures;
+        definition.max_memory = max_memory;
         mrta::SweepSettings settings;
         settings.force = force;
         settings.run.timing = timing;
@@ -710,5 +711,5 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("scenario"), py::arg("vary"), py::arg("zip"), py::arg("where"), py::arg("set"),
       py::arg("replications"), py::arg("out"), py::arg("jobs"), py::arg("force"), py::arg("timing"),
-      py::arg("progress"), py::arg("contain_failures"));
+      py::arg("progress"), py::arg("contain_failures"), py::arg("max_memory"));
 }

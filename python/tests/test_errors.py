@@ -62,3 +62,16 @@ def test_a_crashing_plugin_fails_its_own_runs(fixtures):
     assert [f["allocator"] for f in result.failures] == ["crash", "crash"]
     assert "SIGSEGV" in result.failures[0]["message"]
     assert result.summary("local")["arrived"] > 0
+
+
+def test_bad_sweep_grammar_names_the_option(baseline, tmp_path):
+    with pytest.raises(mrtasim.BadInputError, match="robots"):
+        mrtasim.sweep(baseline, vary=["robots"], out=tmp_path / "s")
+    with pytest.raises(mrtasim.BadInputError):
+        mrtasim.sweep(baseline, vary=["robots=7"], where="robots >", out=tmp_path / "s")
+    assert not (tmp_path / "s").exists()  # refused before anything is written
+
+
+def test_sweep_memory_limit(baseline, tmp_path):
+    with pytest.raises(mrtasim.BadInputError, match="memory"):
+        mrtasim.sweep(baseline, vary=["robots=7"], max_memory=1024, out=tmp_path / "s")

@@ -281,7 +281,7 @@ TEST_CASE("CSV text fields are quoted (RFC 4180) when they need it, and only the
   reps.scenario = &scenario;
   reps.allocators = {"a\"b", "plain"};
   reps.seeds = {1};
-  reps.results = {{result, std::nullopt}};
+  reps.results = {{&result, nullptr}};
   const std::string quoted_scenario = "\"odd,name\r\"";
   const std::string quoted_allocator = "\"a\"\"b\"";
   CHECK(mrta::runs_csv(reps).find("\n" + quoted_scenario + ",1,0,") != std::string::npos);
@@ -295,7 +295,7 @@ TEST_CASE("CSV text fields are quoted (RFC 4180) when they need it, and only the
   mrta::RunReport report;
   report.scenario = &scenario;
   report.seed = 1;
-  report.results = {result};
+  report.results = {&result};
   CHECK(mrta::cycles_csv(report).find("\n" + quoted_scenario + ",1," + quoted_allocator + ",0,") !=
         std::string::npos);
 

@@ -36,14 +36,13 @@ Views views(const Scenario& scenario, const ExperimentResult& result) {
     v.report.errors.emplace(result.allocators.at(failure.allocator), result.describe(failure));
   }
   for (std::size_t r = 0; r < result.runs.size(); ++r) {
-    if (r == 0) {
-      for (const auto& run : result.runs[r]) {
-        if (run) {
-          v.report.results.push_back(*run);
-        }
+    auto& row = v.replications.results.emplace_back();
+    for (const auto& run : result.runs[r]) {
+      row.push_back(run ? &*run : nullptr);
+      if (r == 0 && run) {
+        v.report.results.push_back(&*run);
       }
     }
-    v.replications.results.push_back(result.runs[r]);
   }
   return v;
 }

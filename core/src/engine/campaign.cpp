@@ -24,7 +24,7 @@
 #include "input_file.hpp"
 #include "isolation.hpp"
 #include "memory_estimate.hpp"
-#include "output.hpp"
+#include "atomic_file.hpp"
 #include "plugin_registry.hpp"
 #include "run_pool.hpp"
 #include "sweep.hpp"

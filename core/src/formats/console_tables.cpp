@@ -16,7 +16,8 @@ std::string results_table(const RunReport& report) {
   out += fmt::format("{:<12} {:>17} {:>17} {:>13} {:>13} {:>13} {:>7} {:>9}\n", "allocator",
                      "completed 1/2/3", "failed 1/2/3", "cpu % (+ovh)", "mem % (+ovh)",
                      "transfers ok/x", "preempt", "messages");
-  for (const AllocatorResult& r : report.results) {
+  for (const AllocatorResult* run : report.results) {
+    const AllocatorResult& r = *run;
     const Summary& m = r.summary;
     out += fmt::format(
         "{:<12} {:>17} {:>17} {:>13} {:>13} {:>13} {:>7} {:>9}\n", r.name,

@@ -113,8 +113,8 @@ std::string paired_fields(const std::optional<PairedDifference>& p) {
 std::string cycles_csv(const RunReport& report) {
   std::string out = cycles_header();
   const std::string scenario = csv_field(report.scenario->name);
-  for (const AllocatorResult& r : report.results) {
-    append_cycle_rows(out, "", scenario, report.seed, r);
+  for (const AllocatorResult* r : report.results) {
+    append_cycle_rows(out, "", scenario, report.seed, *r);
   }
   return out;
 }

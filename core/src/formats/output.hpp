@@ -28,18 +28,21 @@ namespace mrta {
 struct RunReport {
   const Scenario* scenario = nullptr;
   std::uint64_t seed = 0;
-  std::vector<AllocatorResult> results;       // in the order they were listed
+  // In the order they were listed; the runs themselves stay where they are
+  // (an experiment's result), so writing a file copies no per-cycle record.
+  std::vector<const AllocatorResult*> results;
   std::map<std::string, std::string> errors;  // allocator -> message, for runs that failed
 };
 
 // Every allocator of the scenario on every replication. Replication r has
 // its own seed (seeds[r]) and trace; results[r][a] is allocator a's run on
-// it, nullopt when that run failed.
+// it, null when that run failed (the runs are the caller's: nothing is
+// copied).
 struct Replications {
   const Scenario* scenario = nullptr;
   std::vector<std::string> allocators;  // in the order they were listed
   std::vector<std::uint64_t> seeds;
-  std::vector<std::vector<std::optional<AllocatorResult>>> results;
+  std::vector<std::vector<const AllocatorResult*>> results;
 };
 
 // The seed of replication r: the scenario's seed for r = 0 (so a single

@@ -173,7 +173,8 @@ std::string summary_json(const RunReport& report, const Replications* replicatio
                                                : fmt::format("{}", s.range_hops));
   out += "  \"allocators\": {";
   bool first = true;
-  for (const AllocatorResult& r : report.results) {
+  for (const AllocatorResult* run : report.results) {
+    const AllocatorResult& r = *run;
     const Summary& m = r.summary;
     const std::vector<double> values = metric_values(m);
     out += first ? "\n" : ",\n";

@@ -16,11 +16,6 @@
 
 namespace mrta {
 
-enum class Isolation {
-  ChildProcess,  // the default of `mrtasim run` and `mrtasim sweep`
-  InProcess,     // --in-process: for a debugger; a crash ends mrtasim
-};
-
 // The child was killed from outside (SIGKILL, SIGTERM, SIGINT, SIGHUP: the
 // out-of-memory killer, a user, a batch system), so the run says nothing
 // about the allocator: `run` reports it as the allocator's failure, a sweep
