@@ -76,19 +76,22 @@ if(Python3_FOUND AND NOT (DEFINED MRTASIM_PYTHON AND NOT MRTASIM_PYTHON))
   # configure step.
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG QUIET)
+  # The environment's episodes run on fibers (python/src/environment.cpp).
+  find_package(Boost 1.74 QUIET COMPONENTS context)
 endif()
 # Not in sanitizer builds: an instrumented extension cannot be loaded into
 # an uninstrumented interpreter (the sanitizer runtime must come first).
-if(Python3_FOUND AND pybind11_FOUND AND NOT MRTASIM_SANITIZE)
+if(Python3_FOUND AND pybind11_FOUND AND Boost_CONTEXT_FOUND AND NOT MRTASIM_SANITIZE)
   set(MRTASIM_PYTHON_DEFAULT ON)
 else()
   set(MRTASIM_PYTHON_DEFAULT OFF)
 endif()
 option(MRTASIM_PYTHON "Build the Python package mrtasim (needs pybind11)" ${MRTASIM_PYTHON_DEFAULT})
 if(MRTASIM_PYTHON)
-  if(NOT (Python3_FOUND AND pybind11_FOUND))
-    message(FATAL_ERROR "MRTASIM_PYTHON is ON but Python 3 (with its headers) or pybind11 was not "
-                        "found (Debian: pybind11-dev python3-dev)")
+  if(NOT (Python3_FOUND AND pybind11_FOUND AND Boost_CONTEXT_FOUND))
+    message(FATAL_ERROR "MRTASIM_PYTHON is ON but Python 3 (with its headers), pybind11 or "
+                        "Boost.Context was not found (Debian: pybind11-dev python3-dev "
+                        "libboost-context-dev)")
   endif()
   add_subdirectory(python)
 endif()

@@ -3,6 +3,7 @@
 #ifndef MRTA_PLUGINS_HPP
 #define MRTA_PLUGINS_HPP
 
+#include <mrta/policy.h>
 #include <mrta/export.hpp>
 #include <mrta/scenario.hpp>
 
@@ -24,7 +25,8 @@ struct ParameterInfo {
 };
 
 struct PluginDescription {
-  std::filesystem::path file;
+  std::filesystem::path file;  // empty for an allocator of the program (add())
+  bool in_process = false;     // registered by the program with add()
   // When the file is no usable plugin: why (and the fields below are empty).
   std::string error;
   std::string name;
@@ -71,12 +73,44 @@ class MRTA_API PluginRegistry {
   // One plugin by name or path. Throws mrta::Error (BadInput).
   [[nodiscard]] PluginDescription describe(const std::string& name_or_path) const;
 
+  // Registers an allocator that lives in the calling program instead of a
+  // plugin file, under its table's `name`: from then on find(), contains(),
+  // list() and every run through this registry (and its copies, which share
+  // it) take it in place of any plugin file of that name. The table is
+  // checked as a plugin's is (mrta/policy.h) and must outlive the registry
+  // and every run; `context` reaches the table's `create` through
+  // mrta_host::create_context, and is kept alive while any of its instances
+  // lives. Its runs stay in this process (never a child process, whatever
+  // ExperimentOptions::contain_failures says), and a Campaign refuses it: a
+  // sweep's runs are plugins from files. Throws mrta::Error (PluginFailure)
+  // for a malformed table.
+  void add(const mrta_policy& table, std::shared_ptr<void> context = nullptr);
+
   struct Impl;
   // The shared state (the loaded libraries), for the library itself.
   [[nodiscard]] Impl& impl() const { return *impl_; }
 
  private:
+  [[nodiscard]] bool is_added(const std::string& name) const;
+
   std::shared_ptr<Impl> impl_;
+};
+
+// The host's state of the allocator call in progress on this thread: which
+// run its host services serve. An allocator of the program that suspends
+// inside a call and lets the thread go on with other work (a fiber or a
+// coroutine that switches to another run, as mrtasim.env does) takes it
+// before switching away and makes it current again when it is switched
+// back, so that each run's calls reach that run.
+class MRTA_API HostCallState {
+ public:
+  // The state of this thread now.
+  static HostCallState current();
+  // Makes it this thread's state again.
+  void make_current() const;
+
+ private:
+  void* simulation_ = nullptr;
 };
 
 // Loader options whose allocator tables are told by `plugins`: a top-level

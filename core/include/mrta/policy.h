@@ -244,6 +244,13 @@ typedef struct mrta_host {
   /* The answers of this turn's open offer, all of them (when the buffer
    * given to `offer` was too small). Returns their count. */
   size_t (*offer_answers)(const mrta_turn* t, mrta_answer* buf, size_t cap);
+
+  /* The context a program gave with the table when it registered an
+   * allocator that lives in the program itself (mrta::PluginRegistry::add,
+   * mrta/plugins.hpp): how a table shared by several such allocators (the
+   * Python package's, for one) tells whose instance `create` makes. Null for
+   * a plugin loaded from a file. Valid during `create` only. */
+  void* (*create_context)(const mrta_params* p);
 } mrta_host;
 
 /* ---- The plugin's table ------------------------------------------------ */

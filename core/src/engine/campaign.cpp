@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "atomic_file.hpp"
 #include "cancellation.hpp"
 #include "errors.hpp"
 #include "experiment_impl.hpp"
@@ -24,7 +25,6 @@
 #include "input_file.hpp"
 #include "isolation.hpp"
 #include "memory_estimate.hpp"
-#include "atomic_file.hpp"
 #include "plugin_registry.hpp"
 #include "run_pool.hpp"
 #include "sweep.hpp"
@@ -102,6 +102,14 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
       for (const AllocatorSpec& spec : setup.scenario.allocators) {
         names.push_back(spec.name);
         PreparedAllocator prepared = prepare_allocator(spec, &cache);
+        if (prepared.library->in_process()) {
+          // A sweep's runs are recorded by the digest of the plugin file, and
+          // may run on other ranks: both need a file.
+          throw ScenarioError(fmt::format(
+              "{}{}: allocator '{}' lives in the calling program (PluginRegistry::add); a sweep "
+              "runs allocator plugins from files only",
+              spec.where.empty() ? "" : spec.where + ": ", spec.name, spec.name));
+        }
         if (prepared.spec.save_state) {
           // Every run of the campaign would write the same file.
           prepared.spec.save_state.reset();
@@ -269,7 +277,8 @@ Campaign::Campaign(const SweepDefinition& definition, const PluginRegistry& plug
     impl_->contained = definition.contain_failures;
     impl_->jobs = pool_threads(definition.jobs, definition.contain_failures);
     if (definition.vary.empty()) {
-      throw ScenarioError("sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
+      throw ScenarioError(
+          "sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
     }
     prepare(*impl_, plugins);
   });
@@ -419,12 +428,12 @@ SweepOutcome Campaign::run(const SweepSettings& settings) const {
     if (listener != nullptr) {
       std::string plan = "all done";
       if (!todo.runs.empty()) {
-        plan = fmt::format(
-            "{} to run{} on {}", todo.runs.size(),
-            todo.status.broken > 0 ? fmt::format(" ({} damaged)", todo.status.broken) : std::string(),
-            settings.dealer != nullptr
-                ? settings.dealer->describe()
-                : fmt::format("{} threads", std::min(c.jobs, todo.runs.size())));
+        plan = fmt::format("{} to run{} on {}", todo.runs.size(),
+                           todo.status.broken > 0 ? fmt::format(" ({} damaged)", todo.status.broken)
+                                                  : std::string(),
+                           settings.dealer != nullptr
+                               ? settings.dealer->describe()
+                               : fmt::format("{} threads", std::min(c.jobs, todo.runs.size())));
       }
       listener->plan(fmt::format("sweep of {} points x {} replications = {} runs{}: {}",
                                  manifest.points.size(), replications, manifest.runs(), shard_note,
@@ -494,7 +503,8 @@ SweepOutcome Campaign::run(const SweepSettings& settings) const {
     if (listener != nullptr) {
       listener->finished();
     }
-    outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    outcome.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     outcome.ran = stored.load();
     outcome.failed = failed_here.load();
     if (!settings.shard && outcome.stopped_by.empty()) {

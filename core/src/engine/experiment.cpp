@@ -137,6 +137,12 @@ ExperimentResult Experiment::run(const RunSettings& settings) const {
         [&](std::size_t job, ContainedRunner* runner) {
           const std::size_t r = job / n_allocators;
           const std::size_t a = job % n_allocators;
+          const PreparedAllocator& allocator = r == 0 ? x.allocators[a] : x.unsaved[a];
+          // An allocator of the calling program runs here: a child process
+          // cannot call back into the program (its interpreter, its objects).
+          if (allocator.library->in_process()) {
+            runner = nullptr;
+          }
           const Trace* trace = nullptr;
           if (x.file_trace) {
             trace = &*x.file_trace;
@@ -144,12 +150,11 @@ ExperimentResult Experiment::run(const RunSettings& settings) const {
             std::call_once(made[r], [&] { traces[r] = generate_trace(x.scenario, x.seeds[r]); });
             trace = &*traces[r];
           }
-          const PreparedAllocator& allocator = r == 0 ? x.allocators[a] : x.unsaved[a];
           try {
-            result.runs[r][a] =
-                runner != nullptr
-                    ? runner->simulate(x.scenario, trace, x.seeds[r], allocator, x.seeds[r], options)
-                    : simulate(x.scenario, *trace, allocator, x.seeds[r], options);
+            result.runs[r][a] = runner != nullptr
+                                    ? runner->simulate(x.scenario, trace, x.seeds[r], allocator,
+                                                       x.seeds[r], options)
+                                    : simulate(x.scenario, *trace, allocator, x.seeds[r], options);
           } catch (const RunCancelled&) {
             cancelled[job] = 1;
           } catch (const SimulationError& error) {

@@ -228,7 +228,7 @@ void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocato
   }
   const std::string who = (spec.where.empty() ? "" : spec.where + ": ") + spec.name;
   const auto probe = [&] {
-    const mrta_params params{&spec.params};
+    const mrta_params params{&spec.params, allocator.library->context()};
     // The plugin's calls are guarded as in a run: an exception that escapes
     // through the C ABI is the allocator's failure, not the host's.
     const auto guarded = [&](const char* what, const auto& call) {
@@ -277,7 +277,7 @@ void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocato
       throw ScenarioError(load_failure);
     }
   };
-  if (in_process) {
+  if (in_process || allocator.library->in_process()) {
     probe();
   } else {
     call_in_child(probe, who, "create");

@@ -156,7 +156,7 @@ std::string Simulation::describe(const char* what) const {
 }
 
 void Simulation::create_instance() {
-  const mrta_params params{&allocator_.spec.params};
+  const mrta_params params{&allocator_.spec.params, allocator_.library->context()};
   const mrta_run_info info = run_info(scenario_, stream_seed_);
   std::array<char, 1024> error{};
   const PositionScope at(options_.position, RunPosition::Phase::Create, now());

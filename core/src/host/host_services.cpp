@@ -5,6 +5,8 @@
 #include <cstring>
 #include <tuple>
 
+#include <mrta/plugins.hpp>
+
 #include "simulation_run.hpp"
 
 namespace mrta::host_detail {
@@ -347,6 +349,24 @@ void Simulation::close_offer_as_failed(TaskId id) {
   }
 }
 
+}  // namespace mrta::host_detail
+
+namespace mrta {
+
+HostCallState HostCallState::current() {
+  HostCallState state;
+  state.simulation_ = host_detail::current_simulation;
+  return state;
+}
+
+void HostCallState::make_current() const {
+  host_detail::current_simulation = static_cast<host_detail::Simulation*>(simulation_);
+}
+
+}  // namespace mrta
+
+namespace mrta::host_detail {
+
 const mrta_host& Simulation::host_table() {
   static const mrta_host host = [] {
     mrta_host h{};
@@ -395,6 +415,9 @@ const mrta_host& Simulation::host_table() {
     };
     h.param_key = [](const mrta_params* p, std::size_t i) -> const char* {
       return p == nullptr || i >= p->items->size() ? "" : (*p->items)[i].key.c_str();
+    };
+    h.create_context = [](const mrta_params* p) -> void* {
+      return p == nullptr ? nullptr : p->context;
     };
     // The facts of a turn stay readable after a failure, and a bad handle
     // reads as robot 0 of area 0: plugins index their arrays with them, and

@@ -164,21 +164,36 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::
   if (table == nullptr) {
     throw PluginError(fmt::format("{}: the entry point returned no table", name));
   }
-  if (table->abi_version != MRTA_ABI_VERSION) {
+  plugin->adopt(*table, name);
+  return plugin;
+}
+
+std::shared_ptr<const PluginLibrary> PluginLibrary::in_process(const mrta_policy& table,
+                                                               std::shared_ptr<void> context) {
+  const std::string name =
+      fmt::format("allocator '{}' of the program", table.name != nullptr ? table.name : "");
+  std::shared_ptr<PluginLibrary> allocator(new PluginLibrary());
+  allocator->path_ = "(in process) " + std::string(table.name != nullptr ? table.name : "");
+  allocator->context_ = std::move(context);
+  allocator->adopt(table, name);
+  return allocator;
+}
+
+void PluginLibrary::adopt(const mrta_policy& given, const std::string& name) {
+  if (given.abi_version != MRTA_ABI_VERSION) {
     throw PluginError(
         fmt::format("{}: built for policy ABI version {}, this mrtasim speaks version {}", name,
-                    table->abi_version, MRTA_ABI_VERSION));
+                    given.abi_version, MRTA_ABI_VERSION));
   }
-  if (table->struct_size < kMinimumTableSize) {
+  if (given.struct_size < kMinimumTableSize) {
     throw PluginError(
         fmt::format("{}: policy table of {} bytes is smaller than the {} bytes "
                     "ABI version {} requires",
-                    name, table->struct_size, kMinimumTableSize, MRTA_ABI_VERSION));
+                    name, given.struct_size, kMinimumTableSize, MRTA_ABI_VERSION));
   }
-  std::memcpy(&plugin->table_, table,
-              std::min<std::size_t>(table->struct_size, sizeof(mrta_policy)));
-  plugin->table_.struct_size = static_cast<std::uint32_t>(sizeof(mrta_policy));
-  const mrta_policy& copy = plugin->table_;
+  std::memcpy(&table_, &given, std::min<std::size_t>(given.struct_size, sizeof(mrta_policy)));
+  table_.struct_size = static_cast<std::uint32_t>(sizeof(mrta_policy));
+  const mrta_policy& copy = table_;
   const char* missing = copy.name == nullptr                            ? "name"
                         : copy.create == nullptr                        ? "create"
                         : copy.destroy == nullptr                       ? "destroy"
@@ -194,14 +209,13 @@ std::shared_ptr<const PluginLibrary> PluginLibrary::load(const std::filesystem::
     if (spec.name == nullptr || spec.type < MRTA_PARAM_BOOL || spec.type > MRTA_PARAM_STRING) {
       throw PluginError(fmt::format("{}: parameter {} of the table is malformed", name, i));
     }
-    if (const mrta_param_limits* limits = plugin->limits(i)) {
-      if (const std::string problem = limits_problem(spec, *limits); !problem.empty()) {
+    if (const mrta_param_limits* declared = limits(i)) {
+      if (const std::string problem = limits_problem(spec, *declared); !problem.empty()) {
         throw PluginError(fmt::format("{}: the limits of parameter {} ('{}') are malformed: {}",
                                       name, i, spec.name, problem));
       }
     }
   }
-  return plugin;
 }
 
 std::vector<std::filesystem::path> plugin_search_path() {
@@ -303,6 +317,19 @@ std::shared_ptr<const PluginLibrary> PluginCache::load(const std::string& plugin
   auto library = PluginLibrary::load(find_plugin(plugin, search_path_));
   loaded_.emplace(plugin, library);
   return library;
+}
+
+void PluginCache::add(const std::string& name, std::shared_ptr<const PluginLibrary> library) {
+  const std::lock_guard lock(mutex_);
+  loaded_[name] = std::move(library);
+  if (std::find(added_.begin(), added_.end(), name) == added_.end()) {
+    added_.push_back(name);
+  }
+}
+
+std::vector<std::string> PluginCache::added() const {
+  const std::lock_guard lock(mutex_);
+  return added_;
 }
 
 }  // namespace mrta

@@ -28,6 +28,13 @@ class PluginLibrary {
   // Loads the file and validates its table. Throws PluginError naming the
   // file and the reason (missing entry point, ABI version, table size, ...).
   static std::shared_ptr<const PluginLibrary> load(const std::filesystem::path& file);
+  // An allocator that lives in the calling program (PluginRegistry::add):
+  // `table` checked as a plugin's is, `context` handed to its `create`
+  // (mrta_host::create_context) and kept alive while any instance lives.
+  // The table (and the strings and arrays it points to) must outlive the
+  // returned library. Throws PluginError.
+  static std::shared_ptr<const PluginLibrary> in_process(const mrta_policy& table,
+                                                         std::shared_ptr<void> context);
 
   [[nodiscard]] const mrta_policy& table() const { return table_; }
   // The declared limits of params[i]; null when the plugin declares none.
@@ -35,7 +42,12 @@ class PluginLibrary {
     return table_.param_limits != nullptr && i < table_.n_params ? &table_.param_limits[i]
                                                                  : nullptr;
   }
+  // The file; for an allocator of the calling program, "(in process) <name>".
   [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  // Lives in the calling program: its runs stay in this process (no child
+  // can call back into the program's interpreter or objects).
+  [[nodiscard]] bool in_process() const { return library_ == nullptr; }
+  [[nodiscard]] void* context() const { return context_.get(); }
 
   PluginLibrary(const PluginLibrary&) = delete;
   PluginLibrary& operator=(const PluginLibrary&) = delete;
@@ -43,12 +55,16 @@ class PluginLibrary {
 
  private:
   PluginLibrary() = default;
+  // Copies and checks the table (ABI version, size, required entries,
+  // parameters and their limits); `name` starts the messages.
+  void adopt(const mrta_policy& table, const std::string& name);
 
   std::unique_ptr<boost::dll::shared_library> library_;
   // A host-side copy of the table, zero-filled past the plugin's struct_size
   // so that capabilities the plugin predates read as absent.
   mrta_policy table_{};
   std::filesystem::path path_;
+  std::shared_ptr<void> context_;
 };
 
 // What a parameter of `type` with `limits` (may be null) accepts, as the
@@ -87,11 +103,17 @@ class PluginCache {
   // The loaded library of `plugin` (a name or a path), loaded at the first
   // call. Throws PluginError.
   std::shared_ptr<const PluginLibrary> load(const std::string& plugin);
+  // Makes load(name) return `library` (an allocator of the calling
+  // program), in place of any plugin file of that name.
+  void add(const std::string& name, std::shared_ptr<const PluginLibrary> library);
+  // The names given to add(), in order.
+  [[nodiscard]] std::vector<std::string> added() const;
 
  private:
   std::vector<std::filesystem::path> search_path_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::map<std::string, std::shared_ptr<const PluginLibrary>> loaded_;
+  std::vector<std::string> added_;
 };
 
 }  // namespace mrta

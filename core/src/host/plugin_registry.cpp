@@ -2,6 +2,8 @@
 // In the host layer, so that the engine can use it without calling up.
 #include <mrta/plugins.hpp>
 
+#include <algorithm>
+
 #include "errors.hpp"
 #include "plugin_registry.hpp"
 
@@ -18,11 +20,15 @@ const char* type_name(int type) {
   }
 }
 
-PluginDescription describe_library(PluginCache& cache, const std::filesystem::path& file) {
+// `key` is what the cache loads: the file, or the name of an allocator of
+// the program.
+PluginDescription describe_library(PluginCache& cache, const std::string& key,
+                                   const std::filesystem::path& file) {
   PluginDescription info;
   info.file = file;
   try {
-    const auto library = cache.load(file.string());
+    const auto library = cache.load(key);
+    info.in_process = library->in_process();
     const mrta_policy& t = library->table();
     info.name = t.name != nullptr ? t.name : "";
     info.version = t.version != nullptr ? t.version : "";
@@ -34,10 +40,10 @@ PluginDescription describe_library(PluginCache& cache, const std::filesystem::pa
     info.state = t.save_state != nullptr;
     for (std::size_t i = 0; i < t.n_params; ++i) {
       const mrta_param_spec& p = t.params[i];
-      info.parameters.push_back({p.name != nullptr ? p.name : "", type_name(p.type),
-                                 p.default_value != nullptr, p.default_value != nullptr ? p.default_value : "",
-                                 limits_text(p.type, library->limits(i)),
-                                 p.description != nullptr ? p.description : ""});
+      info.parameters.push_back(
+          {p.name != nullptr ? p.name : "", type_name(p.type), p.default_value != nullptr,
+           p.default_value != nullptr ? p.default_value : "",
+           limits_text(p.type, library->limits(i)), p.description != nullptr ? p.description : ""});
     }
   } catch (const PluginError& error) {
     info = PluginDescription{};
@@ -64,11 +70,30 @@ const std::vector<std::filesystem::path>& PluginRegistry::search_path() const {
 
 std::filesystem::path PluginRegistry::find(const std::string& name_or_path) const {
   return guarded([&]() -> std::filesystem::path {
+    if (is_added(name_or_path)) {
+      return impl_->cache.load(name_or_path)->path();
+    }
     return find_plugin(name_or_path, search_path());
   });
 }
 
+bool PluginRegistry::is_added(const std::string& name) const {
+  const std::vector<std::string> added = impl_->cache.added();
+  return std::find(added.begin(), added.end(), name) != added.end();
+}
+
+void PluginRegistry::add(const mrta_policy& table, std::shared_ptr<void> context) {
+  guarded([&] {
+    auto allocator = PluginLibrary::in_process(table, std::move(context));
+    const std::string name = allocator->table().name;
+    impl_->cache.add(name, std::move(allocator));
+  });
+}
+
 bool PluginRegistry::contains(std::string_view name) const {
+  if (is_added(std::string(name))) {
+    return true;
+  }
   try {
     static_cast<void>(find(std::string(name)));
     return true;
@@ -80,8 +105,18 @@ bool PluginRegistry::contains(std::string_view name) const {
 std::vector<PluginDescription> PluginRegistry::list() const {
   return guarded([&]() -> std::vector<PluginDescription> {
     std::vector<PluginDescription> plugins;
+    const std::vector<std::string> added = impl_->cache.added();
+    for (const std::string& name : added) {
+      plugins.push_back(describe_library(impl_->cache, name, {}));
+    }
     for (const auto& file : discover_plugins(search_path())) {
-      plugins.push_back(describe_library(impl_->cache, file));
+      // A plugin file shadowed by an allocator of the program is not listed.
+      const std::string stem = file.stem().string();
+      if (stem.rfind("mrta_", 0) == 0 &&
+          std::find(added.begin(), added.end(), stem.substr(5)) != added.end()) {
+        continue;
+      }
+      plugins.push_back(describe_library(impl_->cache, file.string(), file));
     }
     return plugins;
   });
@@ -89,7 +124,10 @@ std::vector<PluginDescription> PluginRegistry::list() const {
 
 PluginDescription PluginRegistry::describe(const std::string& name_or_path) const {
   return guarded([&]() -> PluginDescription {
-    PluginDescription info = describe_library(impl_->cache, find(name_or_path));
+    PluginDescription info =
+        is_added(name_or_path)
+            ? describe_library(impl_->cache, name_or_path, {})
+            : describe_library(impl_->cache, find(name_or_path).string(), find(name_or_path));
     if (!info.usable()) {
       throw PluginError(info.error);
     }
@@ -97,7 +135,8 @@ PluginDescription PluginRegistry::describe(const std::string& name_or_path) cons
   });
 }
 
-ScenarioOptions scenario_options(const PluginRegistry& plugins, std::vector<std::string> overrides) {
+ScenarioOptions scenario_options(const PluginRegistry& plugins,
+                                 std::vector<std::string> overrides) {
   ScenarioOptions options;
   options.overrides = std::move(overrides);
   // A copy of the registry: copies share its loaded plugins.

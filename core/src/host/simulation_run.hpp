@@ -30,6 +30,9 @@
 // The opaque handles of mrta/policy.h, defined by the host.
 struct mrta_params {
   const std::vector<mrta::Param>* items;
+  // mrta_host::create_context: the registered context of an allocator that
+  // lives in the calling program, else null.
+  void* context = nullptr;
 };
 
 // mrta_turn stays incomplete: a turn handle is an opaque number (see
