@@ -24,7 +24,10 @@
 // stream of the current turn. Same scenario and seed, same results.
 #include <mrta/policy.hpp>
 
+#include <array>
 #include <cstdint>
+#include <cstdio>
+#include <fstream>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -107,6 +110,9 @@ class Dqn {
           .in(-kMaxReward, kMaxReward),
       P::real("beta", "-0.2", "added to the reward of a failed transfer")
           .in(-kMaxReward, kMaxReward),
+      P::text("decision_log", "",
+              "a CSV file that receives every decision: cycle, robot, task, offered, action, "
+              "reward and the 9 features (\"\": none; for one run, as it is rewritten)"),
   };
 
   explicit Dqn(const mrta::Config& config)
@@ -139,6 +145,17 @@ class Dqn {
                       real(config, "alpha3", 0.05, -1e12, 1e12, "must be finite")};
     rewards_.beta = real(config, "beta", -0.2, -1e12, 1e12, "must be finite");
     rewards_.laxity = run_.laxity;
+    if (const std::string log = config.get("decision_log", ""); !log.empty()) {
+      decisions_.open(log, std::ios::trunc);
+      if (!decisions_) {
+        throw std::invalid_argument("dqn: decision_log: cannot write " + log);
+      }
+      decisions_ << "cycle,robot,task,offered,action,reward";
+      for (int f = 0; f < mrta::dqn::kStateSize; ++f) {
+        decisions_ << ",s" << f;
+      }
+      decisions_ << '\n';
+    }
     o.sizes = {mrta::dqn::kStateSize};
     o.sizes.insert(o.sizes.end(), static_cast<std::size_t>(layers), hidden);
     o.sizes.push_back(mrta::dqn::kActions);
@@ -183,6 +200,7 @@ class Dqn {
           reward = rewards_.otherwise(task, false);
           break;
       }
+      log_decision(turn, task, false, s, action, reward);
       finish(me, s, action, reward, rng);
     }
   }
@@ -202,6 +220,7 @@ class Dqn {
     const double reward = action == mrta::dqn::kRun
                               ? rewards_.performed(task)
                               : rewards_.otherwise(task, action == mrta::dqn::kTransfer);
+    log_decision(turn, task, true, s, action, reward);
     finish(me, s, action, reward, rng);
     mrta_answer out{};
     out.kind = action == mrta::dqn::kRun ? MRTA_ANSWER_ACCEPT : MRTA_ANSWER_DECLINE;
@@ -244,6 +263,29 @@ class Dqn {
       throw std::out_of_range("dqn: robot " + std::to_string(robot) + " out of range");
     }
     return robots_[static_cast<std::size_t>(robot)];
+  }
+
+  // One line of the decision log: the reward as the learner stores it
+  // (float), every number exact (%.9g round-trips a float).
+  void log_decision(const mrta::Turn& turn, const mrta_task& task, bool offered, const State& s,
+                    int action, double reward) {
+    if (!decisions_.is_open()) {
+      return;
+    }
+    std::array<char, 64> number{};
+    decisions_ << turn.now() << ',' << turn.robot() << ',' << task.id << ',' << (offered ? 1 : 0)
+               << ',' << action;
+    std::snprintf(number.data(), number.size(), ",%.9g",
+                  static_cast<double>(static_cast<float>(reward)));
+    decisions_ << number.data();
+    for (const float f : s) {
+      std::snprintf(number.data(), number.size(), ",%.9g", static_cast<double>(f));
+      decisions_ << number.data();
+    }
+    decisions_ << '\n';
+    if (!decisions_) {
+      throw std::runtime_error("dqn: decision_log: a write failed");
+    }
   }
 
   // Steps 2 and 3: close the previous transition, choose the action.
@@ -294,6 +336,7 @@ class Dqn {
   }
 
   mrta::dqn::RunFacts run_;
+  std::ofstream decisions_;  // the decision_log, when set
   bool learn_;
   mrta::dqn::Rewards rewards_;
   std::vector<Learner> robots_;
