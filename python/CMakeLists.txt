@@ -3,10 +3,14 @@
 # it. In the build tree it is importable from build/<preset>/python:
 #   PYTHONPATH=build/release/python python3 -c "import mrtasim"
 set(package_dir ${PROJECT_BINARY_DIR}/python/mrtasim)
-pybind11_add_module(mrtasim_python MODULE src/module.cpp)
+pybind11_add_module(mrtasim_python MODULE src/module.cpp src/python_allocator.cpp
+                    src/environment.cpp)
 set_target_properties(mrtasim_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-target_link_libraries(mrtasim_python PRIVATE mrtasim::mrtasim)
+target_link_libraries(mrtasim_python PRIVATE mrtasim::mrtasim Boost::context)
+# The environment computes the dqn plugin's features, masks and rewards with
+# the plugin's own header-only code (model 6.5), not a copy of it.
+target_include_directories(mrtasim_python PRIVATE ${PROJECT_SOURCE_DIR}/plugins/dqn)
 target_compile_options(mrtasim_python PRIVATE ${MRTASIM_WARNINGS})
 
 # The pure-Python modules, copied beside the extension at build time.

@@ -7,7 +7,7 @@
 set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
-  libboost-dev libboost-program-options-dev libboost-graph-dev
+  libboost-dev libboost-program-options-dev libboost-graph-dev libboost-context-dev
   libboost-mpi-dev libboost-serialization-dev openmpi-bin
   libeigen3-dev libfmt-dev libtomlplusplus-dev
   doctest-dev libbenchmark-dev

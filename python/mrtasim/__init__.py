@@ -12,7 +12,11 @@ import atexit as _atexit
 import os as _os
 
 from . import _core
-from ._core import Result, Scenario
+from ._core import (Answer, Event, Result, RobotState, RunInfo, Scenario, Task, Turn, OK,
+                    E_NO_FIT, E_NOT_PENDING, E_OUT_OF_RANGE, E_NOT_ALLOWED, E_ALREADY_MOVED,
+                    E_BAD_ARGUMENT, E_NO_OFFER, E_AT_DEADLINE, EVENT_STARTED, EVENT_COMPLETED,
+                    EVENT_FAILED, EVENT_PREEMPTED, EVENT_TRANSFERRED, EVENT_POSTPONED)
+from .allocator import Allocator
 from .errors import (BadInputError, CancelledError, Error, InternalError,
                      IOFailureError, PluginFailureError)
 
@@ -20,6 +24,7 @@ __version__ = _core.__version__
 FORMAT_VERSION = _core.FORMAT_VERSION
 
 __all__ = ["Scenario", "Result", "run", "sweep", "plugins", "search_path",
+           "Allocator", "Turn", "Task", "RobotState", "Answer", "Event", "RunInfo",
            "Error", "BadInputError", "PluginFailureError", "IOFailureError",
            "CancelledError", "InternalError", "__version__"]
 
@@ -30,7 +35,11 @@ def run(scenario, allocators=None, replications=None, jobs=0, progress=False,
     on the same traces (common random numbers), and returns a Result.
 
     scenario: a path (str or os.PathLike) or a Scenario.
-    allocators: names to run instead of the scenario's `allocators`.
+    allocators: the allocators to run instead of the scenario's
+        `allocators`: names of its tables or of plugins ("local,auction" or a
+        list), and allocators written in Python (docs/python.md): a class,
+        (name, class) or (name, class, {parameter: value}). A Python
+        allocator's random stream follows its name, as a plugin's does.
     replications: instead of the scenario's `replications`.
     jobs: simulations at once; 0 is the number of hardware threads. The
         results do not depend on it.
@@ -48,15 +57,49 @@ def run(scenario, allocators=None, replications=None, jobs=0, progress=False,
         scenario = _os.fspath(scenario)
     if not isinstance(scenario, (str, Scenario)):
         raise TypeError(f"scenario must be a path or a mrtasim.Scenario, not {type(scenario).__name__}")
+    python_allocators = []
     if isinstance(allocators, str):
         allocators = allocators.split(",")  # "local,auction", as --allocators
     elif allocators is not None:
-        allocators = list(allocators)
+        allocators, python_allocators = _allocator_entries(allocators)
     replications = _whole("replications", replications)
     jobs = _whole("jobs", jobs)
     max_memory = _whole("max_memory", max_memory)
     return _core._run(scenario, allocators, replications, jobs, timing, progress,
-                      contain_failures, max_memory, set)
+                      contain_failures, max_memory, set, python_allocators)
+
+
+def _allocator_entries(allocators):
+    """The names of run()'s `allocators`, and its Python allocators as
+    (name, class, parameters)."""
+    names, python = [], []
+    for item in allocators:
+        if isinstance(item, str):
+            names.append(item)
+            continue
+        params = {}
+        if isinstance(item, tuple):
+            if len(item) not in (2, 3) or not isinstance(item[0], str):
+                raise TypeError("an allocator given as a tuple is (name, class) or "
+                                "(name, class, {parameter: value})")
+            name, cls = item[0], item[1]
+            if len(item) == 3:
+                params = dict(item[2])
+        elif isinstance(item, type):
+            cls = item
+            name = getattr(cls, "name", None) or cls.__name__
+        else:
+            raise TypeError("an allocator is a name, a class, (name, class) or "
+                            f"(name, class, parameters), not {type(item).__name__}")
+        if not isinstance(cls, type):
+            raise TypeError(f"allocator '{name}': {cls!r} is not a class")
+        if not name or not isinstance(name, str):
+            raise TypeError(f"allocator {cls!r}: its name must be a non-empty str")
+        if name in names:
+            raise ValueError(f"allocator '{name}' is given twice")
+        names.append(name)
+        python.append((name, cls, params))
+    return names, python
 
 
 def sweep(scenario, vary, zip=(), where="", set=None, replications=None, out=None,

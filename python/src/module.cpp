@@ -26,6 +26,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "environment.hpp"
+#include "python_allocator.hpp"
+
 namespace py = pybind11;
 
 namespace {
@@ -370,12 +373,44 @@ void select_allocators(mrta::Scenario& scenario, const std::vector<std::string>&
   scenario.unlisted_allocators = std::move(unlisted);
 }
 
+// The parameters of a Python allocator given to run() as {key: value}.
+std::vector<mrta::Param> python_parameters(const py::dict& values, const std::string& name) {
+  std::vector<mrta::Param> params;
+  for (const auto& [key, value] : values) {
+    mrta::Param p;
+    p.key = py::str(key).cast<std::string>();
+    p.where = "allocators=";
+    if (py::isinstance<py::bool_>(value)) {
+      p.type = mrta::Param::Type::Bool;
+      p.as_bool = value.cast<bool>();
+    } else if (PyIndex_Check(value.ptr()) != 0) {
+      p.type = mrta::Param::Type::Int;
+      p.as_int = py::int_(py::reinterpret_borrow<py::object>(value)).cast<std::int64_t>();
+      p.as_double = static_cast<double>(p.as_int);
+    } else if (py::isinstance<py::float_>(value)) {
+      p.type = mrta::Param::Type::Double;
+      p.as_double = value.cast<double>();
+    } else if (py::isinstance<py::str>(value)) {
+      p.type = mrta::Param::Type::String;
+      p.as_string = value.cast<std::string>();
+    } else {
+      throw py::type_error("parameter '" + p.key + "' of allocator '" + name +
+                           "' must be a bool, int, float or str, not " +
+                           py::str(value.get_type()).cast<std::string>());
+    }
+    params.push_back(std::move(p));
+  }
+  return params;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "The C++ core of mrtasim (libmrtasim); use the mrtasim package.";
   m.attr("__version__") = mrta::library_version();
   m.attr("FORMAT_VERSION") = mrta::kSummaryFormatVersion;
+  mrtasim_python::bind_allocator_types(m);
+  mrtasim_python::bind_environment(m);
   {
     py::list names;
     for (const mrta::MetricInfo& metric : mrta::summary_metrics()) {
@@ -631,7 +666,7 @@ PYBIND11_MODULE(_core, m) {
       "_run",
       [](const py::object& scenario, const py::object& allocators, const py::object& replications,
          std::size_t jobs, bool timing, bool progress, bool contain_failures,
-         std::uint64_t max_memory, const py::object& set) {
+         std::uint64_t max_memory, const py::object& set, const py::list& python_allocators) {
         auto result = std::make_shared<Result>();
         if (py::isinstance<mrta::Scenario>(scenario)) {
           result->scenario = scenario.cast<mrta::Scenario>();
@@ -646,6 +681,24 @@ PYBIND11_MODULE(_core, m) {
         if (!allocators.is_none()) {
           select_allocators(result->scenario, allocators.cast<std::vector<std::string>>());
         }
+        // Allocators written in Python: registered with a registry of this
+        // run's own (the module's is shared by every call), their
+        // parameters set on their specs.
+        std::optional<mrta::PluginRegistry> own;
+        if (!python_allocators.empty()) {
+          own.emplace(registry().search_path());
+          for (const py::handle entry : python_allocators) {
+            const auto item = entry.cast<py::tuple>();
+            const auto name = item[0].cast<std::string>();
+            mrtasim_python::add_python_allocator(*own, item[1], name);
+            for (mrta::AllocatorSpec& spec : result->scenario.allocators) {
+              if (spec.name == name) {
+                spec.params = python_parameters(item[2].cast<py::dict>(), name);
+              }
+            }
+          }
+        }
+        const mrta::PluginRegistry& plugins = own ? *own : registry();
         mrta::ExperimentOptions options;
         if (!replications.is_none()) {
           options.replications = replications.cast<std::int64_t>();
@@ -659,14 +712,14 @@ PYBIND11_MODULE(_core, m) {
         settings.progress = progress_printer(progress);
         const mrta::Scenario& s = result->scenario;
         result->result = run_interruptible<mrta::ExperimentResult>(settings.cancel, [&] {
-          const mrta::Experiment experiment(s, registry(), options);
+          const mrta::Experiment experiment(s, plugins, options);
           return experiment.run(settings);
         });
         return result;
       },
       py::arg("scenario"), py::arg("allocators"), py::arg("replications"), py::arg("jobs"),
       py::arg("timing"), py::arg("progress"), py::arg("contain_failures"), py::arg("max_memory"),
-      py::arg("set"));
+      py::arg("set"), py::arg("python_allocators"));
 
   m.def(
       "_sweep",
