@@ -26,7 +26,11 @@ FORMAT_VERSION = _core.FORMAT_VERSION
 __all__ = ["Scenario", "Result", "run", "sweep", "plugins", "search_path",
            "Allocator", "Turn", "Task", "RobotState", "Answer", "Event", "RunInfo",
            "Error", "BadInputError", "PluginFailureError", "IOFailureError",
-           "CancelledError", "InternalError", "__version__"]
+           "CancelledError", "InternalError", "__version__",
+           "OK", "E_NO_FIT", "E_NOT_PENDING", "E_OUT_OF_RANGE", "E_NOT_ALLOWED",
+           "E_ALREADY_MOVED", "E_BAD_ARGUMENT", "E_NO_OFFER", "E_AT_DEADLINE",
+           "EVENT_STARTED", "EVENT_COMPLETED", "EVENT_FAILED", "EVENT_PREEMPTED",
+           "EVENT_TRANSFERRED", "EVENT_POSTPONED"]
 
 
 def run(scenario, allocators=None, replications=None, jobs=0, progress=False,

@@ -2,8 +2,22 @@
 from os import PathLike
 from typing import Any, Iterable, Mapping, Sequence
 
+from ._core import Answer as Answer
+from ._core import Event as Event
 from ._core import Result as Result
+from ._core import RobotState as RobotState
+from ._core import RunInfo as RunInfo
 from ._core import Scenario as Scenario
+from ._core import Task as Task
+from ._core import Turn as Turn
+from ._core import (OK as OK, E_NO_FIT as E_NO_FIT, E_NOT_PENDING as E_NOT_PENDING,
+                    E_OUT_OF_RANGE as E_OUT_OF_RANGE, E_NOT_ALLOWED as E_NOT_ALLOWED,
+                    E_ALREADY_MOVED as E_ALREADY_MOVED, E_BAD_ARGUMENT as E_BAD_ARGUMENT,
+                    E_NO_OFFER as E_NO_OFFER, E_AT_DEADLINE as E_AT_DEADLINE,
+                    EVENT_STARTED as EVENT_STARTED, EVENT_COMPLETED as EVENT_COMPLETED,
+                    EVENT_FAILED as EVENT_FAILED, EVENT_PREEMPTED as EVENT_PREEMPTED,
+                    EVENT_TRANSFERRED as EVENT_TRANSFERRED, EVENT_POSTPONED as EVENT_POSTPONED)
+from .allocator import Allocator as Allocator
 from .errors import BadInputError as BadInputError
 from .errors import CancelledError as CancelledError
 from .errors import Error as Error
@@ -14,7 +28,10 @@ from .errors import PluginFailureError as PluginFailureError
 __version__: str
 FORMAT_VERSION: int
 
-def run(scenario: str | PathLike[str] | Scenario, allocators: Iterable[str] | None = None,
+AllocatorEntry = str | type | tuple[str, type] | tuple[str, type, Mapping[str, Any]]
+
+def run(scenario: str | PathLike[str] | Scenario,
+        allocators: str | Iterable[AllocatorEntry] | None = None,
         replications: int | None = None, jobs: int = 0, progress: bool = False,
         timing: bool = False, contain_failures: bool = True, max_memory: int = 0,
         set: Mapping[str, Any] | Sequence[str] | None = None) -> Result: ...

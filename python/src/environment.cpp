@@ -28,6 +28,7 @@
 
 #include "dqn_features.hpp"
 #include "nn/random.hpp"
+#include "summary_dict.hpp"
 
 namespace py = pybind11;
 namespace context = boost::context;
@@ -516,14 +517,7 @@ py::object Environment::summary() const {
   if (!result_ || !finished_ || abandoning_ || result_->runs.empty() || !result_->runs[0][0]) {
     return py::none();
   }
-  const mrta::Summary& summary = result_->runs[0][0]->summary;
-  const std::vector<double> values = mrta::metric_values(summary);
-  py::dict out;
-  const auto& metrics = mrta::summary_metrics();
-  for (std::size_t i = 0; i < metrics.size(); ++i) {
-    out[py::str(metrics[i].name)] = values[i];
-  }
-  return out;
+  return summary_dict(*result_->runs[0][0]);
 }
 
 }  // namespace

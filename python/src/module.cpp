@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <exception>
 #include <functional>
+#include <iterator>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -28,6 +29,7 @@
 
 #include "environment.hpp"
 #include "python_allocator.hpp"
+#include "summary_dict.hpp"
 
 namespace py = pybind11;
 
@@ -272,7 +274,7 @@ py::dtype cycle_dtype() {
   // Every field below, 8 bytes each, and nothing else: a new member of
   // CycleRecord must be added here too (a test compares the rows with
   // cycles.csv).
-  static_assert(sizeof(R) == 21 * 8 && std::is_standard_layout_v<R>,
+  static_assert(sizeof(R) == std::size_t{21} * 8 && std::is_standard_layout_v<R>,
                 "CycleRecord changed: update the NumPy dtype of Result.cycles");
   py::list names;
   py::list formats;
@@ -320,21 +322,7 @@ std::size_t allocator_index(const Result& r, const std::string& name) {
   throw py::key_error("no allocator '" + name + "' in this result");
 }
 
-py::dict summary_dict(const mrta::AllocatorResult& run) {
-  py::dict out;
-  const auto& metrics = mrta::summary_metrics();
-  const std::vector<double> values = mrta::metric_values(run.summary);
-  for (std::size_t k = 0; k < metrics.size(); ++k) {
-    if (metrics[k].timing && !run.summary.timed) {
-      out[metrics[k].name] = py::none();
-    } else if (metrics[k].integer) {
-      out[metrics[k].name] = static_cast<std::int64_t>(values[k]);
-    } else {
-      out[metrics[k].name] = values[k];
-    }
-  }
-  return out;
-}
+using mrtasim_python::summary_dict;
 
 py::dict estimate_dict(const std::optional<mrta::Estimate>& e) {
   py::dict out;
@@ -487,10 +475,18 @@ PYBIND11_MODULE(_core, m) {
           d["abi_version"] = p.abi_version;
           py::list capabilities;
           capabilities.append("robot_turn");
-          if (p.answers_offers) capabilities.append("answer");
-          if (p.coordinator) capabilities.append("coordinator_turn");
-          if (p.events) capabilities.append("on_event");
-          if (p.state) capabilities.append("state");
+          if (p.answers_offers) {
+            capabilities.append("answer");
+          }
+          if (p.coordinator) {
+            capabilities.append("coordinator_turn");
+          }
+          if (p.events) {
+            capabilities.append("on_event");
+          }
+          if (p.state) {
+            capabilities.append("state");
+          }
           d["capabilities"] = capabilities;
           py::list parameters;
           for (const mrta::ParameterInfo& q : p.parameters) {
@@ -572,6 +568,55 @@ PYBIND11_MODULE(_core, m) {
             return summary_dict(*r.result.runs[replication][a]);
           },
           py::arg("allocator"), py::arg("replication") = 0)
+      .def(
+          "diagnostics",
+          [](const Result& r, const std::string& allocator, std::size_t replication) {
+            const std::size_t a = allocator_index(r, allocator);
+            if (replication >= r.result.runs.size() || !r.result.runs[replication][a]) {
+              throw py::key_error("no finished run of '" + allocator + "' in replication " +
+                                  std::to_string(replication));
+            }
+            const mrta::Diagnostics& d = r.result.runs[replication][a]->diagnostics;
+            static const char* const names[] = {"other",
+                                                "MRTA_ERROR",
+                                                "MRTA_E_NO_FIT",
+                                                "MRTA_E_NOT_PENDING",
+                                                "MRTA_E_OUT_OF_RANGE",
+                                                "MRTA_E_NOT_ALLOWED",
+                                                "MRTA_E_ALREADY_MOVED",
+                                                "MRTA_E_BAD_ARGUMENT",
+                                                "MRTA_E_NO_OFFER",
+                                                "MRTA_E_AT_DEADLINE"};
+            static_assert(std::size(names) == mrta::Diagnostics::kCodes);
+            py::dict refused;
+            for (std::size_t i = 0; i < mrta::Diagnostics::kCodes; ++i) {
+              if (d.refused[i] != 0) {
+                refused[names[i]] = d.refused[i];
+              }
+            }
+            py::dict out;
+            out["refused"] = refused;
+            out["refused_total"] = d.refused_total();
+            out["offers_without_answer"] = d.offers_without_answer;
+            if (d.first_refusal) {
+              py::dict first;
+              first["cycle"] = d.first_refusal->cycle;
+              first["turn"] = d.first_refusal->turn;
+              first["robot"] = d.first_refusal->robot;
+              first["area"] = d.first_refusal->area;
+              first["service"] = d.first_refusal->service;
+              first["status"] = d.first_refusal->status;
+              out["first_refusal"] = first;
+            } else {
+              out["first_refusal"] = py::none();
+            }
+            out["warnings"] = d.warnings(allocator, 1);
+            return out;
+          },
+          py::arg("allocator"), py::arg("replication") = 0,
+          "What the run noticed about the allocator that is no result of the model: the host's "
+          "refusals by status (refused_total, first_refusal), offers made without an answer, "
+          "and the warnings the command line prints.")
       .def(
           "cycles",
           [](const std::shared_ptr<Result>& r, const std::string& allocator,

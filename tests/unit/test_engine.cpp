@@ -4,12 +4,15 @@
 #include <doctest/doctest.h>
 
 #include <mrta/mrtasim.hpp>
+#include <mrta/policy.hpp>
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -345,5 +348,120 @@ TEST_CASE("engine: a Scenario changed in a program is checked before anything us
       CHECK(error.code() == mrta::ErrorCode::BadInput);
       CHECK(error.location().key == "tasks.max_per_cycle");
     }
+  }
+}
+
+namespace {
+
+// An allocator of the test program (PluginRegistry::add): `local` that
+// counts its turns in the context it was registered with, here in this
+// process's memory, so a run in a child process would leave it at zero.
+struct TurnCount {
+  std::atomic<long> turns{0};
+  std::atomic<int> instances{0};
+};
+
+struct CountingLocal {
+  const mrta_host* host;
+  TurnCount* count;
+};
+
+void* counting_create(const mrta_host* host, const mrta_params* params,
+                      const mrta_run_info* /*info*/, char* err, std::size_t cap) {
+  auto* count = static_cast<TurnCount*>(host->create_context(params));
+  if (count == nullptr) {
+    std::snprintf(err, cap, "no context");
+    return nullptr;
+  }
+  ++count->instances;
+  return new CountingLocal{host, count};
+}
+
+mrta_status counting_turn(void* self, mrta_turn* handle) {
+  auto& me = *static_cast<CountingLocal*>(self);
+  ++me.count->turns;
+  mrta::Turn turn(me.host, handle);
+  for (const mrta_task& task : turn.pending()) {
+    if (turn.fits(task)) {
+      turn.run(task);
+    } else {
+      turn.postpone(task);
+    }
+  }
+  return MRTA_OK;
+}
+
+mrta_policy counting_table(const char* name) {
+  mrta_policy t{};
+  t.abi_version = MRTA_ABI_VERSION;
+  t.struct_size = sizeof(mrta_policy);
+  t.name = name;
+  t.description = "local, counting its turns";
+  t.version = "1";
+  t.create = counting_create;
+  t.destroy = [](void* self) { delete static_cast<CountingLocal*>(self); };
+  t.last_error = [](void*) { return ""; };
+  t.robot_turn = counting_turn;
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("engine: an allocator of the program runs in this process beside the plugins") {
+  mrta::PluginRegistry plugins;
+  auto count = std::make_shared<TurnCount>();
+  static const mrta_policy table = counting_table("counting");
+  plugins.add(table, count);
+  CHECK(plugins.contains("counting"));
+  const mrta::PluginDescription described = plugins.describe("counting");
+  CHECK(described.in_process);
+  CHECK(described.file.empty());
+  CHECK(described.description == "local, counting its turns");
+  bool listed = false;
+  for (const mrta::PluginDescription& p : plugins.list()) {
+    listed = listed || (p.name == "counting" && p.in_process);
+  }
+  CHECK(listed);
+
+  mrta::Scenario scenario = baseline({"allocators=[\"local\", \"counting\"]"});
+  // contain_failures asks for child processes: the program's allocator stays here.
+  const mrta::Experiment experiment(scenario, plugins, options(2, 3, /*contained=*/true));
+  const mrta::ExperimentResult result = experiment.run(untimed());
+  REQUIRE(result.failures.empty());
+  CHECK(count->turns.load() == 3 * 120 * 7);
+  CHECK(count->instances.load() == 1 + 3);  // the probe before anything runs, then one per run
+  for (std::size_t r = 0; r < 3; ++r) {
+    CHECK(mrta::metric_values(result.runs[r][1]->summary) ==
+          mrta::metric_values(result.runs[r][0]->summary));
+  }
+
+  // A sweep runs plugins from files only.
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / "mrtasim_engine_counting.toml";
+  {
+    std::ofstream out(file);
+    out << "cycles = 50\nwarmup = 10\nallocators = [\"counting\"]\n";
+  }
+  mrta::SweepDefinition definition;
+  definition.scenario_file = file;
+  definition.vary = {"robots=4,6"};
+  try {
+    const mrta::Campaign campaign(definition, plugins);
+    FAIL("a campaign with an allocator of the program was accepted");
+  } catch (const mrta::Error& error) {
+    CHECK(error.code() == mrta::ErrorCode::BadInput);
+    CHECK(std::string(error.what()).find("lives in the calling program") != std::string::npos);
+  }
+  std::filesystem::remove(file);
+
+  // A malformed table is refused as a plugin's would be.
+  mrta_policy broken = counting_table("broken");
+  broken.robot_turn = nullptr;
+  try {
+    plugins.add(broken);
+    FAIL("a table without robot_turn was accepted");
+  } catch (const mrta::Error& error) {
+    CHECK(error.code() == mrta::ErrorCode::BadInput);
+    CHECK(std::string(error.what()).find("robot_turn") != std::string::npos);
   }
 }

@@ -82,8 +82,8 @@ class MRTA_API PluginRegistry {
   // mrta_host::create_context, and is kept alive while any of its instances
   // lives. Its runs stay in this process (never a child process, whatever
   // ExperimentOptions::contain_failures says), and a Campaign refuses it: a
-  // sweep's runs are plugins from files. Throws mrta::Error (PluginFailure)
-  // for a malformed table.
+  // sweep's runs are plugins from files. Throws mrta::Error (BadInput), as
+  // for a plugin file, for a malformed table.
   void add(const mrta_policy& table, std::shared_ptr<void> context = nullptr);
 
   struct Impl;
