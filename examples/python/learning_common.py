@@ -23,8 +23,8 @@ QUICK_EPISODES = 2
 
 # The learning-curve columns every script writes; each adds its own after.
 CURVE_COLUMNS = ("episode", "replication", "cycles", "decisions", "updates", "reward",
-                 "completed_window", "failed_window", "invalid_actions", "learn_s", "wall_s",
-                 "total_s")
+                 "completed_window", "failed_window", "invalid_actions", "learn_s", "cpu_s",
+                 "wall_s", "total_s")
 
 
 def default_scenario():
@@ -122,6 +122,18 @@ class Rewards:
         return value
 
 
+class Clock:
+    """An episode's times: wall clock, and this process's CPU time (what the
+    episode cost when other work shares the cores)."""
+
+    def __init__(self):
+        self.wall = time.perf_counter()
+        self.cpu = time.process_time()
+
+    def times(self):
+        return {"wall_s": time.perf_counter() - self.wall, "cpu_s": time.process_time() - self.cpu}
+
+
 class Curve:
     """The learning curve: one row per episode, printed on stderr and kept
     for --out."""
@@ -140,7 +152,7 @@ class Curve:
         print(f"episode {row['episode']}: {row['decisions']} decisions, "
               f"{row['updates']} updates, completed_window {row['completed_window']:g}, "
               f"failed_window {row['failed_window']:g}, reward {row['reward']:.1f}, "
-              f"{row['wall_s']:.1f} s ({row['learn_s']:.1f} s learning)",
+              f"{row['wall_s']:.1f} s ({row['learn_s']:.1f} s learning, {row['cpu_s']:.1f} s CPU)",
               file=sys.stderr, flush=True)
 
     def write(self, path):

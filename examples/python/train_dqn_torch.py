@@ -124,7 +124,7 @@ def train(args):
     index = {agent: i for i, agent in enumerate(env.possible_agents)}
     curve = common.Curve(("epsilon_mean",))
     for episode in range(episodes):
-        start = time.perf_counter()
+        clock = common.Clock()
         learn_s = 0.0
         observations, _ = env.reset(seed=args.seed) if episode == 0 else env.reset()
         rewards = common.Rewards(env.possible_agents)
@@ -155,7 +155,7 @@ def train(args):
             "completed_window": summary["completed_window"],
             "failed_window": summary["failed_window"],
             "invalid_actions": env.invalid_actions, "learn_s": learn_s,
-            "wall_s": time.perf_counter() - start,
+            **clock.times(),
             "epsilon_mean": float(np.mean([l.epsilon for l in learners])),
         })
     env.close()

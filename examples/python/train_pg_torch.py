@@ -153,7 +153,7 @@ def train(args):
         return True
 
     for episode in range(episodes):
-        start = time.perf_counter()
+        clock = common.Clock()
         learn_s = 0.0
         observations, _ = env.reset(seed=args.seed) if episode == 0 else env.reset()
         rewards = common.Rewards(env.possible_agents)
@@ -194,7 +194,7 @@ def train(args):
             "completed_window": summary["completed_window"],
             "failed_window": summary["failed_window"],
             "invalid_actions": env.invalid_actions, "learn_s": learn_s,
-            "wall_s": time.perf_counter() - start, "entropy": learner.entropy,
+            **clock.times(), "entropy": learner.entropy,
         })
     env.close()
     curve.write(args.out)
