@@ -142,7 +142,6 @@ def train(args):
                 me.remember(me.previous[0], me.previous[1], rewards.take(robot), state)
             action = me.act(state, mask, rng)
             me.previous = (state, action)
-            rewards.take(robot)  # what arrives from now on is this decision's
             updates += me.train(rng)
             learn_s += time.perf_counter() - t
             decisions += 1

@@ -170,7 +170,6 @@ def train(args):
                 mine.rewards[-1] = rewards.take(robot)
             action = learner.act(state, mask, rng)
             mine.append(state, mask, action)
-            rewards.take(robot)
             if len(mine) > settle:
                 settled += 1
             if settled >= args.batch:
