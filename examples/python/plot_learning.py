@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The figure of docs/python-learning.md: the learning curves of the C++ `dqn`
+"""The figure of docs/python.md ("Learning in PyTorch"): the learning curves of the C++ `dqn`
 plugin, train_dqn_torch.py and train_pg_torch.py on the same traces of a
 scenario (the baseline by default), beside each other, with the training
 wall time of each.

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Per-robot DQN learners in PyTorch, through mrtasim.env.parallel_env, with
 the hyperparameters of model 6.5 as the C++ `dqn` plugin uses them
-(docs/allocators-dqn.md, docs/python-learning.md).
+(docs/allocators-dqn.md, docs/python.md, "Learning in PyTorch").
 
 Every robot has its own network (9-32-32-3, ReLU; Glorot-uniform weights,
 zero biases), replay buffer (2000 transitions), Adam optimiser (lr 0.001,

@@ -2,7 +2,7 @@
 """A policy-gradient learner in PyTorch whose parameters are shared by every
 robot, through mrtasim.env.parallel_env: REINFORCE with a learned baseline
 (the policy-gradient method the published study names as future work;
-docs/python-learning.md).
+docs/python.md, "Learning in PyTorch").
 
 One policy network (9-32-32-3, ReLU, a softmax over the valid actions of
 the observation's mask) and one value network (9-32-32-1, the baseline)

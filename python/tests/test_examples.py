@@ -1,6 +1,6 @@
 """The PyTorch examples (examples/python/train_*_torch.py) in --quick mode:
 each runs as its own process, exits 0 and writes a learning curve whose
-every number is finite (docs/python-learning.md)."""
+every number is finite (docs/python.md, "Learning in PyTorch")."""
 import csv
 import math
 import os
