@@ -11,6 +11,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstring>
 #include <memory>
@@ -98,10 +99,28 @@ void copy_message(const std::string& text, char* buffer, std::size_t cap) {
   }
 }
 
+}  // namespace
+
+bool interpreter_gone() {
+#if PY_VERSION_HEX >= 0x030D0000
+  return Py_IsInitialized() == 0 || Py_IsFinalizing() != 0;
+#else
+  return Py_IsInitialized() == 0 || _Py_IsFinalizing() != 0;
+#endif
+}
+
+namespace {
+
 // Calls `body` with the GIL held; a Python exception (or a C++ one from a
-// binding) becomes the instance's error and MRTA_ERROR.
+// binding) becomes the instance's error and MRTA_ERROR. Once the interpreter
+// is finalizing, taking the GIL would end this thread in the middle of the
+// engine: the call fails instead, touching nothing of Python.
 template <class Body>
 mrta_status call_python(Instance& self, const Body& body) {
+  if (interpreter_gone()) {
+    self.error = "the Python interpreter is shutting down";
+    return MRTA_ERROR;
+  }
   const py::gil_scoped_acquire gil;
   try {
     body();
@@ -114,10 +133,11 @@ mrta_status call_python(Instance& self, const Body& body) {
   return MRTA_ERROR;
 }
 
-// Calls `method(turn, args...)` with a Turn that dies when it returns.
-template <class... Args>
+// Calls `method(turn, args...)` with a Turn that dies when it returns, and
+// `use` with what it returned, the GIL still held.
+template <class Use, class... Args>
 mrta_status turn_call(void* instance, const py::object& method, const mrta_turn* turn,
-                      py::object* result, Args&&... args) {
+                      const Use& use, Args&&... args) {
   auto& self = *static_cast<Instance*>(instance);
   return call_python(self, [&] {
     // A turn the plugin may not act in (an answer's) is refused by the host
@@ -127,12 +147,11 @@ mrta_status turn_call(void* instance, const py::object& method, const mrta_turn*
       py::object& handle;
       ~EndTurn() { handle.cast<PythonTurn&>().end(); }
     } const end_turn{handle};
-    py::object returned = method(handle, std::forward<Args>(args)...);
-    if (result != nullptr) {
-      *result = std::move(returned);
-    }
+    use(method(handle, std::forward<Args>(args)...));
   });
 }
+
+void ignore_result(const py::object& /*returned*/) {}
 
 // ---- The table's entries ----
 
@@ -209,6 +228,9 @@ void* create(const mrta_host* host, const mrta_params* params, const mrta_run_in
 }
 
 void destroy(void* instance) {
+  if (interpreter_gone()) {
+    return;  // its Python objects go with the interpreter
+  }
   const py::gil_scoped_acquire gil;
   delete static_cast<Instance*>(instance);
 }
@@ -219,12 +241,12 @@ const char* last_error(void* instance) {
 
 mrta_status robot_turn(void* instance, mrta_turn* turn) {
   auto& self = *static_cast<Instance*>(instance);
-  return turn_call(instance, self.robot_turn, turn, nullptr);
+  return turn_call(instance, self.robot_turn, turn, ignore_result);
 }
 
 mrta_status coordinator_turn(void* instance, mrta_turn* turn) {
   auto& self = *static_cast<Instance*>(instance);
-  return turn_call(instance, self.coordinator_turn, turn, nullptr);
+  return turn_call(instance, self.coordinator_turn, turn, ignore_result);
 }
 
 // answer(turn, task, from_robot) returns an Answer, None (no bid), a number
@@ -232,30 +254,37 @@ mrta_status coordinator_turn(void* instance, mrta_turn* turn) {
 mrta_status answer(void* instance, const mrta_turn* turn, const mrta_task* task, std::int32_t from,
                    mrta_answer* out) {
   auto& self = *static_cast<Instance*>(instance);
-  py::object returned;
-  const mrta_status status = turn_call(instance, self.answer, turn, &returned, *task, from);
-  if (status != MRTA_OK) {
-    return status;
-  }
-  return call_python(self, [&] {
-    mrta_answer result{};
-    if (returned.is_none()) {
-      result.kind = MRTA_ANSWER_NO_BID;
-    } else if (py::isinstance<py::bool_>(returned)) {
-      result.kind = returned.cast<bool>() ? MRTA_ANSWER_ACCEPT : MRTA_ANSWER_DECLINE;
-    } else if (py::isinstance<mrta_answer>(returned)) {
-      result = returned.cast<mrta_answer>();
-    } else if (PyNumber_Check(returned.ptr()) != 0) {
-      result.kind = MRTA_ANSWER_BID;
-      result.value = py::float_(returned).cast<double>();
-    } else {
-      throw py::type_error(
-          "answer() must return a mrtasim.Answer, None (no bid), a number (a bid) or a bool "
-          "(accept or decline), not " +
-          py::str(returned.get_type()).cast<std::string>());
-    }
-    *out = result;
-  });
+  return turn_call(
+      instance, self.answer, turn,
+      [&](const py::object& returned) {
+        mrta_answer result{};
+        // NumPy's bool is no Python bool, and would read as a bid of 0 or 1.
+        const bool is_bool =
+            py::isinstance<py::bool_>(returned) ||
+            (py::hasattr(returned, "dtype") &&
+             py::str(returned.attr("dtype").attr("kind")).cast<std::string>() == "b");
+        if (returned.is_none()) {
+          result.kind = MRTA_ANSWER_NO_BID;
+        } else if (is_bool) {
+          result.kind = py::bool_(returned) ? MRTA_ANSWER_ACCEPT : MRTA_ANSWER_DECLINE;
+        } else if (py::isinstance<mrta_answer>(returned)) {
+          result = returned.cast<mrta_answer>();
+        } else if (PyNumber_Check(returned.ptr()) != 0) {
+          result.kind = MRTA_ANSWER_BID;
+          result.value = py::float_(returned).cast<double>();
+        } else {
+          throw py::type_error(
+              "answer() must return a mrtasim.Answer, None (no bid), a number (a bid) or a bool "
+              "(accept or decline), not " +
+              py::str(returned.get_type()).cast<std::string>());
+        }
+        if (result.kind == MRTA_ANSWER_BID && !std::isfinite(result.value)) {
+          throw py::value_error("answer(): a bid must be a finite number, not " +
+                                py::repr(py::float_(result.value)).cast<std::string>());
+        }
+        *out = result;
+      },
+      *task, from);
 }
 
 mrta_status on_event(void* instance, const mrta_event* event) {
@@ -303,7 +332,7 @@ void add_python_allocator(mrta::PluginRegistry& registry, const py::object& cls,
   // Deleted with the GIL held, wherever the last run ends; left alone once
   // the interpreter is gone.
   std::shared_ptr<Registration> registration(new Registration(), [](Registration* r) {
-    if (Py_IsInitialized() != 0) {
+    if (!interpreter_gone()) {
       const py::gil_scoped_acquire gil;
       delete r;
     }

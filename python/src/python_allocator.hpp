@@ -27,6 +27,10 @@ void bind_allocator_types(pybind11::module_& m);
 void add_python_allocator(mrta::PluginRegistry& registry, const pybind11::object& cls,
                           const std::string& name);
 
+// The interpreter is finalizing (or gone): a thread that takes the GIL now
+// is ended by Python, so C++ threads must not try.
+bool interpreter_gone();
+
 }  // namespace mrtasim_python
 
 #endif  // MRTASIM_PYTHON_ALLOCATOR_HPP
