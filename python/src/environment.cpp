@@ -19,6 +19,7 @@
 #include <array>
 #include <boost/context/fiber.hpp>
 #include <boost/context/fixedsize_stack.hpp>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -67,7 +68,9 @@ class Environment {
   [[nodiscard]] int agents() const { return n_robots_; }
   [[nodiscard]] const std::vector<std::string>& agent_names() const { return names_; }
   [[nodiscard]] bool done() const { return done_; }
-  [[nodiscard]] int acting() const { return decision_.robot; }
+  [[nodiscard]] const py::str& acting_agent() const {
+    return keys_.at(static_cast<std::size_t>(decision_.robot));
+  }
   [[nodiscard]] std::int64_t steps() const { return steps_; }
   [[nodiscard]] std::int64_t invalid_actions() const { return invalid_; }
   [[nodiscard]] py::object summary() const;
@@ -120,7 +123,34 @@ class Environment {
   mrta::CancellationToken cancel_;
   py::array_t<float> idle_observation_;
   py::array_t<std::int8_t> idle_mask_;
+  // What every step's dicts are made of, made once (building them took
+  // about half of a step's time): interned keys, whose hashes are computed
+  // once, and the idle agents' entries as dicts to copy (PyDict_Copy clones
+  // the table at once; every step still returns dicts of its own).
+  py::str observation_key_, action_mask_key_, acting_key_, offered_key_, cycle_key_, task_key_;
+  py::dict idle_entry_;    // {observation: zeros, action_mask: zeros}
+  py::dict idle_info_;     // {acting: False}
+  py::dict zero_rewards_;  // {agent: 0.0}
+  py::dict all_false_;     // {agent: False}
 };
+
+py::str interned(const char* text) {
+  return py::reinterpret_steal<py::str>(PyUnicode_InternFromString(text));
+}
+
+py::dict copy_of(const py::dict& dict) {
+  PyObject* copy = PyDict_Copy(dict.ptr());
+  if (copy == nullptr) {
+    throw py::error_already_set();
+  }
+  return py::reinterpret_steal<py::dict>(copy);
+}
+
+void put(const py::dict& dict, const py::handle& key, const py::handle& value) {
+  if (PyDict_SetItem(dict.ptr(), key.ptr(), value.ptr()) != 0) {
+    throw py::error_already_set();
+  }
+}
 
 // ---- The in-process allocator whose decisions are the steps ----
 
@@ -302,7 +332,13 @@ Environment::Environment(mrta::Scenario scenario, std::string name, mrta::dqn::R
       n_robots_(static_cast<int>(scenario_.robots.size())),
       base_seed_(scenario_.seed),
       idle_observation_(mrta::dqn::kStateSize),
-      idle_mask_(mrta::dqn::kActions) {
+      idle_mask_(mrta::dqn::kActions),
+      observation_key_(interned("observation")),
+      action_mask_key_(interned("action_mask")),
+      acting_key_(interned("acting")),
+      offered_key_(interned("offered")),
+      cycle_key_(interned("cycle")),
+      task_key_(interned("task")) {
   if (name_.empty()) {
     throw py::value_error("the environment's allocator name must not be empty");
   }
@@ -321,6 +357,14 @@ Environment::Environment(mrta::Scenario scenario, std::string name, mrta::dqn::R
   py::detail::array_proxy(idle_observation_.ptr())->flags &=
       ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   py::detail::array_proxy(idle_mask_.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  put(idle_entry_, observation_key_, idle_observation_);
+  put(idle_entry_, action_mask_key_, idle_mask_);
+  put(idle_info_, acting_key_, py::bool_(false));
+  const py::float_ zero(0.0);
+  for (const py::str& key : keys_) {
+    put(zero_rewards_, key, zero);
+    put(all_false_, key, py::bool_(false));
+  }
   table_.abi_version = MRTA_ABI_VERSION;
   table_.struct_size = sizeof(mrta_policy);
   table_.name = name_.c_str();
@@ -462,15 +506,22 @@ py::tuple Environment::step(const py::dict& actions) {
     abandon();
     truncated = true;
   }
-  py::dict rewards;
-  py::dict terminations;
-  py::dict truncations;
-  const py::bool_ terminated(done_ && !truncated);
-  const py::bool_ cut(truncated);
+  // Most agents get no reward in a step, and the flags are all False but
+  // at the end: copies of the templates, the differences written over.
+  py::dict rewards = copy_of(zero_rewards_);
+  py::dict terminations = copy_of(all_false_);
+  py::dict truncations = copy_of(all_false_);
+  const bool terminated = done_ && !truncated;
   for (std::size_t r = 0; r < keys_.size(); ++r) {
-    rewards[keys_[r]] = rewards_[r];
-    terminations[keys_[r]] = terminated;
-    truncations[keys_[r]] = cut;
+    if (rewards_[r] != 0.0 || std::signbit(rewards_[r])) {
+      put(rewards, keys_[r], py::float_(rewards_[r]));
+    }
+    if (terminated) {
+      put(terminations, keys_[r], py::bool_(true));
+    }
+    if (truncated) {
+      put(truncations, keys_[r], py::bool_(true));
+    }
   }
   return py::make_tuple(observations(), rewards, terminations, truncations, infos());
 }
@@ -479,19 +530,19 @@ py::dict Environment::observations() {
   py::dict all;
   const int acting = done_ ? -1 : decision_.robot;
   for (int r = 0; r < n_robots_; ++r) {
-    py::dict one;
+    const py::str& key = keys_[static_cast<std::size_t>(r)];
     if (r == acting) {
       py::array_t<float> observation(mrta::dqn::kStateSize);
       std::copy(decision_.state.begin(), decision_.state.end(), observation.mutable_data());
       py::array_t<std::int8_t> mask(mrta::dqn::kActions);
       std::copy(decision_.mask.begin(), decision_.mask.end(), mask.mutable_data());
-      one["observation"] = observation;
-      one["action_mask"] = mask;
+      py::dict one;
+      put(one, observation_key_, observation);
+      put(one, action_mask_key_, mask);
+      put(all, key, one);
     } else {
-      one["observation"] = idle_observation_;
-      one["action_mask"] = idle_mask_;
+      put(all, key, copy_of(idle_entry_));
     }
-    all[keys_[static_cast<std::size_t>(r)]] = one;
   }
   return all;
 }
@@ -500,14 +551,17 @@ py::dict Environment::infos() {
   py::dict all;
   const int acting = done_ ? -1 : decision_.robot;
   for (int r = 0; r < n_robots_; ++r) {
-    py::dict one;
-    one["acting"] = py::bool_(r == acting);
+    const py::str& key = keys_[static_cast<std::size_t>(r)];
     if (r == acting) {
-      one["offered"] = py::bool_(decision_.offered);
-      one["cycle"] = decision_.cycle;
-      one["task"] = decision_.task;
+      py::dict one;
+      put(one, acting_key_, py::bool_(true));
+      put(one, offered_key_, py::bool_(decision_.offered));
+      put(one, cycle_key_, py::int_(decision_.cycle));
+      put(one, task_key_, py::int_(decision_.task));
+      put(all, key, one);
+    } else {
+      put(all, key, copy_of(idle_info_));
     }
-    all[keys_[static_cast<std::size_t>(r)]] = one;
   }
   return all;
 }
@@ -544,10 +598,7 @@ void bind_environment(py::module_& m) {
       .def("close", &Environment::close)
       .def_property_readonly("agents", &Environment::agent_names)
       .def_property_readonly("done", &Environment::done)
-      .def_property_readonly("acting",
-                             [](const Environment& e) {
-                               return e.agent_names().at(static_cast<std::size_t>(e.acting()));
-                             })
+      .def_property_readonly("acting", &Environment::acting_agent)
       .def_property_readonly("steps", &Environment::steps)
       .def_property_readonly("invalid_actions", &Environment::invalid_actions)
       .def("summary", &Environment::summary);
