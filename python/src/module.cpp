@@ -199,10 +199,21 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
   std::condition_variable finished;
   bool done = false;
   std::thread worker([&] {
+    // One Python thread state for the whole run, which the calls of Python
+    // allocators on this thread (jobs = 1) take up: without it, each call
+    // would make one and delete it, 50 us per robot turn (docs/performance.md).
+    {
+      py::gil_scoped_acquire keep;
+      keep.inc_ref();
+    }
     try {
       result.emplace(work());
     } catch (...) {
       failure = std::current_exception();
+    }
+    {
+      py::gil_scoped_acquire drop;
+      drop.dec_ref();  // deleted at the end of this scope
     }
     const std::lock_guard lock(mutex);
     done = true;
