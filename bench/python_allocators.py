@@ -14,7 +14,9 @@ The cost per robot turn is the run's wall time over cycles x robots (every
 robot has one turn per cycle; an auction's answers are inside the turn of
 the robot that offers); "extra" is the Python run's cost minus the C++
 run's, the allocator's share alone, since the rest of the run (the trace,
-the world, the metrics) is the same work. Run it on one core:
+the world, the metrics) is the same work; "extra cpu" is the same from the
+process's CPU time, the steadier figure on a shared machine. Run it on one
+core:
 
   PYTHONPATH=build/release/python taskset -c 0 /usr/bin/python3 bench/python_allocators.py
 
@@ -32,13 +34,14 @@ PAIRS = {"local": ("local", "Local"), "auction": ("auction", "Auction")}
 
 
 def timed_run(mrtasim, scenario, allocator):
-    start = time.perf_counter()
+    """(wall s, CPU s of the process, summary) of one run."""
+    wall, cpu = time.perf_counter(), time.process_time()
     result = mrtasim.run(scenario, allocators=[allocator], replications=1, jobs=1,
                          contain_failures=False)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     if result.failures:
         raise RuntimeError(f"{allocator}: {result.failures[0]['message']}")
-    return wall, result.summary(result.allocators[0], 0)
+    return wall, cpu, result.summary(result.allocators[0], 0)
 
 
 def measure(mrtasim, scenario, name, repetitions):
@@ -46,14 +49,16 @@ def measure(mrtasim, scenario, name, repetitions):
     module_name, class_name = PAIRS[name]
     python_class = getattr(__import__(module_name), class_name)
     turns = scenario.cycles * scenario.robots
-    native, python = [], []
+    native, python, native_cpu, python_cpu = [], [], [], []
     for allocator in (name, (name, python_class)):  # warm-up
         timed_run(mrtasim, scenario, allocator)
     for _ in range(repetitions):  # alternated: both see the machine's same periods
-        wall, native_summary = timed_run(mrtasim, scenario, name)
+        wall, cpu, native_summary = timed_run(mrtasim, scenario, name)
         native.append(wall)
-        wall, python_summary = timed_run(mrtasim, scenario, (name, python_class))
+        native_cpu.append(cpu)
+        wall, cpu, python_summary = timed_run(mrtasim, scenario, (name, python_class))
         python.append(wall)
+        python_cpu.append(cpu)
         if python_summary != native_summary:
             raise RuntimeError(f"{module_name}.{class_name} did not give {name}'s summary")
     native_s, python_s = median(native), median(python)
@@ -62,7 +67,10 @@ def measure(mrtasim, scenario, name, repetitions):
             "native_us_per_turn": 1e6 * native_s / turns,
             "python_us_per_turn": 1e6 * python_s / turns,
             "extra_us_per_turn": 1e6 * (python_s - native_s) / turns,
-            "ratio": python_s / native_s, "native_walls_s": native, "python_walls_s": python}
+            "ratio": python_s / native_s,
+            "extra_cpu_us_per_turn": 1e6 * (median(python_cpu) - median(native_cpu)) / turns,
+            "native_walls_s": native, "python_walls_s": python, "native_cpus_s": native_cpu,
+            "python_cpus_s": python_cpu}
 
 
 def main():
@@ -88,7 +96,8 @@ def main():
                ("python_ms", "Python ms", "{:.1f}"),
                ("native_us_per_turn", "C++ us/turn", "{:.2f}"),
                ("python_us_per_turn", "Python us/turn", "{:.2f}"),
-               ("extra_us_per_turn", "extra us/turn", "{:.2f}"), ("ratio", "ratio", "{:.1f}")]
+               ("extra_us_per_turn", "extra us/turn", "{:.2f}"), ("ratio", "ratio", "{:.1f}"),
+               ("extra_cpu_us_per_turn", "extra cpu us/turn", "{:.2f}")]
     meta = {"scenario": shown(args.scenario), "repetitions": args.repetitions,
             "statistic": "median wall time of the repetitions, one run each"}
     print_rows(rows, columns, args.json, meta)

@@ -125,11 +125,9 @@ class Environment {
   py::array_t<std::int8_t> idle_mask_;
   // What every step's dicts are made of, made once (building them took
   // about half of a step's time): interned keys, whose hashes are computed
-  // once, and the idle agents' entries as dicts to copy (PyDict_Copy clones
-  // the table at once; every step still returns dicts of its own).
+  // once, and the per-agent dicts that are copied (PyDict_Copy clones the
+  // table at once; every step still returns dicts of its own).
   py::str observation_key_, action_mask_key_, acting_key_, offered_key_, cycle_key_, task_key_;
-  py::dict idle_entry_;    // {observation: zeros, action_mask: zeros}
-  py::dict idle_info_;     // {acting: False}
   py::dict zero_rewards_;  // {agent: 0.0}
   py::dict all_false_;     // {agent: False}
 };
@@ -357,9 +355,6 @@ Environment::Environment(mrta::Scenario scenario, std::string name, mrta::dqn::R
   py::detail::array_proxy(idle_observation_.ptr())->flags &=
       ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   py::detail::array_proxy(idle_mask_.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  put(idle_entry_, observation_key_, idle_observation_);
-  put(idle_entry_, action_mask_key_, idle_mask_);
-  put(idle_info_, acting_key_, py::bool_(false));
   const py::float_ zero(0.0);
   for (const py::str& key : keys_) {
     put(zero_rewards_, key, zero);
@@ -541,7 +536,10 @@ py::dict Environment::observations() {
       put(one, action_mask_key_, mask);
       put(all, key, one);
     } else {
-      put(all, key, copy_of(idle_entry_));
+      py::dict one;
+      put(one, observation_key_, idle_observation_);
+      put(one, action_mask_key_, idle_mask_);
+      put(all, key, one);
     }
   }
   return all;
@@ -560,7 +558,9 @@ py::dict Environment::infos() {
       put(one, task_key_, py::int_(decision_.task));
       put(all, key, one);
     } else {
-      put(all, key, copy_of(idle_info_));
+      py::dict one;
+      put(one, acting_key_, py::bool_(false));
+      put(all, key, one);
     }
   }
   return all;
