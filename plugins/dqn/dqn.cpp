@@ -27,6 +27,7 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <stdexcept>
@@ -111,8 +112,9 @@ class Dqn {
       P::real("beta", "-0.2", "added to the reward of a failed transfer")
           .in(-kMaxReward, kMaxReward),
       P::text("decision_log", "",
-              "a CSV file that receives every decision: cycle, robot, task, offered, action, "
-              "reward and the 9 features (\"\": none; for one run, as it is rewritten)"),
+              "a CSV file that receives every decision of the run: cycle, robot, task, offered, "
+              "action, reward and the 9 features (\"\": none); {seed} in it becomes the run's "
+              "allocator seed, one file per run"),
   };
 
   explicit Dqn(const mrta::Config& config)
@@ -145,16 +147,21 @@ class Dqn {
                       real(config, "alpha3", 0.05, -1e12, 1e12, "must be finite")};
     rewards_.beta = real(config, "beta", -0.2, -1e12, 1e12, "must be finite");
     rewards_.laxity = run_.laxity;
-    if (const std::string log = config.get("decision_log", ""); !log.empty()) {
-      decisions_.open(log, std::ios::trunc);
-      if (!decisions_) {
-        throw std::invalid_argument("dqn: decision_log: cannot write " + log);
+    if (std::string log = config.get("decision_log", ""); !log.empty()) {
+      // Several runs (replications, sweep points) each write their own
+      // file when the name holds {seed}; the file is made at the first
+      // decision, so an instance that never decides (the host's probe
+      // before anything runs) writes nothing.
+      const std::string placeholder = "{seed}";
+      if (const auto at = log.find(placeholder); at != std::string::npos) {
+        log.replace(at, placeholder.size(), std::to_string(config.run().seed));
       }
-      decisions_ << "cycle,robot,task,offered,action,reward";
-      for (int f = 0; f < mrta::dqn::kStateSize; ++f) {
-        decisions_ << ",s" << f;
+      decision_log_ = log;
+      if (const std::filesystem::path dir = std::filesystem::path(log).parent_path();
+          !dir.empty() && !std::filesystem::is_directory(dir)) {
+        throw std::invalid_argument("dqn: decision_log: the directory " + dir.string() +
+                                    " does not exist");
       }
-      decisions_ << '\n';
     }
     o.sizes = {mrta::dqn::kStateSize};
     o.sizes.insert(o.sizes.end(), static_cast<std::size_t>(layers), hidden);
@@ -269,8 +276,19 @@ class Dqn {
   // (float), every number exact (%.9g round-trips a float).
   void log_decision(const mrta::Turn& turn, const mrta_task& task, bool offered, const State& s,
                     int action, double reward) {
-    if (!decisions_.is_open()) {
+    if (decision_log_.empty()) {
       return;
+    }
+    if (!decisions_.is_open()) {
+      decisions_.open(decision_log_, std::ios::trunc);
+      if (!decisions_) {
+        throw std::runtime_error("dqn: decision_log: cannot write " + decision_log_);
+      }
+      decisions_ << "cycle,robot,task,offered,action,reward";
+      for (int f = 0; f < mrta::dqn::kStateSize; ++f) {
+        decisions_ << ",s" << f;
+      }
+      decisions_ << '\n';
     }
     std::array<char, 64> number{};
     decisions_ << turn.now() << ',' << turn.robot() << ',' << task.id << ',' << (offered ? 1 : 0)
@@ -336,7 +354,8 @@ class Dqn {
   }
 
   mrta::dqn::RunFacts run_;
-  std::ofstream decisions_;  // the decision_log, when set
+  std::string decision_log_;  // the decision_log's file, when set
+  std::ofstream decisions_;   // open from the first decision on
   bool learn_;
   mrta::dqn::Rewards rewards_;
   std::vector<Learner> robots_;

@@ -21,6 +21,7 @@
 #include <boost/context/fixedsize_stack.hpp>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -40,6 +41,9 @@ namespace {
 using mrta::dqn::kPostpone;
 using mrta::dqn::kRun;
 using mrta::dqn::kTransfer;
+
+// An action given to step() that is none of run, transfer or postpone.
+constexpr int kNoAction = mrta::dqn::kActions;
 
 // The engine's stack on the fiber: the experiment, the cycle driver and the
 // host services, never the interpreter.
@@ -90,6 +94,7 @@ class Environment {
   void start_episode(std::uint64_t seed);
   void run_episode();
   void resume();
+  void switch_to_run();
   void abandon();
   py::dict observations();
   py::dict infos();
@@ -122,8 +127,8 @@ class Environment {
   std::optional<mrta::ExperimentResult> result_;
   std::string failure_;
   mrta::CancellationToken cancel_;
-  py::array_t<float> idle_observation_;
-  py::array_t<std::int8_t> idle_mask_;
+  py::array idle_observation_;
+  py::array idle_mask_;
   // What every step's dicts are made of, made once (building them took
   // about half of a step's time): interned keys, whose hashes are computed
   // once, and the per-agent dicts that are copied (PyDict_Copy clones the
@@ -330,8 +335,6 @@ Environment::Environment(mrta::Scenario scenario, std::string name, mrta::dqn::R
       max_steps_(max_steps),
       n_robots_(static_cast<int>(scenario_.robots.size())),
       base_seed_(scenario_.seed),
-      idle_observation_(mrta::dqn::kStateSize),
-      idle_mask_(mrta::dqn::kActions),
       observation_key_(interned("observation")),
       action_mask_key_(interned("action_mask")),
       acting_key_(interned("acting")),
@@ -350,12 +353,17 @@ Environment::Environment(mrta::Scenario scenario, std::string name, mrta::dqn::R
     keys_.emplace_back(names_.back());
   }
   rewards_.assign(static_cast<std::size_t>(n_robots_), 0.0);
-  std::fill_n(idle_observation_.mutable_data(), mrta::dqn::kStateSize, 0.0F);
-  std::fill_n(idle_mask_.mutable_data(), mrta::dqn::kActions, std::int8_t{0});
-  // The idle agents' arrays are shared by every step: read-only.
-  py::detail::array_proxy(idle_observation_.ptr())->flags &=
-      ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-  py::detail::array_proxy(idle_mask_.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  // The idle agents' arrays are shared by every step: read-only views of
+  // read-only arrays, so that NumPy refuses to make them writeable again.
+  const auto read_only_zeros = [](py::array base) {
+    std::memset(base.mutable_data(), 0, static_cast<std::size_t>(base.nbytes()));
+    py::detail::array_proxy(base.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+    py::array view = base.attr("view")();
+    py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+    return view;
+  };
+  idle_observation_ = read_only_zeros(py::array_t<float>(mrta::dqn::kStateSize));
+  idle_mask_ = read_only_zeros(py::array_t<std::int8_t>(mrta::dqn::kActions));
   const py::float_ zero(0.0);
   for (const py::str& key : keys_) {
     put(zero_rewards_, key, zero);
@@ -441,7 +449,7 @@ void Environment::start_episode(std::uint64_t seed) {
 
 // Runs the episode until its next decision, or its end.
 void Environment::resume() {
-  run_ = std::move(run_).resume();
+  switch_to_run();
   if (finished_) {
     done_ = true;
     if (!failure_.empty()) {
@@ -459,9 +467,18 @@ void Environment::abandon() {
   abandoning_ = true;
   cancel_.cancel();
   while (!finished_ && run_) {
-    run_ = std::move(run_).resume();
+    switch_to_run();
   }
   done_ = true;
+}
+
+// The run's host calls find their simulation in a thread-local state that a
+// suspended run leaves set: the caller's own (a Python allocator's run that
+// steps an environment, on this thread) is taken before and put back after.
+void Environment::switch_to_run() {
+  const mrta::HostCallState call = mrta::HostCallState::current();
+  run_ = std::move(run_).resume();
+  call.make_current();
 }
 
 void Environment::close() {
@@ -493,7 +510,9 @@ py::tuple Environment::step(const py::dict& actions) {
   if (action == -1 && PyErr_Occurred() != nullptr) {
     throw py::error_already_set();
   }
-  action_ = static_cast<int>(action);
+  // Anything but run, transfer or postpone is an invalid action (counted,
+  // and the task postponed); a negative one must not read as "abandoned".
+  action_ = action >= 0 && action < mrta::dqn::kActions ? static_cast<int>(action) : kNoAction;
   std::fill(rewards_.begin(), rewards_.end(), 0.0);
   ++steps_;
   resume();

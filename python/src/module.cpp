@@ -150,8 +150,20 @@ const mrta::PluginRegistry& registry() {
   return plugins;
 }
 
-mrta::Scenario load(const std::filesystem::path& path, const py::object& set) {
-  return mrta::load_scenario(path, mrta::scenario_options(registry(), overrides_of(set)));
+// `also_allocators`: names whose tables are allocators' too (the Python
+// allocators of a run), beside the plugins'.
+mrta::Scenario load(const std::filesystem::path& path, const py::object& set,
+                    const std::vector<std::string>& also_allocators = {}) {
+  mrta::ScenarioOptions options = mrta::scenario_options(registry(), overrides_of(set));
+  if (!also_allocators.empty()) {
+    options.is_allocator = [plugins = options.is_allocator,
+                            also_allocators](std::string_view name) {
+      return std::find(also_allocators.begin(), also_allocators.end(), name) !=
+                 also_allocators.end() ||
+             plugins(name);
+    };
+  }
+  return mrta::load_scenario(path, options);
 }
 
 // ---- Running with the GIL released, Ctrl-C cancelling through the token ----
@@ -181,6 +193,22 @@ void cancel_all(double timeout_seconds) {
                      [&] { return work.tokens.empty(); });
 }
 
+// Calls `body` (which does not throw) without the GIL, then takes it back,
+// unless the interpreter began finalizing meanwhile: Python would end this
+// thread (a daemon thread still in run() at exit) while it takes the GIL,
+// in the middle of C++ frames, which aborts the process; it waits for the
+// process to end instead.
+template <class Body>
+auto without_gil(const Body& body) {
+  PyThreadState* state = PyEval_SaveThread();
+  auto value = body();
+  while (mrtasim_python::interpreter_gone()) {
+    std::this_thread::sleep_for(std::chrono::hours(1));
+  }
+  PyEval_RestoreThread(state);
+  return value;
+}
+
 // Runs `work` on a thread of its own while this (the Python) thread waits
 // without the GIL, looking for signals every 50 ms: a KeyboardInterrupt (or
 // any exception a signal handler raises) cancels the work through `cancel`
@@ -204,7 +232,7 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
     // One Python thread state for the whole run, which the calls of Python
     // allocators on this thread (jobs = 1) take up: without it, each call
     // would make one and delete it, 50 us per robot turn (docs/performance.md).
-    {
+    if (!mrtasim_python::interpreter_gone()) {
       py::gil_scoped_acquire keep;
       keep.inc_ref();
     }
@@ -213,7 +241,10 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
     } catch (...) {
       failure = std::current_exception();
     }
-    {
+    // At exit (a run cancelled by _cancel_all that outlived its wait) the
+    // thread state is left to the process's end: taking the GIL then would
+    // end this thread.
+    if (!mrtasim_python::interpreter_gone()) {
       py::gil_scoped_acquire drop;
       drop.dec_ref();  // deleted at the end of this scope
     }
@@ -223,12 +254,11 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
   });
   std::optional<py::error_already_set> interrupt;
   for (;;) {
-    {
-      const py::gil_scoped_release release;
-      std::unique_lock lock(mutex);
-      if (finished.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) {
-        break;
-      }
+    if (without_gil([&] {
+          std::unique_lock lock(mutex);
+          return finished.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; });
+        })) {
+      break;
     }
     if (PyErr_CheckSignals() != 0) {
       if (!interrupt) {
@@ -239,13 +269,13 @@ Result run_interruptible(const mrta::CancellationToken& cancel,
       }
     }
   }
-  {
-    const py::gil_scoped_release release;
+  without_gil([&] {
     worker.join();
     const std::lock_guard lock(registry_of_work.mutex);
     registry_of_work.tokens.erase(registered);
     registry_of_work.idle.notify_all();
-  }
+    return true;
+  });
   if (interrupt) {
     throw *interrupt;
   }
@@ -431,9 +461,12 @@ PYBIND11_MODULE(_core, m) {
   py::class_<mrta::Scenario>(m, "Scenario",
                              "A scenario (docs/scenarios.md) as a value: read it, change its "
                              "simple fields, run it.")
-      .def_static("load", &load, py::arg("path"), py::arg("set") = py::none(),
-                  "Reads a scenario file; `set` overrides keys as `--set` does: a dict "
-                  "{key: value} or a list of 'key=value' strings.")
+      .def_static(
+          "load",
+          [](const std::filesystem::path& path, const py::object& set) { return load(path, set); },
+          py::arg("path"), py::arg("set") = py::none(),
+          "Reads a scenario file; `set` overrides keys as `--set` does: a dict "
+          "{key: value} or a list of 'key=value' strings.")
       .def_static(
           "from_toml",
           [](const std::string& text, const std::string& name, const py::object& set) {
@@ -724,6 +757,10 @@ PYBIND11_MODULE(_core, m) {
          std::size_t jobs, bool timing, bool progress, bool contain_failures,
          std::uint64_t max_memory, const py::object& set, const py::list& python_allocators) {
         auto result = std::make_shared<Result>();
+        std::vector<std::string> python_names;
+        for (const py::handle entry : python_allocators) {
+          python_names.push_back(entry.cast<py::tuple>()[0].cast<std::string>());
+        }
         if (py::isinstance<mrta::Scenario>(scenario)) {
           result->scenario = scenario.cast<mrta::Scenario>();
           if (!overrides_of(set).empty()) {
@@ -732,7 +769,7 @@ PYBIND11_MODULE(_core, m) {
                 "Scenario's fields instead");
           }
         } else {
-          result->scenario = load(scenario.cast<std::filesystem::path>(), set);
+          result->scenario = load(scenario.cast<std::filesystem::path>(), set, python_names);
         }
         if (!allocators.is_none()) {
           select_allocators(result->scenario, allocators.cast<std::vector<std::string>>());
@@ -748,8 +785,28 @@ PYBIND11_MODULE(_core, m) {
             const auto name = item[0].cast<std::string>();
             mrtasim_python::add_python_allocator(*own, item[1], name);
             for (mrta::AllocatorSpec& spec : result->scenario.allocators) {
-              if (spec.name == name) {
-                spec.params = python_parameters(item[2].cast<py::dict>(), name);
+              if (spec.name != name) {
+                continue;
+              }
+              // A table of the scenario with this name gives the class its
+              // parameters (run()'s win); it cannot name another plugin.
+              if (spec.plugin != name) {
+                throw mrta::Error(
+                    mrta::ErrorCode::BadInput,
+                    (spec.where.empty() ? "" : spec.where + ": ") + name +
+                        ": the allocator is a Python class in run(), but its table names the "
+                        "plugin '" +
+                        spec.plugin + "'");
+              }
+              for (mrta::Param& given : python_parameters(item[2].cast<py::dict>(), name)) {
+                const auto same =
+                    std::find_if(spec.params.begin(), spec.params.end(),
+                                 [&](const mrta::Param& p) { return p.key == given.key; });
+                if (same != spec.params.end()) {
+                  *same = std::move(given);
+                } else {
+                  spec.params.push_back(std::move(given));
+                }
               }
             }
           }

@@ -115,12 +115,36 @@ namespace {
 // binding) becomes the instance's error and MRTA_ERROR. Once the interpreter
 // is finalizing, taking the GIL would end this thread in the middle of the
 // engine: the call fails instead, touching nothing of Python.
+// Keeps one Python thread state for this (engine) thread until it ends:
+// without it, every call would make one and delete it, which costs more
+// than a turn of a simple allocator (docs/performance.md).
+void keep_thread_state() {
+  thread_local struct Kept {
+    bool kept = false;
+    Kept() = default;
+    Kept(const Kept&) = delete;
+    Kept& operator=(const Kept&) = delete;
+    ~Kept() {
+      if (kept && !interpreter_gone()) {
+        py::gil_scoped_acquire gil;
+        gil.dec_ref();  // deleted at the end of this scope
+      }
+    }
+  } state;
+  if (!state.kept) {
+    py::gil_scoped_acquire gil;
+    gil.inc_ref();
+    state.kept = true;
+  }
+}
+
 template <class Body>
 mrta_status call_python(Instance& self, const Body& body) {
   if (interpreter_gone()) {
     self.error = "the Python interpreter is shutting down";
     return MRTA_ERROR;
   }
+  keep_thread_state();
   const py::gil_scoped_acquire gil;
   try {
     body();

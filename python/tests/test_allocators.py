@@ -282,3 +282,73 @@ def test_bad_allocator_arguments_are_type_errors(baseline):
         mrtasim.run(baseline, allocators=[Local()], replications=1)
     with pytest.raises(ValueError, match="given twice"):
         mrtasim.run(baseline, allocators=[Local, ("py_local", Local)], replications=1)
+
+
+def test_a_table_of_the_scenario_gives_a_python_allocator_its_parameters(baseline, tmp_path):
+    scenario = tmp_path / "low.toml"
+    scenario.write_text(baseline.read_text() + "\n[low]\nlimit = 0.3\n")
+    seen = []
+
+    class Spy(Threshold):
+        def __init__(self, info, **parameters):
+            super().__init__(info, **parameters)
+            seen.append((parameters["limit"], parameters["spare"]))
+
+    mrtasim.run(scenario, allocators=[("low", Spy)], replications=1, set={"low.spare": 7})
+    mrtasim.run(scenario, allocators=[("low", Spy, {"limit": 0.5})], replications=1)
+    # The probe and the run each make one instance.
+    assert seen == [(0.3, 7), (0.3, 7), (0.5, 3), (0.5, 3)]
+    # A table that names another plugin is no Python allocator's.
+    scenario.write_text(baseline.read_text() + '\n[low]\nplugin = "local"\n')
+    with pytest.raises(mrtasim.BadInputError, match="names the plugin 'local'") as caught:
+        mrtasim.run(scenario, allocators=[("low", Spy)], replications=1)
+    assert caught.value.line is None or "low.toml" in str(caught.value)
+
+
+def test_a_python_coordinator_and_its_state(baseline, tmp_path):
+    class Round(mrtasim.Allocator):
+        """centralised: the area's pool goes round robin to the robots that fit"""
+
+        name = "round"
+
+        def __init__(self, info):
+            super().__init__(info)
+            self.placed = 0
+
+        def robot_turn(self, turn):
+            assert turn.pending() == [] or all(t.postponements > 0 for t in turn.pending())
+
+        def coordinator_turn(self, turn):
+            assert turn.robot == -1
+            robots = turn.area_robots()
+            for task in turn.pending():
+                for robot in robots:
+                    if turn.fits(task, robot):
+                        expect(turn.assign(task, robot), mrtasim.OK)
+                        self.placed += 1
+                        break
+                else:
+                    if robots:
+                        expect(turn.enqueue(task, robots[task.id % len(robots)]), mrtasim.OK)
+
+        def save_state(self, path):
+            with open(path, "w") as file:
+                file.write(str(self.placed))
+
+        def load_state(self, path):
+            with open(path) as file:
+                self.loaded = int(file.read())
+
+    saved = tmp_path / "round.txt"
+    result = mrtasim.run(baseline, allocators=[("round", Round)], replications=1)
+    assert not result.failures, result.failures
+    summary = result.summary("round")
+    # Assigned tasks run at once, with no transfer and no overhead (model 6.4).
+    assert summary["completed"] > 0 and summary["transfers_succeeded"] == 0
+    assert summary["cpu_overhead"] == 0
+    scenario = tmp_path / "round.toml"
+    scenario.write_text(baseline.read_text() + f'\n[round]\nsave = "{saved}"\n')
+    mrtasim.run(scenario, allocators=[("round", Round)], replications=1)
+    assert int(saved.read_text()) > 0
+    scenario.write_text(baseline.read_text() + f'\n[round]\nload = "{saved}"\n')
+    assert not mrtasim.run(scenario, allocators=[("round", Round)], replications=1).failures

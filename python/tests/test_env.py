@@ -164,10 +164,17 @@ def test_the_dqn_plugins_recorded_decisions_replay_exactly(baseline, tmp_path):
     # online, epsilon-greedy) replay whatever the random streams.
     over = {"robots": 2, "tasks.min_per_cycle": 1, "tasks.max_per_cycle": 3, "cycles": 300,
             "warmup": 100}
-    log = tmp_path / "decisions.csv"
+    # Several runs: one file each, named by the run's allocator seed.
+    mrtasim.run(baseline, allocators=["dqn"], replications=3, jobs=2,
+                set={**over, "cycles": 40, "warmup": 10, "dqn.decision_log": str(tmp_path / "r-{seed}.csv")})
+    logs = list(tmp_path.glob("r-*.csv"))
+    assert len(logs) == 3
+    for log in logs:
+        assert log.read_text().startswith("cycle,robot,task,offered,action,reward,s0,")
     result = mrtasim.run(baseline, allocators=["dqn"], replications=1,
-                         set={**over, "dqn.decision_log": str(log)})
+                         set={**over, "dqn.decision_log": str(tmp_path / "d-{seed}.csv")})
     assert not result.failures
+    (log,) = tmp_path.glob("d-*.csv")
     with open(log, newline="") as file:
         rows = list(csv.DictReader(file))
     # The plugin logs a transfer after the answers it got; the environment
@@ -247,3 +254,56 @@ def test_truncation_and_errors(baseline):
         parallel_env(42)
     with pytest.raises(mrtasim.BadInputError):
         parallel_env(baseline, set={"robots": 0})
+
+
+def test_out_of_range_actions_are_invalid_not_fatal(baseline):
+    env = parallel_env(baseline, set=SHORT)
+    for action in (-1, 3, 2**32, -2**40):
+        env.reset(seed=1)
+        env.step({env.acting_agent(): action})
+        assert env.invalid_actions == 1 and env.agents
+    # The shared observation of the idle agents cannot be written.
+    observations, _ = env.reset(seed=1)
+    idle = next(a for a in env.possible_agents if a != env.acting_agent())
+    with pytest.raises(ValueError):
+        observations[idle]["observation"].flags.writeable = True
+
+
+def test_episodes_without_a_seed_are_the_next_replications(baseline):
+    # A local policy gives local's results, replication by replication.
+    env = parallel_env(baseline, set=SHORT)
+    local = mrtasim.run(baseline, allocators=["local"], replications=3, set=SHORT)
+    for replication in range(3):
+        observations, _ = env.reset(seed=1) if replication == 0 else env.reset()
+        while env.agents:
+            agent = env.acting_agent()
+            fits = observations[agent]["action_mask"][RUN] == 1
+            observations, *_ = env.step({agent: RUN if fits else POSTPONE})
+        assert env.episode_summary() == local.summary("local", replication)
+
+
+def test_an_environment_inside_a_python_allocators_run(baseline):
+    # The environment's run and the allocator's share this thread: each
+    # keeps its own host calls.
+    env = parallel_env(baseline, set=SHORT)
+
+    class Evaluates(mrtasim.Allocator):
+        name = "local"
+
+        def robot_turn(self, turn):
+            if turn.now % 20 == 0 and turn.robot == 0:
+                env.reset(seed=turn.now)
+                for _ in range(5):
+                    if env.agents:
+                        env.step({env.acting_agent(): POSTPONE})
+            for task in turn.pending():
+                if turn.fits(task):
+                    turn.run(task)
+                else:
+                    turn.postpone(task)
+
+    result = mrtasim.run(baseline, allocators=[Evaluates], replications=1, jobs=1, set=SHORT)
+    assert not result.failures, result.failures
+    assert result.diagnostics("local")["refused_total"] == 0
+    local = mrtasim.run(baseline, allocators=["local"], replications=1, set=SHORT)
+    assert result.summary("local") == local.summary("local")

@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
 #include "sweep.hpp"
 
 namespace {
@@ -437,7 +439,8 @@ TEST_CASE("engine: an allocator of the program runs in this process beside the p
 
   // A sweep runs plugins from files only.
   const std::filesystem::path file =
-      std::filesystem::temp_directory_path() / "mrtasim_engine_counting.toml";
+      std::filesystem::temp_directory_path() /
+      ("mrtasim_engine_counting_" + std::to_string(::getpid()) + ".toml");
   {
     std::ofstream out(file);
     out << "cycles = 50\nwarmup = 10\nallocators = [\"counting\"]\n";
