@@ -192,3 +192,17 @@ def main_guard(run):
     except Exception as error:  # noqa: BLE001 - one line, non-zero exit
         print(f"error: {type(error).__name__}: {error}", file=sys.stderr)
         sys.exit(1)
+
+
+def network(torch, inputs, hidden, outputs):
+    """inputs-hidden...-outputs, ReLU between layers, linear outputs;
+    Glorot-uniform weights and zero biases, as the dqn plugin's (drawn from
+    torch's generator, seeded by torch.manual_seed)."""
+    sizes = (inputs,) + tuple(hidden) + (outputs,)
+    layers = []
+    for i in range(len(sizes) - 1):
+        linear = torch.nn.Linear(sizes[i], sizes[i + 1])
+        torch.nn.init.xavier_uniform_(linear.weight)
+        torch.nn.init.zeros_(linear.bias)
+        layers += [linear, torch.nn.ReLU()]
+    return torch.nn.Sequential(*layers[:-1])

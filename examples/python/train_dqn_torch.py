@@ -36,25 +36,12 @@ REPLAY_CAPACITY = 2000
 BATCH = 24
 
 
-def network(torch, inputs, actions):
-    """9-32-32-3 ReLU, linear outputs; Glorot-uniform weights, zero biases
-    (drawn from torch's generator, seeded by torch.manual_seed)."""
-    sizes = (inputs,) + HIDDEN + (actions,)
-    layers = []
-    for i in range(len(sizes) - 1):
-        linear = torch.nn.Linear(sizes[i], sizes[i + 1])
-        torch.nn.init.xavier_uniform_(linear.weight)
-        torch.nn.init.zeros_(linear.bias)
-        layers += [linear, torch.nn.ReLU()]
-    return torch.nn.Sequential(*layers[:-1])
-
-
 class Learner:
     """One robot's DQN: network, replay ring, optimiser, epsilon."""
 
     def __init__(self, torch, features, actions):
         self.torch = torch
-        self.net = network(torch, features, actions)
+        self.net = common.network(torch, features, HIDDEN, actions)
         self.optimiser = torch.optim.Adam(self.net.parameters(), lr=LEARNING_RATE,
                                           betas=ADAM_BETAS, eps=ADAM_EPSILON)
         self.states = np.zeros((REPLAY_CAPACITY, features), np.float32)

@@ -35,17 +35,6 @@ SETTLED = 1e-3
 MASKED = -1e9
 
 
-def network(torch, inputs, outputs):
-    sizes = (inputs,) + HIDDEN + (outputs,)
-    layers = []
-    for i in range(len(sizes) - 1):
-        linear = torch.nn.Linear(sizes[i], sizes[i + 1])
-        torch.nn.init.xavier_uniform_(linear.weight)
-        torch.nn.init.zeros_(linear.bias)
-        layers += [linear, torch.nn.ReLU()]
-    return torch.nn.Sequential(*layers[:-1])
-
-
 def horizon(gamma):
     """Decisions after which the rest of a return weighs below SETTLED."""
     if gamma <= 0.0:
@@ -87,8 +76,8 @@ class SharedPolicy:
     def __init__(self, torch, args, features, actions):
         self.torch = torch
         self.args = args
-        self.policy = network(torch, features, actions)
-        self.value = network(torch, features, 1)
+        self.policy = common.network(torch, features, HIDDEN, actions)
+        self.value = common.network(torch, features, HIDDEN, 1)
         parameters = list(self.policy.parameters()) + list(self.value.parameters())
         self.optimiser = torch.optim.Adam(parameters, lr=args.learning_rate)
         self.entropy = float("nan")

@@ -200,6 +200,29 @@ int chosen_action(Environment& env, const Decision& d, int action) {
   return action;
 }
 
+// One decision of the turn's robot on `task`, as the dqn plugin makes it
+// (plugins/dqn/dqn.cpp): its state (`remaining` tasks after it, or the
+// receiver's whole queue for an offer), its valid actions, and the action
+// step() brings, an invalid one counted and made a postponement. Nullopt
+// when the episode is abandoned.
+std::optional<int> ask(Environment& env, const mrta::Turn& turn, const mrta_robot_state& state,
+                       const mrta_task& task, int remaining, bool offered) {
+  const std::int64_t now = turn.now();
+  Decision d;
+  d.robot = turn.robot();
+  d.offered = offered;
+  d.state = mrta::dqn::make_state(state, task, env.facts(), now, remaining, offered);
+  d.mask = {static_cast<std::int8_t>(mrta::Turn::fits(state, task) ? 1 : 0),
+            static_cast<std::int8_t>(mrta::dqn::may_transfer(task, now, env.facts()) ? 1 : 0), 1};
+  d.task = task.id;
+  d.cycle = now;
+  const int given = env.decide(d);
+  if (given < 0) {
+    return std::nullopt;
+  }
+  return chosen_action(env, d, given);
+}
+
 // The dqn plugin's transfer (plugins/dqn/dqn.cpp): offer, draw one acceptor
 // uniformly from the allocator's stream, award; none: postpone. True when
 // the task found a receiver; nullopt when the episode is abandoned.
@@ -236,28 +259,17 @@ mrta_status bridge_robot_turn(void* self, mrta_turn* handle) {
   Environment& env = *bridge.env;
   try {
     mrta::Turn turn(bridge.host, handle);
-    const std::int64_t now = turn.now();
     // Transfers and runs never add to the queue: the list is stable.
     const std::vector<mrta_task> tasks = turn.pending();
     for (std::size_t i = 0; i < tasks.size(); ++i) {
       const mrta_task& task = tasks[i];
-      const mrta_robot_state state = turn.state();
-      Decision d;
-      d.robot = turn.robot();
-      d.offered = false;
-      d.state = mrta::dqn::make_state(state, task, env.facts(), now,
-                                      static_cast<int>(tasks.size() - 1 - i), false);
-      d.mask = {static_cast<std::int8_t>(mrta::Turn::fits(state, task) ? 1 : 0),
-                static_cast<std::int8_t>(mrta::dqn::may_transfer(task, now, env.facts()) ? 1 : 0),
-                1};
-      d.task = task.id;
-      d.cycle = now;
-      const int given = env.decide(d);
-      if (given < 0) {
+      const std::optional<int> decided =
+          ask(env, turn, turn.state(), task, static_cast<int>(tasks.size() - 1 - i), false);
+      if (!decided) {
         bridge.error = kAbandoned;
         return MRTA_ERROR;
       }
-      const int action = chosen_action(env, d, given);
+      const int action = *decided;
       const mrta::dqn::Rewards& rules = env.reward_rules();
       double reward = 0.0;
       if (action == kRun) {
@@ -278,7 +290,7 @@ mrta_status bridge_robot_turn(void* self, mrta_turn* handle) {
         }
         reward = rules.otherwise(task, false);
       }
-      env.reward(d.robot, reward);
+      env.reward(turn.robot(), reward);
     }
     return MRTA_OK;
   } catch (const std::exception& error) {
@@ -295,26 +307,16 @@ mrta_status bridge_answer(void* self, const mrta_turn* handle, const mrta_task* 
   Environment& env = *bridge.env;
   try {
     const mrta::Turn turn(bridge.host, const_cast<mrta_turn*>(handle));
-    const std::int64_t now = turn.now();
     const mrta_robot_state state = turn.state();
-    Decision d;
-    d.robot = turn.robot();
-    d.offered = true;
-    d.state = mrta::dqn::make_state(state, *task, env.facts(), now, state.queued, true);
-    d.mask = {static_cast<std::int8_t>(mrta::Turn::fits(state, *task) ? 1 : 0),
-              static_cast<std::int8_t>(mrta::dqn::may_transfer(*task, now, env.facts()) ? 1 : 0),
-              1};
-    d.task = task->id;
-    d.cycle = now;
-    const int given = env.decide(d);
-    if (given < 0) {
+    const std::optional<int> decided = ask(env, turn, state, *task, state.queued, true);
+    if (!decided) {
       bridge.error = kAbandoned;
       return MRTA_ERROR;
     }
-    const int action = chosen_action(env, d, given);
+    const int action = *decided;
     const mrta::dqn::Rewards& rules = env.reward_rules();
-    env.reward(d.robot, action == kRun ? rules.performed(*task)
-                                       : rules.otherwise(*task, action == kTransfer));
+    env.reward(turn.robot(), action == kRun ? rules.performed(*task)
+                                            : rules.otherwise(*task, action == kTransfer));
     mrta_answer answer{};
     answer.kind = action == kRun ? MRTA_ANSWER_ACCEPT : MRTA_ANSWER_DECLINE;
     *out = answer;
