@@ -64,6 +64,38 @@ void BM_BaselineRun(benchmark::State& state, const char* allocator) {
 }
 BENCHMARK_CAPTURE(BM_BaselineRun, local, "local")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
+// The baseline run with `cycles` cycles (the warm-up kept at 300): its
+// cost must grow linearly in the cycles (docs/performance.md, "Linear in
+// the horizon"). Items are cycles, so items/s stays flat when it does.
+void BM_Horizon(benchmark::State& state, const char* allocator) {
+  mrta::ScenarioOptions scenario_options;
+  scenario_options.overrides = {"cycles=" + std::to_string(state.range(0))};
+  const mrta::Scenario scenario = mrta::load_scenario(kBaseline, scenario_options);
+  const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
+  mrta::AllocatorSpec spec;
+  spec.name = allocator;
+  spec.plugin = allocator;
+  const mrta::PreparedAllocator prepared = mrta::prepare_allocator(spec);
+  mrta::RunOptions options;
+  options.timing = false;
+  options.check_invariants = false;
+  for (auto _ : state) {
+    auto result = mrta::simulate(scenario, trace, prepared, scenario.seed, options);
+    benchmark::DoNotOptimize(result);
+  }
+  state.SetItemsProcessed(state.iterations() * scenario.cycles);
+}
+BENCHMARK_CAPTURE(BM_Horizon, local, "local")
+    ->Arg(800)
+    ->Arg(8'000)
+    ->Arg(80'000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Horizon, auction, "auction")
+    ->Arg(800)
+    ->Arg(8'000)
+    ->Arg(80'000)
+    ->Unit(benchmark::kMillisecond);
+
 // The same in a runner's child process, as `mrtasim run` and `sweep` do it
 // by default: the difference is the cost of the isolation (the result sent
 // back through a socket). Wall time: the CPU time is the child's.

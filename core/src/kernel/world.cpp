@@ -130,6 +130,8 @@ TaskId World::arrive(const Arrival& arrival) {
   task.deadline = now() + laxity_;
   task.robot = arrival.robot;
   tasks_.push_back(task);
+  ++counts_.arrived;
+  ++counts_.queued;
   insert_queued(mutable_robot(arrival.robot), task.id);
   notify([&](WorldObserver& o) { o.on_arrival(tasks_.back()); });
   return task.id;
@@ -144,7 +146,7 @@ void World::start(Task& task, int robot_id) {
   robot.cpu_running += task.cpu;
   robot.mem_running += task.mem;
   robot.running.push_back(task.id);
-  task.state = TaskState::Running;
+  set_state(task, TaskState::Running);
   task.robot = robot_id;
   task.started = now();
   task.decided_at = now();
@@ -205,7 +207,7 @@ void World::evict(TaskId id) {
   robot.mem_running -= task.mem;
   robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
   // Back to its robot's queue, from scratch, with its original deadline.
-  task.state = TaskState::Queued;
+  set_state(task, TaskState::Queued);
   task.started = -1;
   task.decided_at = -1;
   insert_queued(robot, id);
@@ -239,7 +241,7 @@ mrta_status World::run(TaskId id, int robot_id, bool preempt) {
 }
 
 void World::fail(Task& task) {
-  task.state = TaskState::Failed;
+  set_state(task, TaskState::Failed);
   task.decided_at = now();
   notify([&](WorldObserver& o) { o.on_fail(task); });
 }
@@ -306,7 +308,7 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   Robot& robot = mutable_robot(receiver);
   robot.cpu_reserved += task.cpu;
   robot.mem_reserved += task.mem;
-  task.state = TaskState::Reserved;
+  set_state(task, TaskState::Reserved);
   task.robot = receiver;
   task.transferred = true;
   task.decided_at = now();
@@ -330,7 +332,7 @@ void World::complete(TaskId id) {
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
   robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
-  task.state = TaskState::Completed;
+  set_state(task, TaskState::Completed);
   task.completion = 0;
   notify([&](WorldObserver& o) { o.on_complete(task); });
 }
@@ -347,7 +349,24 @@ void World::postpone_undecided() {
   }
 }
 
-World::Counts World::counts() const {
+std::uint64_t& World::Counts::of(TaskState state) {
+  switch (state) {
+    case TaskState::Queued: return queued;
+    case TaskState::Reserved: return reserved;
+    case TaskState::Running: return running;
+    case TaskState::Completed: return completed;
+    case TaskState::Failed: break;
+  }
+  return failed;
+}
+
+void World::set_state(Task& task, TaskState state) {
+  --counts_.of(task.state);
+  ++counts_.of(state);
+  task.state = state;
+}
+
+World::Counts World::counted() const {
   Counts counts;
   counts.arrived = tasks_.size();
   for (const Task& task : tasks_) {
@@ -411,10 +430,14 @@ void World::check_invariants() const {
       fail_with("queue out of order");
     }
   }
-  const Counts c = counts();
+  const Counts c = counted();
   if (c.queued + c.reserved + c.running + c.completed + c.failed != c.arrived) {
     throw std::logic_error(
         fmt::format("invariant broken at cycle {}: task states do not add up", now()));
+  }
+  if (c != counts_) {
+    throw std::logic_error(fmt::format(
+        "invariant broken at cycle {}: the kept task counts differ from the tasks", now()));
   }
 }
 

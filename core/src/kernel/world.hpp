@@ -127,8 +127,13 @@ class World {
 
   struct Counts {
     std::uint64_t arrived = 0, queued = 0, reserved = 0, running = 0, completed = 0, failed = 0;
+    std::uint64_t& of(TaskState state);
+    bool operator==(const Counts&) const = default;
   };
-  [[nodiscard]] Counts counts() const;
+  // Kept up to date at every change of a task's state: the per-cycle
+  // metrics read it, so it must not cost a scan of every task that ever
+  // arrived (that made a run quadratic in its cycles).
+  [[nodiscard]] const Counts& counts() const { return counts_; }
 
  private:
   Task& mutable_task(TaskId id) { return tasks_[id]; }
@@ -140,6 +145,10 @@ class World {
   void complete(TaskId id);
   void land(TaskId id);
   void fail(Task& task);
+  // Every change of a task's state goes through here, for counts_.
+  void set_state(Task& task, TaskState state);
+  // The counts from a scan of every task (check_invariants).
+  [[nodiscard]] Counts counted() const;
 
   template <class F>
   void notify(F&& f) {
@@ -151,6 +160,7 @@ class World {
   EventQueue& kernel_;
   std::vector<Robot> robots_;
   std::vector<Task> tasks_;
+  Counts counts_;
   int n_areas_ = 0;
   int range_hops_ = 0;
   bool transfer_at_deadline_ = true;
