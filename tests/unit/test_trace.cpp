@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "input_file.hpp"
+#include "random.hpp"
 #include "support.hpp"
 #include "trace.hpp"
 
@@ -541,4 +542,30 @@ set = [{id = "s", cpu = 10, mem = 10}]
   CHECK(read_error(std::string(kHeader) + "arrival,0,1,A,140,140,1,4,,\norder,0,,,,,,,,0 1\n",
                    scenario)
             .find("trace.csv:3:") != std::string::npos);
+}
+
+TEST_CASE("trace: a weight table draws the index a scan of the weights draws") {
+  // The area draws of a trace go through a WeightTable (binary search); it
+  // must give weighted()'s index for every number, or traces would change.
+  const std::vector<std::vector<double>> cases = {{0.5, 1.0 / 3.0, 1.0 / 6.0},
+                                                  {1.0},
+                                                  {0.0, 1.0, 0.0},
+                                                  {0.25, 0.0, 0.0, 0.75},
+                                                  {1e-300, 1.0, 1e-300},
+                                                  {3.0, 2.0, 1.0, 0.5, 0.25, 0.125}};
+  for (const std::vector<double>& weights : cases) {
+    mrta::Random scanned(42);
+    mrta::Random searched(42);
+    const mrta::WeightTable table(weights);
+    for (int i = 0; i < 20000; ++i) {
+      CAPTURE(i);
+      REQUIRE(scanned.weighted(weights) == searched.weighted(table));
+    }
+  }
+  // The edges: a number at a running sum belongs to the next index, and one
+  // past the total to the last.
+  const mrta::WeightTable table({0.25, 0.0, 0.75});
+  CHECK(table.index_of(0.0) == 0);
+  CHECK(table.index_of(0.25) == 2);
+  CHECK(table.index_of(1.0) == 2);
 }

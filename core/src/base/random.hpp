@@ -8,6 +8,7 @@
 #ifndef MRTA_RANDOM_HPP
 #define MRTA_RANDOM_HPP
 
+#include <algorithm>
 #include <cstdint>
 #include <random>
 #include <string_view>
@@ -38,6 +39,31 @@ constexpr std::uint64_t fnv1a(std::string_view text) {
 constexpr std::uint64_t derive_seed(std::uint64_t seed, std::string_view stream) {
   return splitmix64(seed ^ splitmix64(fnv1a(stream)));
 }
+
+// Weights prepared once for many draws: their running sums, added in the
+// order Random::weighted adds them, so that a draw through the table is the
+// same index as weighted() gives for the same number, found by binary
+// search instead of a scan (a trace draws one area per robot per move).
+class WeightTable {
+ public:
+  explicit WeightTable(const std::vector<double>& weights) : cumulative_(weights.size()) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < weights.size(); ++i) {
+      sum += weights[i];
+      cumulative_[i] = sum;
+    }
+  }
+  [[nodiscard]] double total() const { return cumulative_.empty() ? 0.0 : cumulative_.back(); }
+  // The first index whose running sum exceeds `u`; the last when none does.
+  [[nodiscard]] std::size_t index_of(double u) const {
+    const auto found = std::upper_bound(cumulative_.begin(), cumulative_.end(), u);
+    return found == cumulative_.end() ? cumulative_.size() - 1
+                                      : static_cast<std::size_t>(found - cumulative_.begin());
+  }
+
+ private:
+  std::vector<double> cumulative_;
+};
 
 class Random {
  public:
@@ -71,6 +97,9 @@ class Random {
     }
     return weights.size() - 1;
   }
+  // weighted(weights) for the table's weights: the same index, the same
+  // number drawn.
+  std::size_t weighted(const WeightTable& table) { return table.index_of(unit() * table.total()); }
   // Fisher-Yates, drawing from the back (Knuth, TAOCP vol. 2, Algorithm P).
   template <class T>
   void shuffle(std::vector<T>& items) {

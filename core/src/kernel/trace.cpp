@@ -32,6 +32,7 @@ Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
   Random random(derive_seed(seed, "environment"));
   Trace trace = empty_trace(scenario);
   std::vector<int> order(scenario.robots.size());
+  const WeightTable areas_drawn(scenario.area_probabilities);
   for (std::int64_t t = 0; t < scenario.cycles; ++t) {
     const auto index = static_cast<std::size_t>(t);
     // Moves every move_period cycles, the first at t = move_period (model 3).
@@ -39,7 +40,7 @@ Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
       auto& areas = trace.moves[index];
       areas.resize(scenario.robots.size());
       for (int& area : areas) {
-        area = static_cast<int>(random.weighted(scenario.area_probabilities));
+        area = static_cast<int>(random.weighted(areas_drawn));
       }
     }
     const int count = arrivals_at(scenario, t);
