@@ -11,7 +11,7 @@ ParallelEnv, over the C++ core (docs/python.md, "A multi-agent environment").
 One episode is one run of the scenario. The model's decide phase is
 sequential, so each step has one acting agent (infos[agent]["acting"]): a
 robot deciding a task of its queue, or answering another robot's offer
-(feature 8 = 1; `run` accepts). Its observation is the dqn plugin's 9
+(observation[8] = 1; `run` accepts). Its observation is the dqn plugin's 9
 features (model 6.5) and its action mask; the other agents see zeros and an
 all-zero mask, and their actions are ignored. Rewards are model 6.5's, given
 in the step where the outcome is known. PettingZoo and Gymnasium are optional

@@ -4,7 +4,7 @@
 // phase is sequential (model 1: robots decide one after another; each
 // robot's queue in order; an offer's answers one robot after another), so
 // every step has exactly one acting agent with a decision: a task of its
-// own queue (feature 8 = 0), or an offer it answers (feature 8 = 1, `run`
+// own queue (observation[8] = 0), or an offer it answers (observation[8] = 1, `run`
 // accepts). The others observe zeros with an all-zero mask, and their
 // actions are ignored. The dqn plugin's decisions come in the same order,
 // with the same features, masks, rewards and acceptor draw.
@@ -299,7 +299,7 @@ mrta_status bridge_robot_turn(void* self, mrta_turn* handle) {
   }
 }
 
-// Another robot's offer: the answering robot's decision, feature 8 = 1;
+// Another robot's offer: the answering robot's decision, observation[8] = 1;
 // `run` accepts, anything else declines (model 6.5, as the dqn plugin).
 mrta_status bridge_answer(void* self, const mrta_turn* handle, const mrta_task* task,
                           std::int32_t /*from*/, mrta_answer* out) {
