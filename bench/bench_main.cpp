@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "isolation.hpp"
 #include "kernel.hpp"
@@ -27,19 +29,38 @@ double children_cpu_ms() {
   return ms(usage.ru_utime) + ms(usage.ru_stime);
 }
 
+// What a run of the baseline (with `overrides`) by one allocator needs: its
+// trace, drawn once, and options without wall-clock timing or invariants.
+struct BaselineSetup {
+  mrta::Scenario scenario;
+  mrta::Trace trace;
+  mrta::PreparedAllocator prepared;
+  mrta::RunOptions options;
+};
+BaselineSetup baseline_setup(const char* allocator, std::vector<std::string> overrides = {}) {
+  mrta::ScenarioOptions scenario_options;
+  scenario_options.overrides = std::move(overrides);
+  BaselineSetup setup;
+  setup.scenario = mrta::load_scenario(kBaseline, scenario_options);
+  setup.trace = mrta::scenario_trace(setup.scenario, setup.scenario.seed);
+  mrta::AllocatorSpec spec;
+  spec.name = allocator;
+  spec.plugin = allocator;
+  setup.prepared = mrta::prepare_allocator(spec);
+  setup.options.timing = false;
+  setup.options.check_invariants = false;
+  return setup;
+}
+
 // One whole baseline run (800 cycles, 7 robots) of one allocator, without
 // wall-clock timing of the decisions. The trace is drawn once.
 enum class Where { InProcess, Contained, Forked };
 void baseline_run(benchmark::State& state, const char* allocator, Where where) {
-  const mrta::Scenario scenario = mrta::load_scenario(kBaseline);
-  const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
-  mrta::AllocatorSpec spec;
-  spec.name = allocator;
-  spec.plugin = allocator;
-  const mrta::PreparedAllocator prepared = mrta::prepare_allocator(spec);
-  mrta::RunOptions options;
-  options.timing = false;
-  options.check_invariants = false;
+  const BaselineSetup setup = baseline_setup(allocator);
+  const mrta::Scenario& scenario = setup.scenario;
+  const mrta::Trace& trace = setup.trace;
+  const mrta::PreparedAllocator& prepared = setup.prepared;
+  const mrta::RunOptions& options = setup.options;
   const double children_before = children_cpu_ms();
   std::optional<mrta::ContainedRunner> runner;
   runner.emplace();
@@ -68,22 +89,12 @@ BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
 // cost must grow linearly in the cycles (docs/performance.md, "Linear in
 // the horizon"). Items are cycles, so items/s stays flat when it does.
 void BM_Horizon(benchmark::State& state, const char* allocator) {
-  mrta::ScenarioOptions scenario_options;
-  scenario_options.overrides = {"cycles=" + std::to_string(state.range(0))};
-  const mrta::Scenario scenario = mrta::load_scenario(kBaseline, scenario_options);
-  const mrta::Trace trace = mrta::scenario_trace(scenario, scenario.seed);
-  mrta::AllocatorSpec spec;
-  spec.name = allocator;
-  spec.plugin = allocator;
-  const mrta::PreparedAllocator prepared = mrta::prepare_allocator(spec);
-  mrta::RunOptions options;
-  options.timing = false;
-  options.check_invariants = false;
+  const BaselineSetup s = baseline_setup(allocator, {"cycles=" + std::to_string(state.range(0))});
   for (auto _ : state) {
-    auto result = mrta::simulate(scenario, trace, prepared, scenario.seed, options);
+    auto result = mrta::simulate(s.scenario, s.trace, s.prepared, s.scenario.seed, s.options);
     benchmark::DoNotOptimize(result);
   }
-  state.SetItemsProcessed(state.iterations() * scenario.cycles);
+  state.SetItemsProcessed(state.iterations() * s.scenario.cycles);
 }
 BENCHMARK_CAPTURE(BM_Horizon, local, "local")
     ->Arg(800)
