@@ -76,8 +76,14 @@ class MrtaParallelEnv(_ParallelEnv):
         alpha = tuple(float(a) for a in alpha)
         if len(alpha) != 3:
             raise ValueError("alpha is (V_1, V_2, V_3), the values of priorities 1, 2 and 3")
-        if max_steps is not None and (isinstance(max_steps, bool) or int(max_steps) < 1):
-            raise ValueError("max_steps must be a positive integer or None")
+        if max_steps is not None:
+            # A float would be cut to an integer silently: refused instead.
+            if isinstance(max_steps, bool) or not hasattr(max_steps, "__index__"):
+                raise TypeError(f"max_steps must be an integer or None, not "
+                                f"{type(max_steps).__name__}")
+            max_steps = max_steps.__index__()
+            if max_steps < 1:
+                raise ValueError(f"max_steps must be at least 1, not {max_steps}")
         self._core = _core._Environment(scenario, name, *alpha, float(beta),
                                         0 if max_steps is None else int(max_steps))
         self.possible_agents = list(self._core.agents)

@@ -252,6 +252,10 @@ def test_truncation_and_errors(baseline):
     assert env.agents == []
     with pytest.raises(TypeError):
         parallel_env(42)
+    with pytest.raises(TypeError, match="max_steps must be an integer"):
+        parallel_env(baseline, set=SHORT, max_steps=2.5)
+    with pytest.raises(ValueError, match="max_steps must be at least 1"):
+        parallel_env(baseline, set=SHORT, max_steps=0)
     with pytest.raises(mrtasim.BadInputError):
         parallel_env(baseline, set={"robots": 0})
 
@@ -307,3 +311,12 @@ def test_an_environment_inside_a_python_allocators_run(baseline):
     assert result.diagnostics("local")["refused_total"] == 0
     local = mrtasim.run(baseline, allocators=["local"], replications=1, set=SHORT)
     assert result.summary("local") == local.summary("local")
+
+
+def test_a_decision_log_in_a_missing_directory_is_refused_before_anything_runs(baseline,
+                                                                             tmp_path):
+    log = tmp_path / "missing" / "d.csv"
+    with pytest.raises(mrtasim.BadInputError, match="decision_log: the directory .* does not exist"):
+        mrtasim.run(baseline, allocators=["dqn"], replications=1,
+                    set={**SHORT, "dqn.decision_log": str(log)})
+    assert not log.parent.exists()
