@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,8 +23,14 @@ class LogObserver final : public WorldObserver {
   explicit LogObserver(const World& world) : world_(world) {}
   void on_arrival(const Task& t) override { add("arrive", t); }
   void on_start(const Task& t) override { add("start", t); }
-  void on_complete(const Task& t) override { add("complete", t); }
-  void on_fail(const Task& t) override { add("fail", t); }
+  void on_complete(const Task& t) override {
+    add("complete", t);
+    finished.insert_or_assign(t.id, t);
+  }
+  void on_fail(const Task& t) override {
+    add("fail", t);
+    finished.insert_or_assign(t.id, t);
+  }
   void on_postpone(const Task& t) override { add("postpone", t); }
   void on_preempt(const Task& t) override { add("preempt", t); }
   void on_transfer(const Task& t, int from) override {
@@ -39,6 +46,8 @@ class LogObserver final : public WorldObserver {
     }));
   }
   std::vector<std::string> lines;
+  // The world folds a finished task away: its last state is kept here.
+  std::map<TaskId, Task> finished;
 
  private:
   void add(const char* what, const Task& t) {
@@ -76,7 +85,10 @@ struct Bench {
     at(time, kArrive, [&] { id = world->arrive(arrival); });
     return id;
   }
-  const Task& task(TaskId id) const { return world->task(id); }
+  // The task alive, or how it finished.
+  const Task& task(TaskId id) const {
+    return world->has_task(id) ? world->task(id) : log.finished.at(id);
+  }
   const Robot& robot(int id) const { return world->robot(id); }
 
   Scenario scenario;
@@ -751,6 +763,42 @@ TEST_CASE("world: check_invariants and counts agree on a sequence of valid state
   CHECK(c.queued + c.reserved + c.running + c.completed + c.failed == 6);
   // Exec 2, all fit by t = 1 (see the loads above): all six completed.
   CHECK(c.completed == 6);
+}
+
+TEST_CASE("world: memory follows the tasks alive, not the run's history") {
+  // Model 8 counts every finished task; the world keeps only the ones alive.
+  Bench b(kOneArea);
+  std::vector<TaskId> ids;
+  constexpr Time kCycles = 2000;
+  for (Time t = 0; t < kCycles; ++t) {
+    // Two tasks per cycle: one runs for a cycle, the other fails at once
+    // (laxity 2: postponed twice, then failed).
+    const TaskId run = b.arrive(t, test::task(0, 10, 10, 1, 1));
+    const TaskId wait = b.arrive(t, test::task(1, 200, 10, 1, 1));
+    ids.push_back(run);
+    ids.push_back(wait);
+    b.at(t, kDecide, [&] {
+      CHECK(b.world->run(run, 0, false) == MRTA_OK);
+      CHECK(b.world->run(wait, 1, false) == MRTA_E_NO_FIT);
+      b.world->postpone_undecided();
+    });
+  }
+  // Ids stay the arrival order, whatever slot a task uses.
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    CHECK(ids[i] == i);
+  }
+  const World::Counts c = b.world->counts();
+  CHECK(c.arrived == 2 * kCycles);
+  CHECK(c.queued + c.reserved + c.running + c.completed + c.failed == c.arrived);
+  // At most: the last cycle's two, its running one, and three waiting tasks.
+  CHECK(b.world->tasks_alive() <= 6);
+  CHECK(b.world->task_slots() <= 8);
+  // A finished task is no longer known: it is no pending task anywhere.
+  CHECK_FALSE(b.world->has_task(ids.front()));
+  CHECK_FALSE(b.world->is_pending(ids.front(), 0));
+  CHECK(b.world->run(ids.front(), 0, false) == MRTA_E_NOT_PENDING);
+  CHECK(b.log.finished.at(ids.front()).state == TaskState::Completed);
+  CHECK(b.log.finished.at(ids[1]).state == TaskState::Failed);
 }
 
 // ------------------------------------------------- through simulate() --

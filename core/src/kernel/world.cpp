@@ -97,31 +97,32 @@ bool World::fits(const Task& task, int id) const {
 }
 
 bool World::is_pending(TaskId id, int robot_id) const {
-  if (!has_task(id)) {
+  const std::uint32_t slot = find_slot(id);
+  if (slot == kNoSlot) {
     return false;
   }
-  const Task& t = task(id);
+  const Task& t = slots_[slot];
   return t.state == TaskState::Queued && t.robot == robot_id && t.decided_at != now();
 }
 
 void World::insert_queued(Robot& robot, TaskId id) {
   const auto position =
       std::lower_bound(robot.queue.begin(), robot.queue.end(), id,
-                       [this](TaskId a, TaskId b) { return queue_before(tasks_[a], tasks_[b]); });
+                       [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); });
   robot.queue.insert(position, id);
 }
 
 void World::remove_queued(Robot& robot, TaskId id) {
   const auto position = std::find(robot.queue.begin(), robot.queue.end(), id);
   if (position == robot.queue.end()) {
-    throw std::logic_error(fmt::format("task {} is not in robot {}'s queue", id, tasks_[id].robot));
+    throw std::logic_error(fmt::format("task {} is not in robot {}'s queue", id, task(id).robot));
   }
   robot.queue.erase(position);
 }
 
 TaskId World::arrive(const Arrival& arrival) {
   Task task;
-  task.id = tasks_.size();
+  task.id = next_id_;
   task.cpu = arrival.cpu;
   task.mem = arrival.mem;
   task.priority = arrival.priority;
@@ -129,12 +130,41 @@ TaskId World::arrive(const Arrival& arrival) {
   task.arrival = now();
   task.deadline = now() + laxity_;
   task.robot = arrival.robot;
-  tasks_.push_back(task);
+  std::uint32_t slot = 0;
+  if (free_slots_.empty()) {
+    slot = static_cast<std::uint32_t>(slots_.size());
+    if (slot == kNoSlot) {
+      throw std::length_error("more than 2^32 - 1 tasks alive at once");
+    }
+    slots_.push_back(task);
+  } else {
+    slot = free_slots_.back();
+    free_slots_.pop_back();
+    slots_[slot] = task;
+  }
+  window_.push_back(slot);
+  ++next_id_;
   ++counts_.arrived;
   ++counts_.queued;
   insert_queued(mutable_robot(arrival.robot), task.id);
-  notify([&](WorldObserver& o) { o.on_arrival(tasks_.back()); });
+  notify([&](WorldObserver& o) { o.on_arrival(slots_[slot]); });
   return task.id;
+}
+
+void World::retire(TaskId id) {
+  const std::size_t index = window_front_ + static_cast<std::size_t>(id - first_window_id_);
+  free_slots_.push_back(window_[index]);
+  window_[index] = kNoSlot;
+  while (window_front_ < window_.size() && window_[window_front_] == kNoSlot) {
+    ++window_front_;
+    ++first_window_id_;
+  }
+  // Dropping the dead head costs a move of what is left; doing it only when
+  // the head is the larger part keeps it amortised O(1) per task.
+  if (window_front_ >= 1024 && 2 * window_front_ >= window_.size()) {
+    window_.erase(window_.begin(), window_.begin() + static_cast<std::ptrdiff_t>(window_front_));
+    window_front_ = 0;
+  }
 }
 
 void World::move(int robot_id, int area) {
@@ -169,13 +199,13 @@ World::EvictionPlan World::eviction_plan(const Task& task, int robot_id) const {
   const Robot& robot = this->robot(robot_id);
   std::vector<TaskId> candidates;
   for (const TaskId id : robot.running) {
-    if (tasks_[id].priority > task.priority) {
+    if (this->task(id).priority > task.priority) {
       candidates.push_back(id);
     }
   }
   std::sort(candidates.begin(), candidates.end(), [this](TaskId a, TaskId b) {
-    const Task& x = tasks_[a];
-    const Task& y = tasks_[b];
+    const Task& x = this->task(a);
+    const Task& y = this->task(b);
     if (x.priority != y.priority) {
       return x.priority > y.priority;
     }
@@ -184,10 +214,11 @@ World::EvictionPlan World::eviction_plan(const Task& task, int robot_id) const {
   double cpu_used = robot.cpu_running + robot.cpu_reserved;
   double mem_used = robot.mem_running + robot.mem_reserved;
   for (const TaskId id : candidates) {
-    cpu_used -= tasks_[id].cpu;
-    mem_used -= tasks_[id].mem;
+    const Task& victim = this->task(id);
+    cpu_used -= victim.cpu;
+    mem_used -= victim.mem;
     plan.victims.push_back(id);
-    plan.freed += tasks_[id].cpu + tasks_[id].mem;
+    plan.freed += victim.cpu + victim.mem;
     if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity) {
       plan.possible = true;
       return plan;
@@ -219,7 +250,7 @@ void World::evict(TaskId id) {
 }
 
 mrta_status World::run(TaskId id, int robot_id, bool preempt) {
-  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+  if (!has_task(id) || task(id).state != TaskState::Queued) {
     return MRTA_E_NOT_PENDING;
   }
   Task& task = mutable_task(id);
@@ -244,10 +275,11 @@ void World::fail(Task& task) {
   set_state(task, TaskState::Failed);
   task.decided_at = now();
   notify([&](WorldObserver& o) { o.on_fail(task); });
+  retire(task.id);
 }
 
 mrta_status World::postpone(TaskId id) {
-  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+  if (!has_task(id) || task(id).state != TaskState::Queued) {
     return MRTA_E_NOT_PENDING;
   }
   Task& task = mutable_task(id);
@@ -264,7 +296,7 @@ mrta_status World::postpone(TaskId id) {
 }
 
 mrta_status World::enqueue(TaskId id, int robot_id) {
-  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+  if (!has_task(id) || task(id).state != TaskState::Queued) {
     return MRTA_E_NOT_PENDING;
   }
   Task& task = mutable_task(id);
@@ -277,7 +309,7 @@ mrta_status World::enqueue(TaskId id, int robot_id) {
 }
 
 mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
-  if (!has_task(id) || tasks_[id].state != TaskState::Queued) {
+  if (!has_task(id) || task(id).state != TaskState::Queued) {
     return MRTA_E_NOT_PENDING;
   }
   Task& task = mutable_task(id);
@@ -335,15 +367,26 @@ void World::complete(TaskId id) {
   set_state(task, TaskState::Completed);
   task.completion = 0;
   notify([&](WorldObserver& o) { o.on_complete(task); });
+  retire(id);
 }
 
 void World::postpone_undecided() {
   for (int r = 0; r < robot_count(); ++r) {
-    // Copy: postponing can fail tasks, which removes them from the queue.
-    const std::vector<TaskId> queue = robot(r).queue;
-    for (const TaskId id : queue) {
-      if (tasks_[id].state == TaskState::Queued && tasks_[id].decided_at != now()) {
+    // Postponing keeps a task's place in the queue (the order does not look
+    // at postponements) or fails it, which removes it: so the next task is
+    // at the same index then, and no copy of the queue is needed.
+    const std::vector<TaskId>& queue = robot(r).queue;
+    std::size_t i = 0;
+    while (i < queue.size()) {
+      const TaskId id = queue[i];
+      const Task& task = this->task(id);
+      if (task.state == TaskState::Queued && task.decided_at != now()) {
         postpone(id);
+        if (i < queue.size() && queue[i] == id) {
+          ++i;
+        }
+      } else {
+        ++i;
       }
     }
   }
@@ -366,10 +409,24 @@ void World::set_state(Task& task, TaskState state) {
   task.state = state;
 }
 
+template <class F>
+void World::for_each_alive(F&& f) const {
+  for (std::size_t i = window_front_; i < window_.size(); ++i) {
+    if (window_[i] != kNoSlot) {
+      f(slots_[window_[i]]);
+    }
+  }
+}
+
 World::Counts World::counted() const {
+  // Finished tasks are folded into counts_: only the alive ones can be
+  // counted again, and every arrival must be one or the other.
   Counts counts;
-  counts.arrived = tasks_.size();
-  for (const Task& task : tasks_) {
+  counts.completed = counts_.completed;
+  counts.failed = counts_.failed;
+  std::uint64_t alive = 0;
+  for_each_alive([&](const Task& task) {
+    ++alive;
     switch (task.state) {
       case TaskState::Queued: ++counts.queued; break;
       case TaskState::Reserved: ++counts.reserved; break;
@@ -377,7 +434,8 @@ World::Counts World::counted() const {
       case TaskState::Completed: ++counts.completed; break;
       case TaskState::Failed: ++counts.failed; break;
     }
-  }
+  });
+  counts.arrived = alive + counts_.completed + counts_.failed;
   return counts;
 }
 
@@ -388,7 +446,7 @@ void World::check_invariants() const {
   std::vector<double> cpu_run(robots_.size(), 0), mem_run(robots_.size(), 0);
   std::vector<double> cpu_res(robots_.size(), 0), mem_res(robots_.size(), 0);
   std::vector<int> queued(robots_.size(), 0), running(robots_.size(), 0);
-  for (const Task& task : tasks_) {
+  for_each_alive([&](const Task& task) {
     const auto r = static_cast<std::size_t>(task.robot);
     switch (task.state) {
       case TaskState::Queued: ++queued[r]; break;
@@ -403,7 +461,7 @@ void World::check_invariants() const {
         break;
       default: break;
     }
-  }
+  });
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     const Robot& robot = robots_[r];
     const auto fail_with = [&](std::string_view what) {
@@ -424,13 +482,16 @@ void World::check_invariants() const {
         static_cast<int>(robot.running.size()) != running[r]) {
       fail_with("queue or running list differs from its tasks");
     }
-    if (!std::is_sorted(robot.queue.begin(), robot.queue.end(), [this](TaskId a, TaskId b) {
-          return queue_before(tasks_[a], tasks_[b]);
-        })) {
+    if (!std::is_sorted(robot.queue.begin(), robot.queue.end(),
+                        [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); })) {
       fail_with("queue out of order");
     }
   }
   const Counts c = counted();
+  if (c.queued + c.reserved + c.running != tasks_alive()) {
+    throw std::logic_error(fmt::format(
+        "invariant broken at cycle {}: task slots in use differ from the tasks alive", now()));
+  }
   if (c.queued + c.reserved + c.running + c.completed + c.failed != c.arrived) {
     throw std::logic_error(
         fmt::format("invariant broken at cycle {}: task states do not add up", now()));

@@ -77,9 +77,15 @@ class World {
   [[nodiscard]] int robot_count() const { return static_cast<int>(robots_.size()); }
   [[nodiscard]] int area_count() const { return n_areas_; }
   [[nodiscard]] const Robot& robot(int id) const { return robots_[static_cast<std::size_t>(id)]; }
-  [[nodiscard]] const Task& task(TaskId id) const { return tasks_[id]; }
-  [[nodiscard]] bool has_task(TaskId id) const { return id < tasks_.size(); }
-  [[nodiscard]] const std::vector<Task>& tasks() const { return tasks_; }
+  // A task that is alive: queued, reserved or running. A finished task
+  // (completed or failed) is folded into the counts and its slot reused,
+  // so memory follows the tasks alive, not the run's history.
+  // REQUIRES: has_task(id).
+  [[nodiscard]] const Task& task(TaskId id) const { return slots_[slot_of(id)]; }
+  [[nodiscard]] bool has_task(TaskId id) const { return find_slot(id) != kNoSlot; }
+  // Tasks alive now, and the most that were at once (memory reports).
+  [[nodiscard]] std::size_t tasks_alive() const { return slots_.size() - free_slots_.size(); }
+  [[nodiscard]] std::size_t task_slots() const { return slots_.size(); }
   [[nodiscard]] Time now() const { return kernel_.now(); }
 
   // Hop distance between areas; -1 when unreachable.
@@ -136,7 +142,18 @@ class World {
   [[nodiscard]] const Counts& counts() const { return counts_; }
 
  private:
-  Task& mutable_task(TaskId id) { return tasks_[id]; }
+  static constexpr std::uint32_t kNoSlot = 0xffffffffU;
+  [[nodiscard]] std::uint32_t find_slot(TaskId id) const {
+    if (id < first_window_id_ || id >= next_id_) {
+      return kNoSlot;
+    }
+    return window_[window_front_ + static_cast<std::size_t>(id - first_window_id_)];
+  }
+  [[nodiscard]] std::uint32_t slot_of(TaskId id) const { return find_slot(id); }
+  Task& mutable_task(TaskId id) { return slots_[slot_of(id)]; }
+  // Folds a task that has just finished: frees its slot for the next
+  // arrival and drops the window's finished head.
+  void retire(TaskId id);
   Robot& mutable_robot(int id) { return robots_[static_cast<std::size_t>(id)]; }
   void insert_queued(Robot& robot, TaskId id);
   void remove_queued(Robot& robot, TaskId id);
@@ -147,8 +164,10 @@ class World {
   void fail(Task& task);
   // Every change of a task's state goes through here, for counts_.
   void set_state(Task& task, TaskState state);
-  // The counts from a scan of every task (check_invariants).
+  // The counts from a scan of the tasks alive (check_invariants).
   [[nodiscard]] Counts counted() const;
+  template <class F>
+  void for_each_alive(F&& f) const;
 
   template <class F>
   void notify(F&& f) {
@@ -159,7 +178,16 @@ class World {
 
   EventQueue& kernel_;
   std::vector<Robot> robots_;
-  std::vector<Task> tasks_;
+  // Tasks alive, in reusable slots; ids stay the arrival order (they are
+  // what allocators and diagnostics see). window_ maps the ids from
+  // first_window_id_ to next_id_ to their slots: ids arrive in order and
+  // live a bounded time, so it holds about the ids of the tasks alive.
+  std::vector<Task> slots_;
+  std::vector<std::uint32_t> free_slots_;
+  std::vector<std::uint32_t> window_;
+  std::size_t window_front_ = 0;
+  TaskId first_window_id_ = 0;
+  TaskId next_id_ = 0;
   Counts counts_;
   int n_areas_ = 0;
   int range_hops_ = 0;
