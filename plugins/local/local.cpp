@@ -14,7 +14,8 @@ class Local {
 
   void robot_turn(mrta::Turn& turn) {
     // pending() is already in queue order: priority, deadline, arrival.
-    for (const mrta_task& task : turn.pending()) {
+    // Into a buffer kept between turns, so a turn allocates nothing.
+    for (const mrta_task& task : turn.pending(pending_)) {
       if (turn.fits(task)) {
         turn.run(task);
       } else {
@@ -22,6 +23,9 @@ class Local {
       }
     }
   }
+
+ private:
+  std::vector<mrta_task> pending_;
 };
 
 }  // namespace

@@ -33,6 +33,7 @@
 
 #include <mrta/policy.h>
 
+#include <algorithm>
 #include <array>
 #include <concepts>
 #include <cstddef>
@@ -41,6 +42,7 @@
 #include <exception>
 #include <iterator>
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -254,6 +256,18 @@ class Turn {
     return collect(
         [&](mrta_task* buf, std::size_t cap) { return host_->pending(turn_, buf, cap); });
   }
+  // The same into a buffer the allocator keeps from turn to turn: once it
+  // has grown, a turn allocates nothing (docs/performance.md). The span
+  // views the buffer: valid until the buffer is next filled or changed.
+  std::span<const mrta_task> pending(std::vector<mrta_task>& buffer) const {
+    return collect_into(
+        buffer, [&](mrta_task* buf, std::size_t cap) { return host_->pending(turn_, buf, cap); });
+  }
+  std::span<const mrta_task> running(std::vector<mrta_task>& buffer, int robot_id = -1) const {
+    return collect_into(buffer, [&](mrta_task* buf, std::size_t cap) {
+      return host_->running(turn_, robot_id < 0 ? robot() : robot_id, buf, cap);
+    });
+  }
   [[nodiscard]] std::vector<int> area_robots() const {
     std::vector<int> ids(16);
     for (;;) {
@@ -345,6 +359,21 @@ class Turn {
       }
       tasks.resize(count);
     }
+  }
+
+  // Keeps the buffer's size at its high-water mark, so that refilling it
+  // neither allocates nor clears; the span says how much is this call's.
+  template <class Fill>
+  static std::span<const mrta_task> collect_into(std::vector<mrta_task>& buffer, Fill fill) {
+    if (buffer.size() < 32) {
+      buffer.resize(32);
+    }
+    std::size_t count = fill(buffer.data(), buffer.size());
+    if (count > buffer.size()) {
+      buffer.resize(count);
+      count = fill(buffer.data(), buffer.size());
+    }
+    return {buffer.data(), std::min(count, buffer.size())};
   }
 
   const mrta_host* host_;

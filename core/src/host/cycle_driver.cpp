@@ -78,8 +78,8 @@ AllocatorResult Simulation::run() {
   AllocatorResult result;
   result.name = name();
   result.cycles = metrics_.records();
-  result.summary =
-      metrics_.summarise(world_, scenario_.warmup, std::move(decision_us_), options_.timing);
+  result.summary = metrics_.summarise(world_, scenario_.warmup, decision_calls_,
+                                      std::move(decision_us_), options_.timing);
   result.diagnostics = diagnostics_;
   return result;
 }
@@ -276,8 +276,8 @@ void Simulation::timed_call(const char* what, Call call) {
     decision_us_.push_back(std::chrono::duration<double, std::micro>(end - start).count());
   } else {
     status = invoke(what, call);
-    decision_us_.push_back(0.0);
   }
+  ++decision_calls_;
   call_plugin(what, status);
 }
 

@@ -70,8 +70,7 @@ mrta_status Simulation::robot_state(const TurnState* t, int robot, mrta_robot_st
   out->cpu_reserved = r.cpu_reserved;
   out->mem_reserved = r.mem_reserved;
   out->queued = static_cast<std::int32_t>(r.queue.size());
-  out->undecided = static_cast<std::int32_t>(std::count_if(
-      r.queue.begin(), r.queue.end(), [&](TaskId id) { return world_.is_pending(id, robot); }));
+  out->undecided = static_cast<std::int32_t>(world_.undecided(robot));
   return MRTA_OK;
 }
 
@@ -88,11 +87,28 @@ std::size_t Simulation::running(const TurnState* t, int robot, mrta_task* buf, s
 }
 
 std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t cap) {
-  std::vector<TaskId> ids = pending_ids(t);
-  for (std::size_t i = 0; i < ids.size() && i < cap && buf != nullptr; ++i) {
-    buf[i] = to_c(world_.task(ids[i]));
+  if (buf == nullptr) {
+    cap = 0;
   }
-  return ids.size();
+  if (t->kind == TurnState::Kind::Robot) {
+    // The robot's queue is in queue order already: copy as it goes, with
+    // no list of ids in between (a robot turn is the hot path).
+    std::size_t count = 0;
+    for (const TaskId id : world_.robot(t->robot).queue) {
+      if (world_.is_pending(id, t->robot)) {
+        if (count < cap) {
+          buf[count] = to_c(world_.task(id));
+        }
+        ++count;
+      }
+    }
+    return count;
+  }
+  pending_ids(t, pending_scratch_);
+  for (std::size_t i = 0; i < pending_scratch_.size() && i < cap; ++i) {
+    buf[i] = to_c(world_.task(pending_scratch_[i]));
+  }
+  return pending_scratch_.size();
 }
 
 mrta_status Simulation::run_task(const TurnState* t, TaskId id, std::uint32_t flags) {
@@ -301,8 +317,8 @@ bool Simulation::may_see(const TurnState* t, int robot) const {
   return robot == t->robot;
 }
 
-std::vector<TaskId> Simulation::pending_ids(const TurnState* t) const {
-  std::vector<TaskId> ids;
+void Simulation::pending_ids(const TurnState* t, std::vector<TaskId>& ids) const {
+  ids.clear();
   if (t->kind == TurnState::Kind::Coordinator) {
     // The area pool: every undecided task queued on a robot of the area,
     // new arrivals included, in queue order (model 6.4).
@@ -328,7 +344,6 @@ std::vector<TaskId> Simulation::pending_ids(const TurnState* t) const {
       }
     }
   }
-  return ids;
 }
 
 bool Simulation::is_pending_in_turn(const TurnState* t, TaskId id) const {

@@ -285,7 +285,8 @@ class Simulation final : public WorldObserver {
   // A turn sees its own robot; a coordinator sees the robots of its area.
   [[nodiscard]] bool may_see(const TurnState* t, int robot) const;
 
-  [[nodiscard]] std::vector<TaskId> pending_ids(const TurnState* t) const;
+  // Into `ids` (cleared first; its capacity is reused from call to call).
+  void pending_ids(const TurnState* t, std::vector<TaskId>& ids) const;
 
   [[nodiscard]] bool is_pending_in_turn(const TurnState* t, TaskId id) const;
 
@@ -333,7 +334,11 @@ class Simulation final : public WorldObserver {
   void* self_ = nullptr;
   std::optional<OpenOffer> open_offer_;
   std::optional<Fatal> fatal_;
+  // Wall-clock time of each decision call, with --timing only (the p99
+  // needs them all); otherwise only their number.
   std::vector<double> decision_us_;
+  std::uint64_t decision_calls_ = 0;
+  std::vector<TaskId> pending_scratch_;
   Diagnostics diagnostics_;
 };
 

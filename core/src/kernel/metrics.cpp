@@ -29,8 +29,8 @@ void Metrics::sample(const World& world) {
   current_.cycle = next;
 }
 
-Summary Metrics::summarise(const World& world, Time warmup, std::vector<double> decision_times_us,
-                           bool timed) const {
+Summary Metrics::summarise(const World& world, Time warmup, std::uint64_t decision_calls,
+                           std::vector<double> decision_times_us, bool timed) const {
   Summary s;
   const World::Counts counts = world.counts();
   s.arrived = counts.arrived;
@@ -66,7 +66,7 @@ Summary Metrics::summarise(const World& world, Time warmup, std::vector<double> 
     s.mem_overhead /= n;
   }
   s.timed = timed;
-  s.decision_calls = decision_times_us.size();
+  s.decision_calls = decision_calls;
   if (timed && !decision_times_us.empty()) {
     double total = 0;
     for (const double us : decision_times_us) {

@@ -32,7 +32,8 @@ class Metrics final : public WorldObserver {
   void sample(const World& world);
 
   [[nodiscard]] const std::vector<CycleRecord>& records() const { return records_; }
-  [[nodiscard]] Summary summarise(const World& world, Time warmup,
+  // decision_times_us: one per decision call when timed, else empty.
+  [[nodiscard]] Summary summarise(const World& world, Time warmup, std::uint64_t decision_calls,
                                   std::vector<double> decision_times_us, bool timed) const;
 
  private:

@@ -105,7 +105,25 @@ bool World::is_pending(TaskId id, int robot_id) const {
   return t.state == TaskState::Queued && t.robot == robot_id && t.decided_at != now();
 }
 
+void World::refresh_undecided(Robot& robot) const {
+  // Before any decision of cycle now(), no queued task has decided_at ==
+  // now(): all are undecided.
+  if (robot.undecided_at != now()) {
+    robot.undecided = robot.queue.size();
+    robot.undecided_at = now();
+  }
+}
+
+std::size_t World::undecided(int robot_id) const {
+  const Robot& r = robot(robot_id);
+  return r.undecided_at == now() ? r.undecided : r.queue.size();
+}
+
 void World::insert_queued(Robot& robot, TaskId id) {
+  refresh_undecided(robot);
+  if (task(id).decided_at != now()) {
+    ++robot.undecided;
+  }
   const auto position =
       std::lower_bound(robot.queue.begin(), robot.queue.end(), id,
                        [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); });
@@ -116,6 +134,10 @@ void World::remove_queued(Robot& robot, TaskId id) {
   const auto position = std::find(robot.queue.begin(), robot.queue.end(), id);
   if (position == robot.queue.end()) {
     throw std::logic_error(fmt::format("task {} is not in robot {}'s queue", id, task(id).robot));
+  }
+  refresh_undecided(robot);
+  if (task(id).decided_at != now()) {
+    --robot.undecided;
   }
   robot.queue.erase(position);
 }
@@ -290,6 +312,11 @@ mrta_status World::postpone(TaskId id) {
     return MRTA_OK;
   }
   task.postponements += 1;
+  Robot& robot = mutable_robot(task.robot);
+  refresh_undecided(robot);
+  if (task.decided_at != now()) {
+    --robot.undecided;
+  }
   task.decided_at = now();
   notify([&](WorldObserver& o) { o.on_postpone(task); });
   return MRTA_OK;
@@ -446,10 +473,16 @@ void World::check_invariants() const {
   std::vector<double> cpu_run(robots_.size(), 0), mem_run(robots_.size(), 0);
   std::vector<double> cpu_res(robots_.size(), 0), mem_res(robots_.size(), 0);
   std::vector<int> queued(robots_.size(), 0), running(robots_.size(), 0);
+  std::vector<std::size_t> undecided(robots_.size(), 0);
   for_each_alive([&](const Task& task) {
     const auto r = static_cast<std::size_t>(task.robot);
     switch (task.state) {
-      case TaskState::Queued: ++queued[r]; break;
+      case TaskState::Queued:
+        ++queued[r];
+        if (task.decided_at != now()) {
+          ++undecided[r];
+        }
+        break;
       case TaskState::Reserved:
         cpu_res[r] += task.cpu;
         mem_res[r] += task.mem;
@@ -481,6 +514,9 @@ void World::check_invariants() const {
     if (static_cast<int>(robot.queue.size()) != queued[r] ||
         static_cast<int>(robot.running.size()) != running[r]) {
       fail_with("queue or running list differs from its tasks");
+    }
+    if (this->undecided(static_cast<int>(r)) != undecided[r]) {
+      fail_with("the kept number of undecided tasks differs from its queue");
     }
     if (!std::is_sorted(robot.queue.begin(), robot.queue.end(),
                         [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); })) {

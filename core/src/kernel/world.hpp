@@ -53,6 +53,10 @@ struct Robot {
   int area = 0;
   std::vector<TaskId> queue;    // sorted by (priority, deadline, arrival, id)
   std::vector<TaskId> running;  // in start order
+  // Queued tasks not yet decided at cycle undecided_at (World::undecided):
+  // kept as the queue changes, so reading it costs no scan of the queue.
+  std::size_t undecided = 0;
+  Time undecided_at = -1;
 };
 
 // Observers of what happens in the world (metrics, plugin notifications).
@@ -94,6 +98,9 @@ class World {
   [[nodiscard]] bool in_range(int a, int b) const;
   // Robots in range of `robot`, itself excluded, in id order.
   [[nodiscard]] std::vector<int> robots_in_range(int robot) const;
+
+  // Undecided queued tasks of `robot` this cycle (is_pending of its queue).
+  [[nodiscard]] std::size_t undecided(int robot) const;
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
   // An undecided queued task of `robot` this cycle.
@@ -155,6 +162,8 @@ class World {
   // arrival and drops the window's finished head.
   void retire(TaskId id);
   Robot& mutable_robot(int id) { return robots_[static_cast<std::size_t>(id)]; }
+  // A new cycle makes every queued task undecided again.
+  void refresh_undecided(Robot& robot) const;
   void insert_queued(Robot& robot, TaskId id);
   void remove_queued(Robot& robot, TaskId id);
   void start(Task& task, int robot);
