@@ -84,6 +84,9 @@ void BM_BaselineRun(benchmark::State& state, const char* allocator) {
   baseline_run(state, allocator, Where::InProcess);
 }
 BENCHMARK_CAPTURE(BM_BaselineRun, local, "local")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRun, auction, "auction")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRun, pauction, "pauction")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRun, central, "central")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
 // The baseline run with `cycles` cycles (the warm-up kept at 300): its
 // cost must grow linearly in the cycles (docs/performance.md, "Linear in

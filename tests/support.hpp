@@ -22,6 +22,7 @@ inline Scenario scenario_from(const std::string& toml) {
 // then add the arrivals and moves they need.
 inline Trace empty_trace(const Scenario& scenario) {
   Trace trace = mrta::empty_trace(scenario);
+  trace.types = {"X"};
   trace.order.assign(trace.order.size(), std::vector<int>(scenario.robots.size()));
   for (auto& order : trace.order) {
     std::iota(order.begin(), order.end(), 0);
@@ -32,7 +33,7 @@ inline Trace empty_trace(const Scenario& scenario) {
 inline Arrival task(int robot, double cpu, double mem, int priority, int execution_time = 4) {
   Arrival a;
   a.robot = robot;
-  a.type = "X";
+  a.type = 0;  // the test traces' one type name (empty_trace below)
   a.cpu = cpu;
   a.mem = mem;
   a.priority = priority;

@@ -36,8 +36,8 @@ bool same_trace(const Trace& a, const Trace& b) {
     for (std::size_t i = 0; i < a.arrivals[t].size(); ++i) {
       const Arrival& x = a.arrivals[t][i];
       const Arrival& y = b.arrivals[t][i];
-      if (x.robot != y.robot || x.type != y.type || x.cpu != y.cpu || x.mem != y.mem ||
-          x.priority != y.priority || x.execution_time != y.execution_time) {
+      if (x.robot != y.robot || a.type_name(x) != b.type_name(y) || x.cpu != y.cpu ||
+          x.mem != y.mem || x.priority != y.priority || x.execution_time != y.execution_time) {
         return false;
       }
     }
@@ -165,8 +165,8 @@ TEST_CASE("trace: generation follows the scenario's counts, sets and ranges") {
       CHECK(a.priority >= 1);
       CHECK(a.priority <= 3);
       CHECK(a.execution_time == 4);
-      const auto type =
-          std::find_if(set.begin(), set.end(), [&](const TaskType& tt) { return tt.id == a.type; });
+      const auto type = std::find_if(
+          set.begin(), set.end(), [&](const TaskType& tt) { return tt.id == trace.type_name(a); });
       REQUIRE(type != set.end());
       CHECK(type->cpu == a.cpu);
       CHECK(type->mem == a.mem);
@@ -291,9 +291,10 @@ set = [{id = "A", cpu = 12.5, mem = 7}, {id = "B", cpu = 3, mem = 44.25}]
   std::map<std::string, int> seen;
   for (const auto& arrivals : trace.arrivals) {
     for (const Arrival& a : arrivals) {
-      ++seen[a.type];
+      ++seen[trace.type_name(a)];
       CHECK(a.execution_time == 2);
-      CHECK((a.type == "A" ? a.cpu == 12.5 && a.mem == 7 : a.cpu == 3 && a.mem == 44.25));
+      CHECK(
+          (trace.type_name(a) == "A" ? a.cpu == 12.5 && a.mem == 7 : a.cpu == 3 && a.mem == 44.25));
     }
   }
   CHECK(seen.size() == 2);
@@ -351,7 +352,10 @@ set = [{id = "a,b", cpu = 10, mem = 10}, {id = 'say "hi"', cpu = 20, mem = 20},
   // an unclosed quoted field is an error naming the line.
   file.write(std::string(kHeader) +
              "arrival,0,1,x\"y,10,10,1,4,,\norder,0,,,,,,,,0 1\norder,1,,,,,,,,0 1\n");
-  CHECK(read_trace(file.path(), scenario).arrivals[0].at(0).type == "x\"y");
+  {
+    const Trace quoted = read_trace(file.path(), scenario);
+    CHECK(quoted.type_name(quoted.arrivals[0].at(0)) == "x\"y");
+  }
   file.write(std::string(kHeader) + "arrival,0,1,\"x,10,10,1,4,,\n");
   CHECK_THROWS_WITH_AS(read_trace(file.path(), scenario),
                        (file.path().string() +
@@ -383,7 +387,7 @@ TEST_CASE("trace: scenario_trace reads the scenario's trace file when set") {
   CHECK(trace.arrivals[0].empty());
   REQUIRE(trace.arrivals[1].size() == 1);
   CHECK(trace.arrivals[1][0].robot == 1);
-  CHECK(trace.arrivals[1][0].type == "T9");
+  CHECK(trace.type_name(trace.arrivals[1][0]) == "T9");
   CHECK(trace.arrivals[1][0].cpu == 20);
   CHECK(trace.arrivals[1][0].mem == 35);
   CHECK(trace.arrivals[1][0].priority == 3);

@@ -76,10 +76,25 @@ Bytes trace_bytes(const Scenario& scenario, const Sizes& s) {
   return bytes;
 }
 
-// One simulation while it runs (cycle_driver.cpp): every task it saw, a
-// decision time per robot turn, its per-cycle records, the hop matrix.
-Bytes simulation_bytes(const Sizes& s) {
-  return s.arrivals * sizeof(Task) * kGrowth + s.cycles * s.robots * sizeof(double) * kGrowth +
+// Tasks alive at once (world.hpp keeps only those): a generated task lives
+// at most laxity + 1 cycles queued, one reserved and its execution time
+// running (preemption requeues it within its deadline). A file's execution
+// times are not known here: every arrival may be alive.
+Bytes alive_tasks(const Scenario& scenario, const Sizes& s) {
+  if (scenario.trace_file) {
+    return s.arrivals;
+  }
+  const Bytes lifetime =
+      static_cast<Bytes>(scenario.laxity) + 2 + static_cast<Bytes>(scenario.execution_time);
+  return std::min(s.arrivals, static_cast<Bytes>(scenario.max_per_cycle) * lifetime);
+}
+
+// One simulation while it runs (cycle_driver.cpp): the tasks alive and the
+// window of their ids, a decision time per robot turn, its per-cycle
+// records, the hop matrix.
+Bytes simulation_bytes(const Scenario& scenario, const Sizes& s) {
+  return alive_tasks(scenario, s) * (sizeof(Task) + 2 * sizeof(std::uint32_t)) * kGrowth +
+         s.cycles * s.robots * sizeof(double) * kGrowth +
          s.cycles * sizeof(CycleRecord) * (kGrowth + 1) + s.areas * s.areas * sizeof(int) +
          s.robots * sizeof(Robot);
 }
@@ -87,7 +102,7 @@ Bytes simulation_bytes(const Sizes& s) {
 Bytes estimate(const Scenario& scenario, const MemoryPlan& plan) {
   const Sizes s = sizes_of(scenario, plan);
   const Bytes trace = trace_bytes(scenario, s);
-  const Bytes simulation = simulation_bytes(s);
+  const Bytes simulation = simulation_bytes(scenario, s);
   const Bytes cycle_row = kCycleRowBytes + s.names;
   switch (plan.command) {
     case MemoryPlan::Command::Trace: {

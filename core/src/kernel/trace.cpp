@@ -17,6 +17,15 @@
 
 namespace mrta {
 
+std::uint32_t Trace::type_index(const std::string& name) {
+  const auto found = std::find(types.begin(), types.end(), name);
+  if (found != types.end()) {
+    return static_cast<std::uint32_t>(found - types.begin());
+  }
+  types.push_back(name);
+  return static_cast<std::uint32_t>(types.size() - 1);
+}
+
 Trace empty_trace(const Scenario& scenario) {
   Trace trace;
   trace.cycles = scenario.cycles;
@@ -31,6 +40,9 @@ Trace empty_trace(const Scenario& scenario) {
 Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
   Random random(derive_seed(seed, "environment"));
   Trace trace = empty_trace(scenario);
+  for (const TaskType& type : scenario.task_types) {
+    trace.types.push_back(type.id);
+  }
   std::vector<int> order(scenario.robots.size());
   const WeightTable areas_drawn(scenario.area_probabilities);
   for (std::int64_t t = 0; t < scenario.cycles; ++t) {
@@ -47,15 +59,16 @@ Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
     auto& arrivals = trace.arrivals[index];
     arrivals.reserve(static_cast<std::size_t>(count));
     for (int i = 0; i < count; ++i) {
-      const TaskType& type = scenario.task_types[random.below(scenario.task_types.size())];
+      const std::size_t type_index = random.below(scenario.task_types.size());
+      const TaskType& type = scenario.task_types[type_index];
       Arrival arrival;
-      arrival.type = type.id;
+      arrival.type = static_cast<std::uint32_t>(type_index);
       arrival.cpu = type.cpu;
       arrival.mem = type.mem;
       arrival.priority = static_cast<int>(random.below(3)) + 1;
       arrival.robot = static_cast<int>(random.below(scenario.robots.size()));
       arrival.execution_time = scenario.execution_time;
-      arrivals.push_back(std::move(arrival));
+      arrivals.push_back(arrival);
     }
     for (std::size_t r = 0; r < order.size(); ++r) {
       order[r] = static_cast<int>(r);
@@ -76,8 +89,8 @@ void write_trace(const Trace& trace, std::ostream& out) {
       out << fmt::format("move,{},{},,,,,,{},\n", t, r, moves[r]);
     }
     for (const Arrival& a : trace.arrivals[index]) {
-      out << fmt::format("arrival,{},{},{},{},{},{},{},,\n", t, a.robot, csv_field(a.type), a.cpu,
-                         a.mem, a.priority, a.execution_time);
+      out << fmt::format("arrival,{},{},{},{},{},{},{},,\n", t, a.robot,
+                         csv_field(trace.type_name(a)), a.cpu, a.mem, a.priority, a.execution_time);
     }
     std::string order;
     for (const int r : trace.order[index]) {
@@ -209,6 +222,7 @@ Trace parse_trace(const std::function<bool(std::string&)>& next_line,
   bool header = false;
   // The line of the first move row of each cycle with moves.
   std::map<std::size_t, std::size_t> first_move_line;
+  std::map<std::string, std::uint32_t, std::less<>> type_of;
   while (next_line(line)) {
     ++number;
     if (!line.empty() && line.back() == '\r') {
@@ -244,7 +258,14 @@ Trace parse_trace(const std::function<bool(std::string&)>& next_line,
     if (fields[0] == "arrival") {
       Arrival arrival;
       arrival.robot = static_cast<int>(reader.integer(fields[2], "robot", 0, robots - 1));
-      arrival.type = fields[3];
+      // A file may name many types: look them up in a map, not the list.
+      const auto known = type_of.find(fields[3]);
+      if (known != type_of.end()) {
+        arrival.type = known->second;
+      } else {
+        arrival.type = trace.type_index(fields[3]);
+        type_of.emplace(fields[3], arrival.type);
+      }
       arrival.cpu = reader.number(fields[4], "cpu");
       arrival.mem = reader.number(fields[5], "mem");
       arrival.priority = static_cast<int>(reader.integer(fields[6], "priority", 1, 3));

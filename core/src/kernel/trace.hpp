@@ -14,9 +14,11 @@
 
 namespace mrta {
 
+// 32 bytes: a trace holds one per task of the run, so its size matters
+// (docs/performance.md, "Memory follows the tasks alive").
 struct Arrival {
   int robot = 0;
-  std::string type;  // task type id, informative
+  std::uint32_t type = 0;  // index into Trace::types (informative)
   double cpu = 0;
   double mem = 0;
   int priority = 1;
@@ -26,6 +28,13 @@ struct Arrival {
 struct Trace {
   std::int64_t cycles = 0;
   int n_robots = 0;
+  // The task type names the arrivals refer to, each once.
+  std::vector<std::string> types;
+  // The index of `name` in types, added when new.
+  std::uint32_t type_index(const std::string& name);
+  [[nodiscard]] const std::string& type_name(const Arrival& arrival) const {
+    return types.at(arrival.type);
+  }
   std::vector<std::vector<Arrival>> arrivals;  // per cycle, in arrival order
   std::vector<std::vector<int>> moves;         // per cycle: empty, or new area per robot
   std::vector<std::vector<int>> order;         // per cycle: robots' decision order
