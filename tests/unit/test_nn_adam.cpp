@@ -71,34 +71,41 @@ TEST_CASE("nn: Adam refuses bad options and mismatched sizes") {
 }
 
 TEST_CASE("nn: Adam in float gives the bits of the scalar formula, whatever the SIMD path") {
-  const AdamOptions options{0.01, 0.9, 0.999, 1e-7};
-  const Eigen::Index n = 37;  // not a multiple of any vector width
-  Adam adam(n, options);
-  Eigen::VectorXf theta(n), g(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    theta(i) = 0.1F * static_cast<float>(i) - 1.0F;
-  }
-  std::vector<float> ref(theta.data(), theta.data() + n), m(n, 0.0F), v(n, 0.0F);
-  double b1t = 1.0, b2t = 1.0;
-  for (int t = 1; t <= 5; ++t) {
+  // Every vector level of this machine (kernels.hpp), each on its own Adam.
+  const kernel::Simd best = kernel::simd_level();
+  for (int level = 0; level <= static_cast<int>(best); ++level) {
+    CAPTURE(level);
+    kernel::set_simd_cap(static_cast<kernel::Simd>(level));
+    const AdamOptions options{0.01, 0.9, 0.999, 1e-7};
+    const Eigen::Index n = 61;  // not a multiple of any vector width, above 16 + 8
+    Adam adam(n, options);
+    Eigen::VectorXf theta(n), g(n);
     for (Eigen::Index i = 0; i < n; ++i) {
-      g(i) = std::sin(0.7F * static_cast<float>(i * t)) * 0.5F;
+      theta(i) = 0.1F * static_cast<float>(i) - 1.0F;
     }
-    adam.step(theta, g);
-    b1t *= 0.9;
-    b2t *= 0.999;
-    const float b1 = 0.9F, b2 = 0.999F, lr = 0.01F, eps = 1e-7F;
-    const auto c1 = static_cast<float>(1.0 / (1.0 - b1t));
-    const auto c2 = static_cast<float>(1.0 / (1.0 - b2t));
-    for (std::size_t i = 0; i < ref.size(); ++i) {
-      const float gi = g(static_cast<Eigen::Index>(i));
-      m[i] = b1 * m[i] + (1.0F - b1) * gi;
-      v[i] = b2 * v[i] + (1.0F - b2) * (gi * gi);
-      ref[i] = ref[i] - (lr * (c1 * m[i])) / (std::sqrt(c2 * v[i]) + eps);
+    std::vector<float> ref(theta.data(), theta.data() + n), m(n, 0.0F), v(n, 0.0F);
+    double b1t = 1.0, b2t = 1.0;
+    for (int t = 1; t <= 5; ++t) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        g(i) = std::sin(0.7F * static_cast<float>(i * t)) * 0.5F;
+      }
+      adam.step(theta, g);
+      b1t *= 0.9;
+      b2t *= 0.999;
+      const float b1 = 0.9F, b2 = 0.999F, lr = 0.01F, eps = 1e-7F;
+      const auto c1 = static_cast<float>(1.0 / (1.0 - b1t));
+      const auto c2 = static_cast<float>(1.0 / (1.0 - b2t));
+      for (std::size_t i = 0; i < ref.size(); ++i) {
+        const float gi = g(static_cast<Eigen::Index>(i));
+        m[i] = b1 * m[i] + (1.0F - b1) * gi;
+        v[i] = b2 * v[i] + (1.0F - b2) * (gi * gi);
+        ref[i] = ref[i] - (lr * (c1 * m[i])) / (std::sqrt(c2 * v[i]) + eps);
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      CAPTURE(i);
+      CHECK(theta(i) == ref[static_cast<std::size_t>(i)]);
     }
   }
-  for (Eigen::Index i = 0; i < n; ++i) {
-    CAPTURE(i);
-    CHECK(theta(i) == ref[static_cast<std::size_t>(i)]);
-  }
+  kernel::set_simd_cap(kernel::Simd::Avx512);
 }

@@ -263,8 +263,10 @@ TEST_CASE("nn: bad network shapes are refused") {
   CHECK(shape_text({9, 32, 32, 3}) == "9-32-32-3");
 }
 
-TEST_CASE("nn: the run-time AVX kernels give the same bits as the portable code") {
-  MESSAGE("AVX dispatch on this machine: " << (kernel::simd_dispatch() ? "yes" : "no"));
+TEST_CASE("nn: the run-time AVX and AVX-512 kernels give the same bits as the portable code") {
+  MESSAGE("vector code beyond SSE2 on this machine: "
+          << (kernel::simd_dispatch() ? "yes" : "no") << " (level "
+          << static_cast<int>(kernel::simd_level()) << " of 2)");
   std::mt19937_64 rng(13);
   struct Shape {
     Eigen::Index m, n, k;
@@ -273,32 +275,42 @@ TEST_CASE("nn: the run-time AVX kernels give the same bits as the portable code"
   const Shape shapes[] = {{32, 24, 9, false, true, true},   {32, 24, 32, false, true, true},
                           {3, 24, 32, false, true, false},  {32, 9, 24, true, false, false},
                           {32, 32, 24, true, false, false}, {64, 1, 32, false, true, true},
-                          {40, 7, 5, false, true, true},    {32, 24, 3, false, false, false}};
-  for (const Shape& s : shapes) {
-    CAPTURE(s.m);
-    CAPTURE(s.n);
-    CAPTURE(s.k);
-    const Eigen::MatrixXf a = uniform<float>(s.m, s.k, rng, 1.0);
-    const Eigen::MatrixXf b =
-        s.transposed_b ? uniform<float>(s.n, s.k, rng, 1.0) : uniform<float>(s.k, s.n, rng, 1.0);
-    const Eigen::VectorXf bias = uniform<float>(s.m, 1, rng, 0.5);
-    const Eigen::Index brs = s.transposed_b ? s.n : 1;
-    const Eigen::Index bcs = s.transposed_b ? 1 : s.k;
-    Eigen::MatrixXf fast(s.m, s.n), portable(s.m, s.n);
-    kernel::gemm_nn<float>(s.m, s.n, s.k, a.data(), s.m, b.data(), brs, bcs, fast.data(), s.m,
-                           s.bias ? bias.data() : nullptr, s.relu);
-    kernel::gemm_nn_portable<float>(s.m, s.n, s.k, a.data(), s.m, b.data(), brs, bcs,
-                                    portable.data(), s.m, s.bias ? bias.data() : nullptr, s.relu);
-    CHECK(fast == portable);
-    // And both compute the product.
-    const Eigen::MatrixXf bb = s.transposed_b ? Eigen::MatrixXf(b.transpose()) : b;
-    Eigen::MatrixXf expected = a * bb;
-    if (s.bias) {
-      expected.colwise() += bias;
+                          {40, 7, 5, false, true, true},    {32, 24, 3, false, false, false},
+                          {3, 48, 32, false, true, false},  {2, 13, 7, true, true, true},
+                          {32, 48, 32, false, true, true},  {35, 6, 32, false, false, true}};
+  // Every level this machine has, each against the portable code.
+  const kernel::Simd best = kernel::simd_level();
+  for (int level = 0; level <= static_cast<int>(best); ++level) {
+    CAPTURE(level);
+    kernel::set_simd_cap(static_cast<kernel::Simd>(level));
+    REQUIRE(static_cast<int>(kernel::simd_level()) == level);
+    for (const Shape& s : shapes) {
+      CAPTURE(s.m);
+      CAPTURE(s.n);
+      CAPTURE(s.k);
+      const Eigen::MatrixXf a = uniform<float>(s.m, s.k, rng, 1.0);
+      const Eigen::MatrixXf b =
+          s.transposed_b ? uniform<float>(s.n, s.k, rng, 1.0) : uniform<float>(s.k, s.n, rng, 1.0);
+      const Eigen::VectorXf bias = uniform<float>(s.m, 1, rng, 0.5);
+      const Eigen::Index brs = s.transposed_b ? s.n : 1;
+      const Eigen::Index bcs = s.transposed_b ? 1 : s.k;
+      Eigen::MatrixXf fast(s.m, s.n), portable(s.m, s.n);
+      kernel::gemm_nn<float>(s.m, s.n, s.k, a.data(), s.m, b.data(), brs, bcs, fast.data(), s.m,
+                             s.bias ? bias.data() : nullptr, s.relu);
+      kernel::gemm_nn_portable<float>(s.m, s.n, s.k, a.data(), s.m, b.data(), brs, bcs,
+                                      portable.data(), s.m, s.bias ? bias.data() : nullptr, s.relu);
+      CHECK(fast == portable);
+      // And both compute the product.
+      const Eigen::MatrixXf bb = s.transposed_b ? Eigen::MatrixXf(b.transpose()) : b;
+      Eigen::MatrixXf expected = a * bb;
+      if (s.bias) {
+        expected.colwise() += bias;
+      }
+      if (s.relu) {
+        expected = expected.cwiseMax(0.0F);
+      }
+      CHECK((fast - expected).cwiseAbs().maxCoeff() < 1e-4F);
     }
-    if (s.relu) {
-      expected = expected.cwiseMax(0.0F);
-    }
-    CHECK((fast - expected).cwiseAbs().maxCoeff() < 1e-4F);
   }
+  kernel::set_simd_cap(kernel::Simd::Avx512);
 }

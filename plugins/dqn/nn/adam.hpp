@@ -77,8 +77,12 @@ class BasicAdam {
     Eigen::Index i = 0;
 #if MRTA_NN_AVX_DISPATCH
     if constexpr (std::is_same_v<T, float>) {
-      if (kernel::detail::cpu_has_avx()) {
-        i = adam_avx(n, b1, b2, c1, c2, lr, eps, theta_p, g_p, m_p, v_p);
+      const kernel::Simd level = kernel::simd_level();
+      if (level == kernel::Simd::Avx512) {
+        i = adam_avx512(n, b1, b2, c1, c2, lr, eps, theta_p, g_p, m_p, v_p);
+      }
+      if (level != kernel::Simd::Portable) {
+        i += adam_avx(n - i, b1, b2, c1, c2, lr, eps, theta_p + i, g_p + i, m_p + i, v_p + i);
       }
     }
 #endif
@@ -147,6 +151,40 @@ class BasicAdam {
       _mm256_storeu_ps(m + i, mi);
       _mm256_storeu_ps(v + i, vi);
       _mm256_storeu_ps(theta + i, _mm256_sub_ps(_mm256_loadu_ps(theta + i), step));
+    }
+    return i;
+  }
+
+  // Sixteen parameters at a time, adam_avx's operations (AVX-512F only).
+  __attribute__((target("avx512f"))) static Eigen::Index adam_avx512(Eigen::Index n, float b1,
+                                                                     float b2, float c1, float c2,
+                                                                     float lr, float eps,
+                                                                     float* theta, const float* g,
+                                                                     float* m, float* v) {
+    const __m512 vb1 = _mm512_set1_ps(b1), vb1c = _mm512_set1_ps(1.0F - b1);
+    const __m512 vb2 = _mm512_set1_ps(b2), vb2c = _mm512_set1_ps(1.0F - b2);
+    const __m512 vc1 = _mm512_set1_ps(c1), vc2 = _mm512_set1_ps(c2);
+    const __m512 vlr = _mm512_set1_ps(lr), veps = _mm512_set1_ps(eps);
+    const __m512 tiny = _mm512_set1_ps(kTiny);
+    // The masked square root, every lane set: the plain one trips GCC 12's
+    // maybe-uninitialized warning inside its header.
+    const __mmask16 all = 0xFFFF;
+    Eigen::Index i = 0;
+    for (; i + 16 <= n; i += 16) {
+      const __m512 gi = _mm512_loadu_ps(g + i);
+      __m512 mi =
+          _mm512_add_ps(_mm512_mul_ps(vb1, _mm512_loadu_ps(m + i)), _mm512_mul_ps(vb1c, gi));
+      __m512 vi = _mm512_add_ps(_mm512_mul_ps(vb2, _mm512_loadu_ps(v + i)),
+                                _mm512_mul_ps(vb2c, _mm512_mul_ps(gi, gi)));
+      // Flush tiny moments to zero (see kTiny): keep the lanes not below it.
+      mi = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(_mm512_abs_ps(mi), tiny, _CMP_NLT_UQ), mi);
+      vi = _mm512_maskz_mov_ps(_mm512_cmp_ps_mask(vi, tiny, _CMP_NLT_UQ), vi);
+      const __m512 step =
+          _mm512_div_ps(_mm512_mul_ps(vlr, _mm512_mul_ps(vc1, mi)),
+                        _mm512_add_ps(_mm512_maskz_sqrt_ps(all, _mm512_mul_ps(vc2, vi)), veps));
+      _mm512_storeu_ps(m + i, mi);
+      _mm512_storeu_ps(v + i, vi);
+      _mm512_storeu_ps(theta + i, _mm512_sub_ps(_mm512_loadu_ps(theta + i), step));
     }
     return i;
   }

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -98,15 +99,13 @@ class BasicDqnAgent {
 
   explicit BasicDqnAgent(const DqnOptions& options)
       : options_(checked(options)),
-        online_(options.sizes, options.batch),
+        online_(options.sizes, 2 * options.batch),  // states and next states: train()
         target_(options.sizes, options.batch),
         adam_(online_.parameter_count(), options.adam),
         replay_(online_.inputs(), options.replay_capacity),
         loss_{options.loss, static_cast<T>(options.huber_delta)},
         epsilon_(options.epsilon_start),
         q_(Vector::Zero(online_.outputs())),
-        states_(Matrix::Zero(online_.inputs(), options.batch)),
-        next_(Matrix::Zero(online_.inputs(), options.batch)),
         rewards_(Vector::Zero(options.batch)),
         actions_(static_cast<std::size_t>(options.batch), 0),
         picked_(static_cast<std::size_t>(options.batch), 0),
@@ -198,21 +197,40 @@ class BasicDqnAgent {
     if (replay_.size() < n) {
       return false;
     }
-    replay_.sample(n, rng, picked_, states_, actions_, rewards_, next_);
-    // Targets from the target network: y = r + gamma max_a' Q_target(s', a').
-    const auto q_next = target_.forward_batch(next_);
+    // The batch goes straight into the online network's input columns:
+    // the states in 0..n-1, the next states in n..2n-1.
+    T* inputs = online_.batch_inputs();
+    const Eigen::Index d = online_.inputs();
+    const Eigen::Index na = online_.outputs();
+    replay_.sample(n, rng, picked_, inputs, inputs + n * d, actions_.data(), rewards_.data());
+    // Q(s, .) and Q_target(s', .). While the target holds the online
+    // network's very weights (target_sync = 1: always), one forward pass of
+    // the 2n columns gives both: every column is computed on its own, in the
+    // same operations, so the bits are those of two passes.
+    const T* q = nullptr;
+    const T* q_next = nullptr;
+    const Vector& theta = online_.parameters();
+    if (std::memcmp(theta.data(), target_.parameters().data(),
+                    static_cast<std::size_t>(theta.size()) * sizeof(T)) == 0) {
+      q = online_.forward_inputs(2 * n);
+      q_next = q + n * na;
+    } else {
+      std::copy_n(inputs + n * d, n * d, target_.batch_inputs());
+      q_next = target_.forward_inputs(n);
+      q = online_.forward_inputs(n);
+    }
+    // Targets: y = r + gamma max_a' Q_target(s', a').
     const T gamma = static_cast<T>(options_.gamma);
     for (int i = 0; i < n; ++i) {
-      rewards_(i) += gamma * q_next.col(i).maxCoeff();
+      rewards_(i) += gamma * Eigen::Map<const Vector>(q_next + i * na, na).maxCoeff();
     }
     // Loss on the taken action only: the batch mean of loss(Q(s, a) - y).
-    const auto q = online_.forward_batch(states_);
     dout_.setZero();
     T total = T(0);
     const T inv_n = T(1) / static_cast<T>(n);
     for (int i = 0; i < n; ++i) {
       const int a = actions_[static_cast<std::size_t>(i)];
-      const T r = q(a, i) - rewards_(i);
+      const T r = q[a + i * na] - rewards_(i);
       total += loss_.value(r);
       dout_(a, i) = loss_.derivative(r) * inv_n;
     }
@@ -248,7 +266,6 @@ class BasicDqnAgent {
   T last_loss_ = T(0);
   // Preallocated buffers.
   Vector q_;
-  Matrix states_, next_;
   Vector rewards_;
   std::vector<int> actions_;
   std::vector<int> picked_;

@@ -254,21 +254,184 @@ __attribute__((target("avx"))) inline void block32_avx(Index K, const float* a, 
   }
 }
 
+// 32 rows x NR columns of C with AVX-512: block32_avx's operations (and so
+// block_nn's), sixteen lanes at a time. Only AVX-512F instructions; the
+// library is compiled with -ffp-contract=off, so the separate multiply and
+// add are never fused into the FMA that AVX-512F also offers.
+template <int NR>
+__attribute__((target("avx512f"))) inline void block32_avx512(Index K, const float* a, Index lda,
+                                                              const float* b, Index brs, Index bcs,
+                                                              float* c, Index ldc,
+                                                              const float* bias, bool relu) {
+  static_assert(NR == 1 || NR == 2 || NR == 4);
+  __m512 x0, x1, y0, y1, z0, z1, w0, w1;
+  if (bias != nullptr) {
+    x0 = _mm512_loadu_ps(bias);
+    x1 = _mm512_loadu_ps(bias + 16);
+  } else {
+    x0 = x1 = _mm512_setzero_ps();
+  }
+  y0 = z0 = w0 = x0;
+  y1 = z1 = w1 = x1;
+  for (Index k = 0; k < K; ++k) {
+    const float* ak = a + k * lda;
+    const float* bk = b + k * brs;
+    const __m512 a0 = _mm512_loadu_ps(ak);
+    const __m512 a1 = _mm512_loadu_ps(ak + 16);
+    const __m512 p = _mm512_set1_ps(bk[0]);
+    x0 = _mm512_add_ps(x0, _mm512_mul_ps(a0, p));
+    x1 = _mm512_add_ps(x1, _mm512_mul_ps(a1, p));
+    if constexpr (NR >= 2) {
+      const __m512 q = _mm512_set1_ps(bk[bcs]);
+      y0 = _mm512_add_ps(y0, _mm512_mul_ps(a0, q));
+      y1 = _mm512_add_ps(y1, _mm512_mul_ps(a1, q));
+    }
+    if constexpr (NR == 4) {
+      const __m512 r = _mm512_set1_ps(bk[2 * bcs]);
+      const __m512 t = _mm512_set1_ps(bk[3 * bcs]);
+      z0 = _mm512_add_ps(z0, _mm512_mul_ps(a0, r));
+      z1 = _mm512_add_ps(z1, _mm512_mul_ps(a1, r));
+      w0 = _mm512_add_ps(w0, _mm512_mul_ps(a0, t));
+      w1 = _mm512_add_ps(w1, _mm512_mul_ps(a1, t));
+    }
+  }
+  // max(0, x) in this operand order, as in block32_avx (the masked form
+  // with every lane set: the plain _mm512_max_ps trips GCC 12's
+  // maybe-uninitialized warning inside its header).
+  const __m512 zero = _mm512_setzero_ps();
+  const __mmask16 all = 0xFFFF;
+  if (relu) {
+    x0 = _mm512_mask_max_ps(zero, all, zero, x0);
+    x1 = _mm512_mask_max_ps(zero, all, zero, x1);
+    y0 = _mm512_mask_max_ps(zero, all, zero, y0);
+    y1 = _mm512_mask_max_ps(zero, all, zero, y1);
+    z0 = _mm512_mask_max_ps(zero, all, zero, z0);
+    z1 = _mm512_mask_max_ps(zero, all, zero, z1);
+    w0 = _mm512_mask_max_ps(zero, all, zero, w0);
+    w1 = _mm512_mask_max_ps(zero, all, zero, w1);
+  }
+  _mm512_storeu_ps(c, x0);
+  _mm512_storeu_ps(c + 16, x1);
+  if constexpr (NR >= 2) {
+    _mm512_storeu_ps(c + ldc, y0);
+    _mm512_storeu_ps(c + ldc + 16, y1);
+  }
+  if constexpr (NR == 4) {
+    _mm512_storeu_ps(c + 2 * ldc, z0);
+    _mm512_storeu_ps(c + 2 * ldc + 16, z1);
+    _mm512_storeu_ps(c + 3 * ldc, w0);
+    _mm512_storeu_ps(c + 3 * ldc + 16, w1);
+  }
+}
+
+// The last 1..3 rows of C from a 4-row panel (see tail_rows), NR columns at
+// a time in 128-bit registers: block_nn<float, 4, NR>'s operations, with
+// AVX's broadcast loads instead of SSE2's shuffles.
+template <int NR>
+__attribute__((target("avx"))) inline void panel4_avx(Index rows, Index K, const float* panel,
+                                                      const float* b, Index brs, Index bcs,
+                                                      float* c, Index ldc, const float* bias,
+                                                      bool relu) {
+  __m128 acc[NR];
+  const __m128 init = bias != nullptr ? _mm_load_ps(bias) : _mm_setzero_ps();
+  for (int j = 0; j < NR; ++j) {
+    acc[j] = init;
+  }
+  for (Index k = 0; k < K; ++k) {
+    const __m128 ak = _mm_load_ps(panel + 4 * k);
+    const float* bk = b + k * brs;
+    for (int j = 0; j < NR; ++j) {
+      acc[j] = _mm_add_ps(acc[j], _mm_mul_ps(ak, _mm_broadcast_ss(bk + j * bcs)));
+    }
+  }
+  alignas(16) float out[4];
+  for (int j = 0; j < NR; ++j) {
+    const __m128 v = relu ? _mm_max_ps(_mm_setzero_ps(), acc[j]) : acc[j];
+    _mm_store_ps(out, v);
+    for (Index r = 0; r < rows; ++r) {
+      c[r + j * ldc] = out[r];
+    }
+  }
+}
+
+// detail::tail_rows with AVX: the same panel, 8 columns at a time.
+__attribute__((target("avx"))) inline void tail_rows_avx(Index rows, Index N, Index K,
+                                                         const float* a, Index lda, const float* b,
+                                                         Index brs, Index bcs, float* c, Index ldc,
+                                                         const float* bias, bool relu) {
+  constexpr Index kMaxDepth = 256;
+  alignas(32) float panel[4 * kMaxDepth];
+  alignas(16) float panel_bias[4] = {};
+  for (Index k = 0; k < K; ++k) {
+    for (Index r = 0; r < 4; ++r) {
+      panel[4 * k + r] = r < rows ? a[r + k * lda] : 0.0F;
+    }
+  }
+  for (Index r = 0; r < rows && bias != nullptr; ++r) {
+    panel_bias[r] = bias[r];
+  }
+  const float* pb = bias != nullptr ? panel_bias : nullptr;
+  Index j = 0;
+  for (; j + 8 <= N; j += 8) {
+    panel4_avx<8>(rows, K, panel, b + j * bcs, brs, bcs, c + j * ldc, ldc, pb, relu);
+  }
+  for (; j + 4 <= N; j += 4) {
+    panel4_avx<4>(rows, K, panel, b + j * bcs, brs, bcs, c + j * ldc, ldc, pb, relu);
+  }
+  for (; j < N; ++j) {
+    panel4_avx<1>(rows, K, panel, b + j * bcs, brs, bcs, c + j * ldc, ldc, pb, relu);
+  }
+}
+
 inline bool cpu_has_avx() {
   static const bool has = __builtin_cpu_supports("avx") != 0;
+  return has;
+}
+
+inline bool cpu_has_avx512() {
+  static const bool has = __builtin_cpu_supports("avx512f") != 0;
   return has;
 }
 
 }  // namespace detail
 #endif
 
-// Whether gemm_nn uses the AVX code on this machine (same results either way).
-inline bool simd_dispatch() {
+// The instruction sets the kernels may use, in increasing order. Every level
+// gives the same bits; only the speed differs.
+enum class Simd { Portable = 0, Avx = 1, Avx512 = 2 };
+
+namespace detail {
+// The highest level the kernels may take (tests lower it to compare the
+// paths on one machine).
+inline Simd& simd_cap() {
+  static Simd cap = Simd::Avx512;
+  return cap;
+}
+}  // namespace detail
+
+// The best level of this processor, within the cap.
+inline Simd simd_level() {
 #if MRTA_NN_AVX_DISPATCH
-  return detail::cpu_has_avx();
-#else
-  return false;
+  const Simd cap = detail::simd_cap();
+  if (cap >= Simd::Avx512 && detail::cpu_has_avx512()) {
+    return Simd::Avx512;
+  }
+  if (cap >= Simd::Avx && detail::cpu_has_avx()) {
+    return Simd::Avx;
+  }
 #endif
+  return Simd::Portable;
+}
+
+// Caps the level the kernels take (for tests; the default is the highest).
+inline void set_simd_cap(Simd cap) {
+  detail::simd_cap() = cap;
+}
+
+// Whether gemm_nn uses vector code beyond SSE2 on this machine (same results
+// either way).
+inline bool simd_dispatch() {
+  return simd_level() != Simd::Portable;
 }
 
 // C (M x N) = [bias] + A (M x K) B as gemm_nn_portable, bit for bit; for
@@ -280,7 +443,25 @@ void gemm_nn(Index M, Index N, Index K, const T* a, Index lda, const T* b, Index
   Index i = 0;
 #if MRTA_NN_AVX_DISPATCH
   if constexpr (std::is_same_v<T, float>) {
-    if (M >= 32 && detail::cpu_has_avx()) {
+    const Simd level = simd_level();
+    if (M >= 32 && level == Simd::Avx512) {
+      for (; i + 32 <= M; i += 32) {
+        const float* bias_i = bias != nullptr ? bias + i : nullptr;
+        Index j = 0;
+        for (; j + 4 <= N; j += 4) {
+          detail::block32_avx512<4>(K, a + i, lda, b + j * bcs, brs, bcs, c + i + j * ldc, ldc,
+                                    bias_i, relu);
+        }
+        for (; j + 2 <= N; j += 2) {
+          detail::block32_avx512<2>(K, a + i, lda, b + j * bcs, brs, bcs, c + i + j * ldc, ldc,
+                                    bias_i, relu);
+        }
+        for (; j < N; ++j) {
+          detail::block32_avx512<1>(K, a + i, lda, b + j * bcs, brs, bcs, c + i + j * ldc, ldc,
+                                    bias_i, relu);
+        }
+      }
+    } else if (M >= 32 && level == Simd::Avx) {
       for (; i + 32 <= M; i += 32) {
         const float* bias_i = bias != nullptr ? bias + i : nullptr;
         Index j = 0;
@@ -296,9 +477,87 @@ void gemm_nn(Index M, Index N, Index K, const T* a, Index lda, const T* b, Index
     }
   }
 #endif
+#if MRTA_NN_AVX_DISPATCH
+  if constexpr (std::is_same_v<T, float>) {
+    // The 3 outputs of the DQN network, in a batch.
+    if (M - i > 0 && M - i < 4 && N >= 4 && K <= 256 && simd_level() != Simd::Portable) {
+      detail::tail_rows_avx(M - i, N, K, a + i, lda, b, brs, bcs, c + i, ldc,
+                            bias != nullptr ? bias + i : nullptr, relu);
+      return;
+    }
+  }
+#endif
   if (i < M) {
     gemm_nn_portable<T>(M - i, N, K, a + i, lda, b, brs, bcs, c + i, ldc,
                         bias != nullptr ? bias + i : nullptr, relu);
+  }
+}
+
+#if MRTA_NN_AVX_DISPATCH
+namespace detail {
+
+// dst (8 x 8, leading dimension ldd) = src (8 x 8, leading dimension lds)
+// transposed, in registers.
+__attribute__((target("avx"))) inline void transpose8_avx(const float* src, Index lds, float* dst,
+                                                          Index ldd) {
+  __m256 r0 = _mm256_loadu_ps(src), r1 = _mm256_loadu_ps(src + lds);
+  __m256 r2 = _mm256_loadu_ps(src + 2 * lds), r3 = _mm256_loadu_ps(src + 3 * lds);
+  __m256 r4 = _mm256_loadu_ps(src + 4 * lds), r5 = _mm256_loadu_ps(src + 5 * lds);
+  __m256 r6 = _mm256_loadu_ps(src + 6 * lds), r7 = _mm256_loadu_ps(src + 7 * lds);
+  const __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
+  const __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
+  const __m256 t4 = _mm256_unpacklo_ps(r4, r5), t5 = _mm256_unpackhi_ps(r4, r5);
+  const __m256 t6 = _mm256_unpacklo_ps(r6, r7), t7 = _mm256_unpackhi_ps(r6, r7);
+  r0 = _mm256_shuffle_ps(t0, t2, 0x44);
+  r1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+  r2 = _mm256_shuffle_ps(t1, t3, 0x44);
+  r3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+  r4 = _mm256_shuffle_ps(t4, t6, 0x44);
+  r5 = _mm256_shuffle_ps(t4, t6, 0xEE);
+  r6 = _mm256_shuffle_ps(t5, t7, 0x44);
+  r7 = _mm256_shuffle_ps(t5, t7, 0xEE);
+  _mm256_storeu_ps(dst, _mm256_permute2f128_ps(r0, r4, 0x20));
+  _mm256_storeu_ps(dst + ldd, _mm256_permute2f128_ps(r1, r5, 0x20));
+  _mm256_storeu_ps(dst + 2 * ldd, _mm256_permute2f128_ps(r2, r6, 0x20));
+  _mm256_storeu_ps(dst + 3 * ldd, _mm256_permute2f128_ps(r3, r7, 0x20));
+  _mm256_storeu_ps(dst + 4 * ldd, _mm256_permute2f128_ps(r0, r4, 0x31));
+  _mm256_storeu_ps(dst + 5 * ldd, _mm256_permute2f128_ps(r1, r5, 0x31));
+  _mm256_storeu_ps(dst + 6 * ldd, _mm256_permute2f128_ps(r2, r6, 0x31));
+  _mm256_storeu_ps(dst + 7 * ldd, _mm256_permute2f128_ps(r3, r7, 0x31));
+}
+
+}  // namespace detail
+#endif
+
+// dst (cols x rows) = src (rows x cols) transposed, both column-major with
+// leading dimensions lds and ldd. Only moves numbers: the same bits on
+// every path. 8 x 8 blocks in registers where AVX is available.
+template <class T>
+void transpose(Index rows, Index cols, const T* src, Index lds, T* dst, Index ldd) {
+  Index j0 = 0;
+#if MRTA_NN_AVX_DISPATCH
+  if constexpr (std::is_same_v<T, float>) {
+    if (rows >= 8 && cols >= 8 && simd_level() != Simd::Portable) {
+      const Index rows8 = rows - rows % 8;
+      const Index cols8 = cols - cols % 8;
+      for (Index j = 0; j < cols8; j += 8) {
+        for (Index i = 0; i < rows8; i += 8) {
+          detail::transpose8_avx(src + i + j * lds, lds, dst + j + i * ldd, ldd);
+        }
+        for (Index jj = j; jj < j + 8; ++jj) {
+          for (Index i = rows8; i < rows; ++i) {
+            dst[jj + i * ldd] = src[i + jj * lds];
+          }
+        }
+      }
+      j0 = cols8;
+    }
+  }
+#endif
+  for (Index j = j0; j < cols; ++j) {
+    for (Index i = 0; i < rows; ++i) {
+      dst[j + i * ldd] = src[i + j * lds];
+    }
   }
 }
 

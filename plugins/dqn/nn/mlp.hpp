@@ -135,26 +135,43 @@ class BasicMlp {
     if (n < 1 || n > max_batch_ || x.rows() != inputs()) {
       throw std::invalid_argument("mlp: batch of the wrong shape");
     }
-    batch_ = n;
     acts_[0].leftCols(n) = x;
+    forward_inputs(static_cast<int>(n));
+    return acts_.back().leftCols(n);
+  }
+
+  // The network's own input batch (inputs() x max_batch(), column-major,
+  // leading dimension inputs()): fill its first n columns, then call
+  // forward_inputs(n), which saves forward_batch's copy.
+  [[nodiscard]] T* batch_inputs() { return acts_[0].data(); }
+
+  // forward_batch on the first n columns of batch_inputs(). Returns the
+  // outputs (outputs() x n, leading dimension outputs()), valid until the
+  // next forward.
+  const T* forward_inputs(int n) {
+    if (n < 1 || n > max_batch_) {
+      throw std::invalid_argument("mlp: batch of the wrong shape");
+    }
+    batch_ = n;
     for (int l = 0; l < layers(); ++l) {
       const Eigen::Index rows = sizes_[index(l) + 1];
       const Eigen::Index depth = sizes_[index(l)];
       kernel::gemm_nn<T>(rows, n, depth, weights(l).data(), rows, acts_[index(l)].data(), 1, depth,
                          acts_[index(l) + 1].data(), rows, bias(l).data(), l + 1 < layers());
     }
-    return acts_.back().leftCols(n);
+    return acts_.back().data();
   }
 
   // Backward pass of the last forward_batch, written out: given dL/d(output)
-  // (outputs() x n), writes dL/d(parameters) into grad (resized once to
-  // parameter_count()). For layer l with input a_{l-1}, pre-activation
-  // z_l = W_l a_{l-1} + b_l and delta_l = dL/dz_l:
+  // (outputs() x n) of its first n columns (n up to the batch: the rest of
+  // the batch, e.g. the target network's states, takes no part), writes
+  // dL/d(parameters) into grad (resized once to parameter_count()). For layer l with input a_{l-1},
+  // pre-activation z_l = W_l a_{l-1} + b_l and delta_l = dL/dz_l:
   //   dL/dW_l = delta_l a_{l-1}^T,  dL/db_l = sum over the batch of delta_l,
   //   delta_{l-1} = (W_l^T delta_l) .* [a_{l-1} > 0]   (ReLU derivative).
   void backward(const Eigen::Ref<const Matrix>& dout, Vector& grad) {
-    const Eigen::Index n = batch_;
-    if (n < 1 || dout.rows() != outputs() || dout.cols() != n) {
+    const Eigen::Index n = dout.cols();
+    if (n < 1 || n > batch_ || dout.rows() != outputs()) {
       throw std::invalid_argument("mlp: backward without a matching forward_batch");
     }
     if (grad.size() != params_.size()) {
@@ -172,7 +189,7 @@ class BasicMlp {
         // order, so the same bits. B(k = sample, j = output) = delta[j + k rows].
         Matrix& gt = grad_t_[index(l)];
         kernel::gemm_nn<T>(depth, rows, n, input, depth, delta, rows, 1, gt.data(), depth);
-        weights_in(grad, l) = gt.transpose();
+        kernel::transpose<T>(depth, rows, gt.data(), depth, weights_in(grad, l).data(), rows);
       } else {
         // dW = delta input^T: B(k = sample, j = input unit) = input[j + k depth].
         kernel::gemm_nn<T>(rows, depth, n, delta, rows, input, depth, 1, weights_in(grad, l).data(),
@@ -187,9 +204,12 @@ class BasicMlp {
       }
       if (l > 0) {
         // delta_{l-1} = W^T delta through a transposed copy of W, so the
-        // product runs on the same kernel as the others.
+        // product runs on the same kernel as the others. (Some operand of a
+        // layer's backward pass has to be transposed, since dW sums over
+        // the batch and W^T delta over the outputs; the copy is made in
+        // registers, 8 x 8 at a time.)
         Matrix& wt = transposed_[index(l)];
-        wt.noalias() = weights(l).transpose();
+        kernel::transpose<T>(rows, depth, weights(l).data(), rows, wt.data(), depth);
         T* previous = deltas_[index(l)].data();  // depth x n
         kernel::gemm_nn<T>(depth, n, rows, wt.data(), depth, delta, 1, rows, previous, depth);
         // ReLU derivative, branch-free (the activity pattern is random).

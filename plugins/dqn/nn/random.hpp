@@ -25,14 +25,20 @@ double uniform_unit(R& rng) {
 }
 
 // Uniform integer in [0, n), n > 0, without modulo bias (rejection).
+// x is refused when x >= limit = M - M % n (M = 2^64 - 1), the largest
+// multiple of n not above M. x - x % n is a multiple of n too, so x >= limit
+// exactly when x - x % n > M - n: one division per draw instead of two, the
+// same numbers.
 template <RandomSource R>
 std::uint64_t uniform_below(R& rng, std::uint64_t n) {
-  const std::uint64_t limit = ~std::uint64_t{0} - (~std::uint64_t{0} % n);
-  std::uint64_t x = static_cast<std::uint64_t>(rng());
-  while (x >= limit) {
-    x = static_cast<std::uint64_t>(rng());
+  const std::uint64_t last = ~std::uint64_t{0} - n;
+  for (;;) {
+    const auto x = static_cast<std::uint64_t>(rng());
+    const std::uint64_t r = x % n;
+    if (x - r <= last) {
+      return r;
+    }
   }
-  return x % n;
 }
 
 }  // namespace mrta::nn

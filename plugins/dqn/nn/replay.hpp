@@ -35,8 +35,11 @@ class BasicReplay {
   [[nodiscard]] int state_size() const { return static_cast<int>(states_.rows()); }
 
   void push(const T* s, int action, T reward, const T* s_next) {
-    states_.col(head_) = Eigen::Map<const Vector>(s, state_size());
-    next_.col(head_) = Eigen::Map<const Vector>(s_next, state_size());
+    // A plain copy: Eigen's packet copy of a caller's array of a few floats
+    // makes GCC 12 warn (array-bounds) about the packet path that the size
+    // rules out.
+    std::copy_n(s, state_size(), states_.col(head_).data());
+    std::copy_n(s_next, state_size(), next_.col(head_).data());
     actions_[static_cast<std::size_t>(head_)] = action;
     rewards_(head_) = reward;
     head_ = (head_ + 1) % capacity();
@@ -49,9 +52,21 @@ class BasicReplay {
   template <RandomSource R>
   void sample(int n, R& rng, std::vector<int>& picked, Matrix& states, std::vector<int>& actions,
               Vector& rewards, Matrix& next) const {
-    if (n < 1 || n > size_ || states.cols() < n || next.cols() < n ||
-        static_cast<int>(actions.size()) < n || rewards.size() < n ||
-        static_cast<int>(picked.size()) < n) {
+    if (states.rows() != state_size() || next.rows() != state_size() || states.cols() < n ||
+        next.cols() < n || static_cast<int>(actions.size()) < n || rewards.size() < n) {
+      throw std::invalid_argument("replay: sample larger than the buffer or the outputs");
+    }
+    sample(n, rng, picked, states.data(), next.data(), actions.data(), rewards.data());
+  }
+
+  // The same draws into raw outputs: transition i's state in the column
+  // states + i * state_size(), its next state in next + i * state_size()
+  // (so a network's input batch can be filled in place), its action and
+  // reward in actions[i], rewards[i].
+  template <RandomSource R>
+  void sample(int n, R& rng, std::vector<int>& picked, T* states, T* next, int* actions,
+              T* rewards) const {
+    if (n < 1 || n > size_ || static_cast<int>(picked.size()) < n) {
       throw std::invalid_argument("replay: sample larger than the buffer or the outputs");
     }
     // Floyd: for j = N-n .. N-1 draw t in [0, j]; take t unless already
@@ -64,12 +79,15 @@ class BasicReplay {
       picked[static_cast<std::size_t>(count)] = taken ? j : t;
       ++count;
     }
+    const Eigen::Index d = state_size();
     for (int i = 0; i < n; ++i) {
       const int k = picked[static_cast<std::size_t>(i)];
-      states.col(i) = states_.col(k);
-      next.col(i) = next_.col(k);
-      actions[static_cast<std::size_t>(i)] = actions_[static_cast<std::size_t>(k)];
-      rewards(i) = rewards_(k);
+      // Eigen's inline vector copy: a library call per 9-float state cost
+      // more than the copy.
+      Eigen::Map<Vector>(states + i * d, d) = states_.col(k);
+      Eigen::Map<Vector>(next + i * d, d) = next_.col(k);
+      actions[i] = actions_[static_cast<std::size_t>(k)];
+      rewards[i] = rewards_(k);
     }
   }
 
