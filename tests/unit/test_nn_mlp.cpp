@@ -264,9 +264,8 @@ TEST_CASE("nn: bad network shapes are refused") {
 }
 
 TEST_CASE("nn: the run-time AVX and AVX-512 kernels give the same bits as the portable code") {
-  MESSAGE("vector code beyond SSE2 on this machine: "
-          << (kernel::simd_dispatch() ? "yes" : "no") << " (level "
-          << static_cast<int>(kernel::simd_level()) << " of 2)");
+  const int here = static_cast<int>(kernel::simd_level());
+  MESSAGE("vector level of this machine (0 SSE2, 1 AVX, 2 AVX-512): " << here);
   std::mt19937_64 rng(13);
   struct Shape {
     Eigen::Index m, n, k;
