@@ -573,3 +573,60 @@ TEST_CASE("trace: a weight table draws the index a scan of the weights draws") {
   CHECK(table.index_of(0.25) == 2);
   CHECK(table.index_of(1.0) == 2);
 }
+
+TEST_CASE("trace: a run drawing its trace as it goes gives the run on the whole trace") {
+  // simulate_generated draws cycle by cycle what generate_trace draws at
+  // once: the same stream, the same order, so every record and every event
+  // is the same (docs/performance.md, "Memory follows the tasks alive").
+  Scenario scenario = test::scenario_from(R"(
+seed = 11
+cycles = 120
+warmup = 20
+robots = 9
+[areas]
+count = 3
+move_period = 7
+[tasks]
+min_per_cycle = 3
+max_per_cycle = 14
+)");
+  const Trace trace = generate_trace(scenario, scenario.seed);
+  TraceGenerator generator(scenario, scenario.seed);
+  CycleTrace cycle;
+  for (std::size_t t = 0; t < trace.arrivals.size(); ++t) {
+    generator.next(cycle);
+    REQUIRE(cycle.order == trace.order[t]);
+    REQUIRE(cycle.moves == trace.moves[t]);
+    REQUIRE(cycle.arrivals.size() == trace.arrivals[t].size());
+  }
+  for (const char* name : {"local", "auction", "central"}) {
+    CAPTURE(name);
+    AllocatorSpec spec;
+    spec.name = name;
+    spec.plugin = name;
+    const PreparedAllocator prepared = prepare_allocator(spec);
+    std::vector<std::string> held_log, drawn_log;
+    RunOptions options;
+    options.check_invariants = true;
+    options.timing = false;
+    options.event_log = &held_log;
+    const AllocatorResult held = simulate(scenario, trace, prepared, scenario.seed, options);
+    options.event_log = &drawn_log;
+    const AllocatorResult drawn =
+        simulate_generated(scenario, scenario.seed, prepared, scenario.seed, options);
+    CHECK(held_log == drawn_log);
+    CHECK(held.cycles == drawn.cycles);
+    CHECK(held.summary.completed == drawn.summary.completed);
+    CHECK(held.summary.failed == drawn.summary.failed);
+    CHECK(held.summary.messages == drawn.summary.messages);
+    CHECK_FALSE(held_log.empty());
+  }
+  // Only a large generated trace is drawn as it goes.
+  CHECK_FALSE(draw_as_it_runs(scenario));
+  scenario.robots.resize(10'000, scenario.robots.front());
+  scenario.min_per_cycle = scenario.max_per_cycle = 10'000;
+  scenario.cycles = 800;
+  CHECK(draw_as_it_runs(scenario));
+  scenario.trace_file = "trace.csv";
+  CHECK_FALSE(draw_as_it_runs(scenario));
+}

@@ -144,17 +144,20 @@ ExperimentResult Experiment::run(const RunSettings& settings) const {
             runner = nullptr;
           }
           const Trace* trace = nullptr;
+          const bool drawn_as_it_runs = !x.file_trace && draw_as_it_runs(x.scenario);
           if (x.file_trace) {
             trace = &*x.file_trace;
-          } else if (runner == nullptr) {
+          } else if (runner == nullptr && !drawn_as_it_runs) {
             std::call_once(made[r], [&] { traces[r] = generate_trace(x.scenario, x.seeds[r]); });
             trace = &*traces[r];
           }
           try {
-            result.runs[r][a] = runner != nullptr
-                                    ? runner->simulate(x.scenario, trace, x.seeds[r], allocator,
-                                                       x.seeds[r], options)
-                                    : simulate(x.scenario, *trace, allocator, x.seeds[r], options);
+            result.runs[r][a] =
+                runner != nullptr ? runner->simulate(x.scenario, trace, x.seeds[r], allocator,
+                                                     x.seeds[r], options)
+                : drawn_as_it_runs
+                    ? simulate_generated(x.scenario, x.seeds[r], allocator, x.seeds[r], options)
+                    : simulate(x.scenario, *trace, allocator, x.seeds[r], options);
           } catch (const RunCancelled&) {
             cancelled[job] = 1;
           } catch (const SimulationError& error) {

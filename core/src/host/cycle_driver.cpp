@@ -23,7 +23,25 @@ Simulation::Simulation(const Scenario& scenario, const Trace& trace,
                        const PreparedAllocator& allocator, std::uint64_t seed,
                        const RunOptions& options)
     : scenario_(scenario),
-      trace_(trace),
+      trace_(&trace),
+      allocator_(allocator),
+      table_(allocator.library->table()),
+      options_(options),
+      world_(scenario, kernel_),
+      metrics_(scenario.cycles),
+      random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
+      stream_seed_(stream_seed_of(seed, allocator.spec.name)),
+      serial_((next_serial.fetch_add(1, std::memory_order_relaxed) & kSerialMask) << kCounterBits) {
+  world_.add_observer(&metrics_);
+  world_.add_observer(this);
+}
+
+Simulation::Simulation(const Scenario& scenario, TraceGenerator generator,
+                       const PreparedAllocator& allocator, std::uint64_t seed,
+                       const RunOptions& options)
+    : scenario_(scenario),
+      trace_(nullptr),
+      generator_(std::move(generator)),
       allocator_(allocator),
       table_(allocator.library->table()),
       options_(options),
@@ -242,9 +260,14 @@ void Simulation::deliver(int kind, const Task& task) {
 
 void Simulation::schedule_cycle(Time t) {
   const auto index = static_cast<std::size_t>(t);
-  if (!trace_.moves[index].empty()) {
+  if (generator_) {
+    // Cycle t - 1's events have all run (this is its sample phase): its
+    // rows can go.
+    generator_->next(cycle_);
+  }
+  if (!moves_at(index).empty()) {
     kernel_.schedule(t, kMove, [this, index] {
-      const auto& areas = trace_.moves[index];
+      const auto& areas = moves_at(index);
       for (std::size_t r = 0; r < areas.size(); ++r) {
         world_.move(static_cast<int>(r), areas[r]);
       }
@@ -258,7 +281,7 @@ void Simulation::schedule_cycle(Time t) {
     if (options_.cancel != nullptr && options_.cancel->cancelled()) {
       throw RunCancelled(fmt::format("allocator '{}': cancelled at cycle {}", name(), t));
     }
-    for (const Arrival& arrival : trace_.arrivals[index]) {
+    for (const Arrival& arrival : arrivals_at(index)) {
       world_.arrive(arrival);
     }
   });
@@ -291,7 +314,7 @@ void Simulation::decide(std::size_t index) {
       timed_call("coordinator_turn", [&] { return table_.coordinator_turn(self_, turn.handle()); });
     }
   }
-  for (const int robot : trace_.order[index]) {
+  for (const int robot : order_at(index)) {
     const TurnScope turn(*this, 0, TurnState::Kind::Robot, robot, world_.robot(robot).area);
     const PositionScope at(options_.position, RunPosition::Phase::RobotTurn, now(), robot,
                            world_.robot(robot).area);
@@ -337,6 +360,14 @@ AllocatorResult simulate(const Scenario& scenario, const Trace& trace,
                          const PreparedAllocator& allocator, std::uint64_t seed,
                          const RunOptions& options) {
   host_detail::Simulation simulation(scenario, trace, allocator, seed, options);
+  return simulation.run();
+}
+
+AllocatorResult simulate_generated(const Scenario& scenario, std::uint64_t trace_seed,
+                                   const PreparedAllocator& allocator, std::uint64_t seed,
+                                   const RunOptions& options) {
+  host_detail::Simulation simulation(scenario, TraceGenerator(scenario, trace_seed), allocator,
+                                     seed, options);
   return simulation.run();
 }
 

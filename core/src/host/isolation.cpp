@@ -223,7 +223,11 @@ void default_crash_signals() {
     options.position = position;
     try {
       const Trace* trace = job.trace;
-      if (trace == nullptr) {
+      if (trace == nullptr && draw_as_it_runs(*job.scenario)) {
+        generated.reset();
+        result =
+            simulate_generated(*job.scenario, job.trace_seed, *job.allocator, job.seed, options);
+      } else if (trace == nullptr) {
         if (!generated || generated_for != job.scenario || generated_seed != job.trace_seed) {
           generated.reset();
           generated = generate_trace(*job.scenario, job.trace_seed);
@@ -232,7 +236,9 @@ void default_crash_signals() {
         }
         trace = &*generated;
       }
-      result = simulate(*job.scenario, *trace, *job.allocator, job.seed, options);
+      if (!result) {
+        result = simulate(*job.scenario, *trace, *job.allocator, job.seed, options);
+      }
     } catch (const SimulationError& error) {
       header.kind = Kind::SimulationError;
       message = error.what();

@@ -99,6 +99,14 @@ AllocatorResult simulate(const Scenario& scenario, const Trace& trace,
                          const PreparedAllocator& allocator, std::uint64_t seed,
                          const RunOptions& options = {});
 
+// The same for generate_trace(scenario, trace_seed), drawn a cycle at a time
+// as the run goes: the same results, with memory that follows one cycle of
+// the trace rather than the whole run (no trace file: scenario.trace_file
+// must be unset).
+AllocatorResult simulate_generated(const Scenario& scenario, std::uint64_t trace_seed,
+                                   const PreparedAllocator& allocator, std::uint64_t seed,
+                                   const RunOptions& options = {});
+
 }  // namespace mrta
 
 #endif  // MRTA_SIMULATION_HPP

@@ -109,6 +109,9 @@ class Simulation final : public WorldObserver {
  public:
   Simulation(const Scenario& scenario, const Trace& trace, const PreparedAllocator& allocator,
              std::uint64_t seed, const RunOptions& options);
+  // The same with the trace drawn a cycle at a time as the run goes.
+  Simulation(const Scenario& scenario, TraceGenerator generator, const PreparedAllocator& allocator,
+             std::uint64_t seed, const RunOptions& options);
 
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
@@ -318,8 +321,22 @@ class Simulation final : public WorldObserver {
 
   void sample(Time t);
 
+  // Cycle `index` of the trace: the whole trace's row, or the generator's
+  // current cycle (drawn by schedule_cycle, which runs the cycles in order).
+  [[nodiscard]] const std::vector<Arrival>& arrivals_at(std::size_t index) const {
+    return trace_ != nullptr ? trace_->arrivals[index] : cycle_.arrivals;
+  }
+  [[nodiscard]] const std::vector<int>& moves_at(std::size_t index) const {
+    return trace_ != nullptr ? trace_->moves[index] : cycle_.moves;
+  }
+  [[nodiscard]] const std::vector<int>& order_at(std::size_t index) const {
+    return trace_ != nullptr ? trace_->order[index] : cycle_.order;
+  }
+
   const Scenario& scenario_;
-  const Trace& trace_;
+  const Trace* trace_;  // null: drawn by generator_ into cycle_
+  std::optional<TraceGenerator> generator_;
+  CycleTrace cycle_;
   const PreparedAllocator& allocator_;
   const mrta_policy& table_;
   RunOptions options_;

@@ -37,44 +37,69 @@ Trace empty_trace(const Scenario& scenario) {
   return trace;
 }
 
+TraceGenerator::TraceGenerator(const Scenario& scenario, std::uint64_t seed)
+    : scenario_(&scenario),
+      random_(derive_seed(seed, "environment")),
+      areas_(scenario.area_probabilities) {}
+
+void TraceGenerator::next(CycleTrace& out) {
+  const Scenario& scenario = *scenario_;
+  const std::int64_t t = cycle_++;
+  // Moves every move_period cycles, the first at t = move_period (model 3).
+  out.moves.clear();
+  if (scenario.move_period > 0 && t > 0 && t % scenario.move_period == 0) {
+    out.moves.resize(scenario.robots.size());
+    for (int& area : out.moves) {
+      area = static_cast<int>(random_.weighted(areas_));
+    }
+  }
+  const int count = arrivals_at(scenario, t);
+  out.arrivals.clear();
+  out.arrivals.reserve(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const std::size_t type_index = random_.below(scenario.task_types.size());
+    const TaskType& type = scenario.task_types[type_index];
+    Arrival arrival;
+    arrival.type = static_cast<std::uint32_t>(type_index);
+    arrival.cpu = type.cpu;
+    arrival.mem = type.mem;
+    arrival.priority = static_cast<int>(random_.below(3)) + 1;
+    arrival.robot = static_cast<int>(random_.below(scenario.robots.size()));
+    arrival.execution_time = scenario.execution_time;
+    out.arrivals.push_back(arrival);
+  }
+  // The order starts from the identity every cycle (not from the last
+  // cycle's permutation).
+  out.order.resize(scenario.robots.size());
+  for (std::size_t r = 0; r < out.order.size(); ++r) {
+    out.order[r] = static_cast<int>(r);
+  }
+  random_.shuffle(out.order);
+}
+
+bool draw_as_it_runs(const Scenario& scenario) {
+  constexpr double kHeldTraceBytes = 32.0 * 1024 * 1024;
+  // The sawtooth's mean over a period (model section 10), and a decision
+  // order row per cycle.
+  const auto cycles = static_cast<double>(scenario.cycles);
+  const double arrivals = cycles * (scenario.min_per_cycle + scenario.max_per_cycle) / 2.0;
+  const double bytes = arrivals * sizeof(Arrival) +
+                       cycles * static_cast<double>(scenario.robots.size()) * sizeof(int);
+  return !scenario.trace_file && bytes > kHeldTraceBytes;
+}
+
 Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
-  Random random(derive_seed(seed, "environment"));
   Trace trace = empty_trace(scenario);
   for (const TaskType& type : scenario.task_types) {
     trace.types.push_back(type.id);
   }
-  std::vector<int> order(scenario.robots.size());
-  const WeightTable areas_drawn(scenario.area_probabilities);
-  for (std::int64_t t = 0; t < scenario.cycles; ++t) {
-    const auto index = static_cast<std::size_t>(t);
-    // Moves every move_period cycles, the first at t = move_period (model 3).
-    if (scenario.move_period > 0 && t > 0 && t % scenario.move_period == 0) {
-      auto& areas = trace.moves[index];
-      areas.resize(scenario.robots.size());
-      for (int& area : areas) {
-        area = static_cast<int>(random.weighted(areas_drawn));
-      }
-    }
-    const int count = arrivals_at(scenario, t);
-    auto& arrivals = trace.arrivals[index];
-    arrivals.reserve(static_cast<std::size_t>(count));
-    for (int i = 0; i < count; ++i) {
-      const std::size_t type_index = random.below(scenario.task_types.size());
-      const TaskType& type = scenario.task_types[type_index];
-      Arrival arrival;
-      arrival.type = static_cast<std::uint32_t>(type_index);
-      arrival.cpu = type.cpu;
-      arrival.mem = type.mem;
-      arrival.priority = static_cast<int>(random.below(3)) + 1;
-      arrival.robot = static_cast<int>(random.below(scenario.robots.size()));
-      arrival.execution_time = scenario.execution_time;
-      arrivals.push_back(arrival);
-    }
-    for (std::size_t r = 0; r < order.size(); ++r) {
-      order[r] = static_cast<int>(r);
-    }
-    random.shuffle(order);
-    trace.order[index] = order;
+  TraceGenerator generator(scenario, seed);
+  CycleTrace cycle;
+  for (std::size_t t = 0; t < static_cast<std::size_t>(scenario.cycles); ++t) {
+    generator.next(cycle);
+    trace.arrivals[t] = std::move(cycle.arrivals);
+    trace.moves[t] = std::move(cycle.moves);
+    trace.order[t] = std::move(cycle.order);
   }
   return trace;
 }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "random.hpp"
 #include "scenario.hpp"
 
 namespace mrta {
@@ -44,11 +45,41 @@ struct Trace {
 // and no order row yet.
 Trace empty_trace(const Scenario& scenario);
 
+// One cycle of a trace: its arrivals, its moves (empty, or the new area of
+// each robot) and the robots' decision order.
+struct CycleTrace {
+  std::vector<Arrival> arrivals;
+  std::vector<int> moves;
+  std::vector<int> order;
+};
+
+// Draws a trace one cycle at a time, in the order generate_trace does (it
+// is built on this), so that a long run need not hold its whole trace:
+// memory follows the cycle, not the run (docs/performance.md).
+class TraceGenerator {
+ public:
+  TraceGenerator(const Scenario& scenario, std::uint64_t seed);
+  // Draws the next cycle into `out` (whose buffers are reused).
+  void next(CycleTrace& out);
+  [[nodiscard]] std::int64_t cycle() const { return cycle_; }
+
+ private:
+  const Scenario* scenario_;
+  Random random_;
+  WeightTable areas_;
+  std::int64_t cycle_ = 0;
+};
+
 // Draws the trace from the stream derive_seed(seed, "environment").
 // The draws per cycle, in this order: the area of each robot (move cycles
 // only), then per arrival its task type, priority and robot, then the robot
 // order permutation.
 Trace generate_trace(const Scenario& scenario, std::uint64_t seed);
+
+// Whether a generated trace of the scenario would take more than 32 MiB:
+// then a run draws it a cycle at a time (simulate_generated) rather than
+// hold it for every allocator of the replication (docs/performance.md).
+bool draw_as_it_runs(const Scenario& scenario);
 
 // CSV with a version line; see docs/scenarios.md ("Trace files").
 void write_trace(const Trace& trace, std::ostream& out);
