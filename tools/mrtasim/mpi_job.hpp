@@ -1,6 +1,7 @@
-// Running a sweep's runs on the ranks of an MPI job (Boost.MPI): rank 0
-// deals out one run at a time to the other ranks and stores the results
-// they send back, so fast and slow runs balance (docs/cluster.md).
+// Running a sweep's runs on the ranks of an MPI job: rank 0 deals out one
+// run at a time to the other ranks and stores the results they send back,
+// so fast and slow runs balance (docs/cluster.md). MPI itself is in the
+// MPI module (mpi_backend.hpp), loaded by the first MpiJob.
 #ifndef MRTASIM_MPI_JOB_HPP
 #define MRTASIM_MPI_JOB_HPP
 
@@ -18,7 +19,8 @@ bool started_as_mpi_rank();
 
 class MpiJob {
  public:
-  // Initializes MPI. Throws std::runtime_error when built without it.
+  // Loads the MPI module and initializes MPI. Throws std::runtime_error
+  // when built without MPI or when the module cannot be loaded.
   MpiJob();
   // Releases the workers (rank 0), then finalizes MPI.
   ~MpiJob();
