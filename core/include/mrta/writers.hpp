@@ -56,7 +56,11 @@ MRTA_API std::string results_table(const Scenario& scenario, const ExperimentRes
 // then renames it over `path`: a reader sees the old file or the new one,
 // never half of one. Throws mrta::Error (ErrorCode::Io) naming the path.
 MRTA_API void write_file_atomically(const std::filesystem::path& path, const std::string& content);
-// Each file into `dir` (which must exist), atomically.
+// The files into `dir` (which must exist) as one durable commit: each is
+// written to a temporary file and all are flushed to disk before any is
+// renamed into place, then the directory is flushed once. A reader or a
+// crash sees each file old or new, never half of one; once this returns,
+// every file is on disk. Throws mrta::Error (ErrorCode::Io) naming the path.
 MRTA_API void write_files(const std::filesystem::path& dir, const std::vector<OutputFile>& files);
 
 }  // namespace mrta

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "atomic_file.hpp"
 #include "errors.hpp"
 #include "output.hpp"
 
@@ -122,16 +123,17 @@ std::string results_table(const Scenario& scenario, const ExperimentResult& resu
 }
 
 void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
-  guarded([&] {
-    write_atomically(path, content);
-  });
+  guarded([&] { write_atomically(path, content); });
 }
 
 void write_files(const std::filesystem::path& dir, const std::vector<OutputFile>& files) {
   guarded([&] {
+    std::vector<FileWrite> writes;
+    writes.reserve(files.size());
     for (const OutputFile& file : files) {
-      write_atomically(dir / file.name, file.content);
+      writes.push_back({dir / file.name, file.content});
     }
+    write_all_atomically(writes);
   });
 }
 

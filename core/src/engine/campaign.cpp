@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <exception>
@@ -192,9 +193,11 @@ void remove_temporaries(const fs::path& dir) {
 // Writes the tables of `dir` from its run files.
 SweepOutcome::Tables write_tables(const fs::path& dir, const sw::Manifest& manifest) {
   sw::Tables tables = sw::build_tables(dir, manifest);
-  write_atomically(dir / "runs.csv", tables.runs_csv);
-  write_atomically(dir / "aggregate.csv", tables.aggregate_csv);
-  write_atomically(dir / "paired.csv", tables.paired_csv);
+  // One commit: the three tables are flushed together, the directory once.
+  const std::array<FileWrite, 3> files = {FileWrite{dir / "runs.csv", tables.runs_csv},
+                                          FileWrite{dir / "aggregate.csv", tables.aggregate_csv},
+                                          FileWrite{dir / "paired.csv", tables.paired_csv}};
+  write_all_atomically(files);
   return {tables.done, tables.missing, std::move(tables.failures)};
 }
 
@@ -411,10 +414,13 @@ SweepOutcome Campaign::run(const SweepSettings& settings) const {
           fmt::format("{}: another sweep is taking this directory over; try again", dir.string()));
     }
     fs::create_directories(dir / "runs");
-    write_atomically(manifest_file, sw::manifest_toml(manifest));
+    // The manifest and the scenario's copy in one commit.
+    const std::string manifest_text = sw::manifest_toml(manifest);
+    std::vector<FileWrite> header = {{manifest_file, manifest_text}};
     if (!settings.scenario_copy.empty()) {
-      write_atomically(dir / "scenario.toml", settings.scenario_copy);
+      header.push_back({dir / "scenario.toml", settings.scenario_copy});
     }
+    write_all_atomically(header);
     remove_temporaries(dir / "runs");
     manifest_lock.release();
     if (listener != nullptr && c.dropped_save) {
