@@ -52,6 +52,40 @@ BaselineSetup baseline_setup(const char* allocator, std::vector<std::string> ove
   return setup;
 }
 
+// What a baseline run does, counted in one untimed run with the event log
+// and the warm-up at 0 (so that the window's message count is the run's):
+// a task decision is a start (not a landing), a postponement or a failure
+// (each failure is a postponement at the deadline); an answer is a message
+// that is neither an offer (one per transfer attempt) nor an award.
+struct Operations {
+  double decisions = 0, answers = 0, events = 0;
+};
+Operations count_operations(const char* allocator) {
+  BaselineSetup setup = baseline_setup(allocator, {"warmup=0"});
+  std::vector<std::string> log;
+  setup.options.event_log = &log;
+  const auto result =
+      mrta::simulate(setup.scenario, setup.trace, setup.prepared, setup.scenario.seed,
+                     setup.options);
+  Operations ops;
+  double transfers = 0;
+  for (const std::string& line : log) {
+    const bool start = line.find(" start ") != std::string::npos;
+    const bool postpone = line.find(" postpone ") != std::string::npos;
+    const bool fail = line.find(" fail ") != std::string::npos;
+    transfers += line.find(" transfer ") != std::string::npos ? 1 : 0;
+    ops.decisions += start || postpone || fail ? 1 : 0;
+  }
+  ops.decisions -= transfers;  // each transfer's landing is a start
+  const auto& s = result.summary;
+  const double offers =
+      static_cast<double>(s.transfers_succeeded + s.transfers_failed + s.own_wins);
+  ops.answers = static_cast<double>(s.messages) - offers -
+                static_cast<double>(s.transfers_succeeded);
+  ops.events = static_cast<double>(log.size());
+  return ops;
+}
+
 // One whole baseline run (800 cycles, 7 robots) of one allocator, without
 // wall-clock timing of the decisions. The trace is drawn once.
 enum class Where { InProcess, Contained, Forked };
@@ -74,6 +108,20 @@ void baseline_run(benchmark::State& state, const char* allocator, Where where) {
   }
   runner.reset();  // reaps the child: its CPU time counts from now
   state.SetItemsProcessed(state.iterations() * scenario.cycles);
+  if (where == Where::InProcess) {
+    // Per operation: the run's CPU time over its decisions (and answers).
+    const Operations ops = count_operations(allocator);
+    const auto per = [&](double count) {
+      return benchmark::Counter(count * static_cast<double>(state.iterations()),
+                                benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+    };
+    state.counters["decisions"] = ops.decisions;
+    state.counters["s_per_decision"] = per(ops.decisions);
+    if (ops.answers > 0) {
+      state.counters["answers"] = ops.answers;
+      state.counters["s_per_answer"] = per(ops.answers);
+    }
+  }
   if (where != Where::InProcess) {
     // The CPU column is this process's; the simulation ran in the child.
     state.counters["child_cpu_ms"] = benchmark::Counter((children_cpu_ms() - children_before) /
