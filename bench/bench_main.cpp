@@ -64,9 +64,8 @@ Operations count_operations(const char* allocator) {
   BaselineSetup setup = baseline_setup(allocator, {"warmup=0"});
   std::vector<std::string> log;
   setup.options.event_log = &log;
-  const auto result =
-      mrta::simulate(setup.scenario, setup.trace, setup.prepared, setup.scenario.seed,
-                     setup.options);
+  const auto result = mrta::simulate(setup.scenario, setup.trace, setup.prepared,
+                                     setup.scenario.seed, setup.options);
   Operations ops;
   double transfers = 0;
   for (const std::string& line : log) {
@@ -80,8 +79,8 @@ Operations count_operations(const char* allocator) {
   const auto& s = result.summary;
   const double offers =
       static_cast<double>(s.transfers_succeeded + s.transfers_failed + s.own_wins);
-  ops.answers = static_cast<double>(s.messages) - offers -
-                static_cast<double>(s.transfers_succeeded);
+  ops.answers =
+      static_cast<double>(s.messages) - offers - static_cast<double>(s.transfers_succeeded);
   ops.events = static_cast<double>(log.size());
   return ops;
 }
@@ -136,6 +135,20 @@ BENCHMARK_CAPTURE(BM_BaselineRun, auction, "auction")->Unit(benchmark::kMillisec
 BENCHMARK_CAPTURE(BM_BaselineRun, pauction, "pauction")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, central, "central")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_BaselineRun, dqn, "dqn")->Unit(benchmark::kMillisecond);
+// The same with wall-clock decision timing (--timing, on by default in
+// `mrtasim run`): its cost over BM_BaselineRun must stay within 5 %.
+void BM_BaselineRunTimed(benchmark::State& state, const char* allocator) {
+  BaselineSetup s = baseline_setup(allocator);
+  s.options.timing = true;
+  for (auto _ : state) {
+    auto result = mrta::simulate(s.scenario, s.trace, s.prepared, s.scenario.seed, s.options);
+    benchmark::DoNotOptimize(result);
+  }
+  state.SetItemsProcessed(state.iterations() * s.scenario.cycles);
+}
+BENCHMARK_CAPTURE(BM_BaselineRunTimed, local, "local")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_BaselineRunTimed, auction, "auction")->Unit(benchmark::kMillisecond);
+
 // The baseline run with `cycles` cycles (the warm-up kept at 300): its
 // cost must grow linearly in the cycles (docs/performance.md, "Linear in
 // the horizon"). Items are cycles, so items/s stays flat when it does.

@@ -90,11 +90,11 @@ Bytes alive_tasks(const Scenario& scenario, const Sizes& s) {
 }
 
 // One simulation while it runs (cycle_driver.cpp): the tasks alive and the
-// window of their ids, a decision time per robot turn, its per-cycle
+// window of their ids, the histogram of decision times, its per-cycle
 // records, the hop matrix.
 Bytes simulation_bytes(const Scenario& scenario, const Sizes& s) {
   return alive_tasks(scenario, s) * (sizeof(Task) + 2 * sizeof(std::uint32_t)) * kGrowth +
-         s.cycles * s.robots * sizeof(double) * kGrowth +
+         static_cast<Bytes>(DecisionTimes::kBuckets * sizeof(std::uint64_t)) +
          s.cycles * sizeof(CycleRecord) * (kGrowth + 1) + s.areas * s.areas * sizeof(int) +
          s.robots * sizeof(Robot);
 }

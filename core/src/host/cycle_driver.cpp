@@ -96,8 +96,8 @@ AllocatorResult Simulation::run() {
   AllocatorResult result;
   result.name = name();
   result.cycles = metrics_.records();
-  result.summary = metrics_.summarise(world_, scenario_.warmup, decision_calls_,
-                                      std::move(decision_us_), options_.timing);
+  result.summary = metrics_.summarise(world_, scenario_.warmup, decision_calls_, decision_times_,
+                                      options_.timing);
   result.diagnostics = diagnostics_;
   return result;
 }
@@ -296,7 +296,8 @@ void Simulation::timed_call(const char* what, Call call) {
     const auto start = std::chrono::steady_clock::now();
     status = invoke(what, call);
     const auto end = std::chrono::steady_clock::now();
-    decision_us_.push_back(std::chrono::duration<double, std::micro>(end - start).count());
+    decision_times_.add(static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(end - start).count()));
   } else {
     status = invoke(what, call);
   }

@@ -351,9 +351,9 @@ class Simulation final : public WorldObserver {
   void* self_ = nullptr;
   std::optional<OpenOffer> open_offer_;
   std::optional<Fatal> fatal_;
-  // Wall-clock time of each decision call, with --timing only (the p99
-  // needs them all); otherwise only their number.
-  std::vector<double> decision_us_;
+  // Wall-clock times of the decision calls, with --timing only;
+  // otherwise only their number.
+  DecisionTimes decision_times_;
   std::uint64_t decision_calls_ = 0;
   std::vector<TaskId> pending_scratch_;
   Diagnostics diagnostics_;

@@ -30,7 +30,7 @@ void Metrics::sample(const World& world) {
 }
 
 Summary Metrics::summarise(const World& world, Time warmup, std::uint64_t decision_calls,
-                           std::vector<double> decision_times_us, bool timed) const {
+                           const DecisionTimes& decision_times, bool timed) const {
   Summary s;
   const World::Counts counts = world.counts();
   s.arrived = counts.arrived;
@@ -67,19 +67,10 @@ Summary Metrics::summarise(const World& world, Time warmup, std::uint64_t decisi
   }
   s.timed = timed;
   s.decision_calls = decision_calls;
-  if (timed && !decision_times_us.empty()) {
-    double total = 0;
-    for (const double us : decision_times_us) {
-      total += us;
-    }
-    s.decision_mean_us = total / static_cast<double>(decision_times_us.size());
-    // Nearest-rank 99th percentile.
-    const auto rank =
-        static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(decision_times_us.size())));
-    std::nth_element(decision_times_us.begin(),
-                     decision_times_us.begin() + static_cast<std::ptrdiff_t>(rank - 1),
-                     decision_times_us.end());
-    s.decision_p99_us = decision_times_us[rank - 1];
+  if (timed && decision_times.count() > 0) {
+    s.decision_mean_us = decision_times.mean_us();
+    // Nearest-rank 99th percentile (within 0.4 %: decision_times.hpp).
+    s.decision_p99_us = decision_times.quantile_us(0.99);
   }
   return s;
 }

@@ -8,6 +8,7 @@
 
 #include <mrta/results.hpp>
 
+#include "decision_times.hpp"
 #include "world.hpp"
 
 namespace mrta {
@@ -32,9 +33,9 @@ class Metrics final : public WorldObserver {
   void sample(const World& world);
 
   [[nodiscard]] const std::vector<CycleRecord>& records() const { return records_; }
-  // decision_times_us: one per decision call when timed, else empty.
+  // decision_times: their wall-clock times when timed (else empty).
   [[nodiscard]] Summary summarise(const World& world, Time warmup, std::uint64_t decision_calls,
-                                  std::vector<double> decision_times_us, bool timed) const;
+                                  const DecisionTimes& decision_times, bool timed) const;
 
  private:
   static std::size_t index(const Task& task) { return static_cast<std::size_t>(task.priority - 1); }
