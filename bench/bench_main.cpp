@@ -107,6 +107,41 @@ BENCHMARK_CAPTURE(BM_Horizon, auction, "auction")
     ->Arg(80'000)
     ->Unit(benchmark::kMillisecond);
 
+// The baseline with `robots` robots at its flat load of one task per robot
+// per cycle, and as many robots per area as the baseline (7 robots in 3
+// areas: areas.count = robots * 3 / 7, with the default mobility, the
+// published one for 3 areas and uniform above). Its cost must grow
+// linearly in the robots (docs/performance.md, "Linear in the fleet").
+// kFleetCycles cycles at every size, not 800: the largest fleets would
+// otherwise hold tens of millions of tasks. Every robot starts in area 0
+// until the first move, which for a large fleet is one crowded area, so
+// the trace moves the robots to the areas of their first move at t = 0
+// already: robots per area stay constant from the first cycle. Items are
+// robot-cycles, so items/s stays flat when the cost is linear.
+constexpr std::int64_t kFleetCycles = 100;
+void BM_Fleet(benchmark::State& state, const char* allocator) {
+  const std::int64_t robots = state.range(0);
+  const std::string n = std::to_string(robots);
+  BaselineSetup s = baseline_setup(
+      allocator, {"robots=" + n, "tasks.min_per_cycle=" + n, "tasks.max_per_cycle=" + n,
+                  "areas={count=" + std::to_string(robots * 3 / 7) + "}",
+                  "cycles=" + std::to_string(kFleetCycles), "warmup=0"});
+  s.trace.moves[0] = s.trace.moves[static_cast<std::size_t>(s.scenario.move_period)];
+  for (auto _ : state) {
+    auto result = mrta::simulate(s.scenario, s.trace, s.prepared, s.scenario.seed, s.options);
+    benchmark::DoNotOptimize(result);
+  }
+  state.SetItemsProcessed(state.iterations() * robots * s.scenario.cycles);
+}
+void fleet_sizes(benchmark::internal::Benchmark* b) {
+  for (const std::int64_t robots : {7, 70, 700, 7'000, 70'000}) {
+    b->Arg(robots);
+  }
+}
+BENCHMARK_CAPTURE(BM_Fleet, local, "local")->Apply(fleet_sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Fleet, auction, "auction")->Apply(fleet_sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Fleet, central, "central")->Apply(fleet_sizes)->Unit(benchmark::kMillisecond);
+
 // The same in a runner's child process, as `mrtasim run` and `sweep` do it
 // by default: the difference is the cost of the isolation (the result sent
 // back through a socket). Wall time: the CPU time is the child's.
