@@ -692,9 +692,10 @@ TEST_CASE("scenario: replications default to 1 and must be >= 1") {
         "test.toml:1:16: replications: expected an integer, got a float");
 }
 
-TEST_CASE("scenario: areas.count is bounded (each run holds a count x count hop matrix)") {
-  CHECK_THROWS_WITH_AS(mrta::parse_scenario("[areas]\ncount = 5000\n", "test.toml"),
-                       "test.toml:2:9: areas.count: 5000 is out of range (must be 1..1024)",
+TEST_CASE("scenario: areas.count goes up to 100,000, as many as robots") {
+  CHECK(mrta::parse_scenario("[areas]\ncount = 100000\n", "test.toml").n_areas == 100000);
+  CHECK_THROWS_WITH_AS(mrta::parse_scenario("[areas]\ncount = 100001\n", "test.toml"),
+                       "test.toml:2:9: areas.count: 100001 is out of range (must be 1..100000)",
                        mrta::ScenarioError);
 }
 

@@ -207,13 +207,13 @@ TEST_CASE("scenario check: each field changed to a bad value is refused naming t
        "0 is out of range (must be a finite number > 0)"},
       {"robots.mem[1]", [](Scenario& s) { s.robots[1].mem_capacity = -5; },
        "-5 is out of range (must be a finite number > 0)"},
-      {"areas.count", [](Scenario& s) { s.n_areas = 0; }, "0 is out of range (must be 1..1024)"},
+      {"areas.count", [](Scenario& s) { s.n_areas = 0; }, "0 is out of range (must be 1..100000)"},
       {"areas.count",
        [](Scenario& s) {
-         s.n_areas = 1025;
-         s.area_probabilities.assign(1025, 1.0 / 1025);
+         s.n_areas = 100001;
+         s.area_probabilities.assign(100001, 1.0 / 100001);
        },
-       "1025 is out of range (must be 1..1024)"},
+       "100001 is out of range (must be 1..100000)"},
       {"areas.probabilities", [](Scenario& s) { s.n_areas = 4; },
        "has 3 entries but areas.count is 4"},
       {"areas.probabilities", [&](Scenario& s) { s.area_probabilities[1] = nan; },
@@ -410,7 +410,7 @@ std::vector<IntKey> int_keys() {
               }),
       int_key("robots.start_area", "| `robots.start_area` | integer 0..`areas.count` - 1 |", 0, 2,
               kIntMin, kIntMax, as_int(&Scenario::start_area)),
-      int_key("areas.count", "| `areas.count` | integer 1..1024 |", 1, 1024, kIntMin, kIntMax,
+      int_key("areas.count", "| `areas.count` | integer 1..100000 |", 1, 100000, kIntMin, kIntMax,
               [](Scenario& s, std::int64_t v) {
                 s.n_areas = static_cast<int>(v);
                 // As the loader defaults them; past 10^5 they stay 3, and

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <memory>
+#include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kernel.hpp"
@@ -703,6 +705,111 @@ TEST_CASE("world: without edges areas are disconnected, so only 'all' crosses th
       "[transfer]\nrange = \"all\"\n");
   all.at(0, kMove, [&] { all.world->move(1, 2); });
   CHECK(all.world->in_range(0, 1));
+}
+
+TEST_CASE("world: ranges and hops agree with an all-pairs reference on random area graphs") {
+  // The world keeps no count x count matrix: it searches the area graph
+  // within the range and lists the robots per area. The reference here is
+  // the matrix it replaced (Floyd-Warshall over the same edges), and the
+  // robots in range a scan of every robot.
+  std::mt19937_64 rng(0xa2ea5);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int areas = 1 + static_cast<int>(rng() % 12);
+    const int robots = 1 + static_cast<int>(rng() % 15);
+    std::vector<std::pair<int, int>> edges;
+    const int n_edges = static_cast<int>(rng() % static_cast<unsigned>(2 * areas));
+    std::string edge_text;
+    for (int e = 0; e < n_edges; ++e) {
+      const int a = static_cast<int>(rng() % static_cast<unsigned>(areas));
+      const int b = static_cast<int>(rng() % static_cast<unsigned>(areas));
+      edges.emplace_back(a, b);
+      edge_text += (e > 0 ? ", [" : "[") + std::to_string(a) + ", " + std::to_string(b) + "]";
+    }
+    const int range = static_cast<int>(rng() % 5) - 1;  // -1 for "all"
+    CAPTURE(trial);
+    CAPTURE(range);
+    Bench b("cycles = 10\nwarmup = 0\nrobots = " + std::to_string(robots) +
+            "\n[areas]\ncount = " + std::to_string(areas) + "\nmove_period = 0\nedges = [" +
+            edge_text + "]\n[transfer]\nrange = " +
+            (range < 0 ? std::string("\"all\"") : std::to_string(range)) + "\n");
+    constexpr int kFar = 1 << 20;
+    std::vector<std::vector<int>> reference(
+        static_cast<std::size_t>(areas), std::vector<int>(static_cast<std::size_t>(areas), kFar));
+    const auto at = [&](int a, int c) -> int& {
+      return reference[static_cast<std::size_t>(a)][static_cast<std::size_t>(c)];
+    };
+    for (int a = 0; a < areas; ++a) {
+      at(a, a) = 0;
+    }
+    for (const auto& [a, c] : edges) {
+      at(a, c) = std::min(at(a, c), 1);
+      at(c, a) = std::min(at(c, a), 1);
+    }
+    for (int k = 0; k < areas; ++k) {
+      for (int a = 0; a < areas; ++a) {
+        for (int c = 0; c < areas; ++c) {
+          at(a, c) = std::min(at(a, c), at(a, k) + at(k, c));
+        }
+      }
+    }
+    for (int a = 0; a < areas; ++a) {
+      for (int c = 0; c < areas; ++c) {
+        CHECK(b.world->hops(a, c) == (at(a, c) == kFar ? -1 : at(a, c)));
+      }
+    }
+    // Several rounds of moves, some robots staying, then every query.
+    for (int round = 0; round < 4; ++round) {
+      for (int r = 0; r < robots; ++r) {
+        if (rng() % 3 != 0) {
+          b.world->move(r, static_cast<int>(rng() % static_cast<unsigned>(areas)));
+        }
+      }
+      for (int area = 0; area < areas; ++area) {
+        std::vector<int> expected;
+        for (int r = 0; r < robots; ++r) {
+          if (b.robot(r).area == area) {
+            expected.push_back(r);
+          }
+        }
+        CHECK(b.world->robots_in_area(area) == expected);
+      }
+      for (int r = 0; r < robots; ++r) {
+        std::vector<int> expected;
+        for (int other = 0; other < robots; ++other) {
+          const int distance = at(b.robot(r).area, b.robot(other).area);
+          const bool reach = range < 0 || distance <= range;
+          CHECK(b.world->in_range(r, other) == reach);
+          if (other != r && reach) {
+            expected.push_back(other);
+          }
+        }
+        CHECK(b.world->robots_in_range(r) == expected);
+      }
+    }
+  }
+}
+
+TEST_CASE("world: 100,000 areas on a path, with no count x count structure") {
+  // 10^10 hop entries would not fit; the search visits what is in range.
+  Scenario scenario = test::scenario_from("robots = 4\n[transfer]\nrange = 3\n");
+  scenario.n_areas = 100000;
+  scenario.area_probabilities.assign(100000, 1.0 / 100000);
+  for (int a = 0; a + 1 < scenario.n_areas; ++a) {
+    scenario.area_edges.emplace_back(a, a + 1);
+  }
+  EventQueue kernel;
+  World world(scenario, kernel);
+  CHECK(world.hops(0, 99999) == 99999);
+  CHECK(world.hops(70000, 69997) == 3);
+  world.move(0, 50000);
+  world.move(1, 50003);
+  world.move(2, 49996);
+  world.move(3, 50004);
+  CHECK(world.robots_in_range(0) == std::vector<int>{1});
+  CHECK(world.robots_in_range(1) == std::vector<int>{0, 3});
+  CHECK(world.robots_in_area(50000) == std::vector<int>{0});
+  CHECK(world.robots_in_area(0).empty());
+  CHECK_FALSE(world.in_range(0, 2));
 }
 
 TEST_CASE("world: robots start in robots.start_area") {

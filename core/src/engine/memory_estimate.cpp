@@ -36,7 +36,7 @@ constexpr double kGrowth = 2;
 using Bytes = long double;
 
 struct Sizes {
-  Bytes cycles, robots, areas, allocators, replications, concurrent;
+  Bytes cycles, robots, areas, edges, allocators, replications, concurrent;
   Bytes arrivals;       // of one trace
   Bytes file_arrivals;  // bound from the trace file's size, 0 when generated
   Bytes names;          // scenario and longest allocator name, and a seed
@@ -47,6 +47,7 @@ Sizes sizes_of(const Scenario& scenario, const MemoryPlan& plan) {
   s.cycles = static_cast<Bytes>(scenario.cycles);
   s.robots = static_cast<Bytes>(scenario.robots.size());
   s.areas = static_cast<Bytes>(scenario.n_areas);
+  s.edges = static_cast<Bytes>(scenario.area_edges.size());
   s.allocators = static_cast<Bytes>(plan.allocators);
   s.replications = static_cast<Bytes>(plan.replications);
   s.concurrent = static_cast<Bytes>(std::max<std::uint64_t>(plan.concurrent, 1));
@@ -77,11 +78,14 @@ Bytes trace_bytes(const Scenario& scenario, const Sizes& s) {
 }
 
 // One simulation while it runs (cycle_driver.cpp): every task it saw, a
-// decision time per robot turn, its per-cycle records, the hop matrix.
+// decision time per robot turn, its per-cycle records, the robots and the
+// areas: per area a list of its robots (every robot in one of them), its
+// adjacency and breadth-first search entries (world.hpp).
 Bytes simulation_bytes(const Sizes& s) {
   return s.arrivals * sizeof(Task) * kGrowth + s.cycles * s.robots * sizeof(double) * kGrowth +
-         s.cycles * sizeof(CycleRecord) * (kGrowth + 1) + s.areas * s.areas * sizeof(int) +
-         s.robots * sizeof(Robot);
+         s.cycles * sizeof(CycleRecord) * (kGrowth + 1) +
+         s.areas * (sizeof(std::vector<int>) + 5 * sizeof(int)) + s.edges * 2 * sizeof(int) +
+         s.robots * (sizeof(Robot) + sizeof(std::size_t) + sizeof(int) * kGrowth);
 }
 
 Bytes estimate(const Scenario& scenario, const MemoryPlan& plan) {

@@ -40,7 +40,7 @@ struct MemoryPlan {
 
 // The estimated peak, in bytes (saturating at UINT64_MAX). An estimate: the
 // host's own structures (traces, per-cycle records, task tables, decision
-// times, the hop matrix, result slots, seeds and the output text) with
+// times, the per-area lists, result slots, seeds and the output text) with
 // vectors at up to twice their size while they grow; not the allocators'
 // own memory (e.g. a learner's replay buffer).
 std::uint64_t estimate_memory(const Scenario& scenario, const MemoryPlan& plan);

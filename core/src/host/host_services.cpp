@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstring>
 #include <tuple>
+#include <utility>
 
 #include <mrta/plugins.hpp>
 
@@ -147,7 +148,11 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
     ++diagnostics_.offers_without_answer;
   } else {
     const int from = t->robot;
-    for (const int receiver : world_.robots_in_range(from)) {
+    // The receivers' list is kept from offer to offer; an offer made from
+    // inside an answer takes a fresh one.
+    std::vector<int> receivers = std::exchange(receivers_, {});
+    world_.robots_in_range(from, receivers);
+    for (const int receiver : receivers) {
       const TurnScope answer_turn(*this, 1, TurnState::Kind::Answer, receiver,
                                   world_.robot(receiver).area);
       mrta_answer answer{};
@@ -168,6 +173,7 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
       metrics_.messages(1);
       offer.answers.push_back(answer);
     }
+    receivers_ = std::move(receivers);
   }
   for (std::size_t i = 0; i < offer.answers.size() && i < cap && buf != nullptr; ++i) {
     buf[i] = offer.answers[i];
@@ -230,16 +236,11 @@ std::size_t Simulation::area_robots(const TurnState* t, std::int32_t* buf, std::
     refuse(t, "area_robots", MRTA_E_NOT_ALLOWED);
     return 0;
   }
-  std::size_t count = 0;
-  for (int r = 0; r < world_.robot_count(); ++r) {
-    if (world_.robot(r).area == t->area) {
-      if (buf != nullptr && count < cap) {
-        buf[count] = r;
-      }
-      ++count;
-    }
+  const std::vector<int>& robots = world_.robots_in_area(t->area);
+  for (std::size_t i = 0; i < robots.size() && i < cap && buf != nullptr; ++i) {
+    buf[i] = robots[i];
   }
-  return count;
+  return robots.size();
 }
 
 std::int32_t Simulation::eviction_cost(const TurnState* t, TaskId id, int robot, double* freed) {
@@ -306,10 +307,7 @@ std::vector<TaskId> Simulation::pending_ids(const TurnState* t) const {
   if (t->kind == TurnState::Kind::Coordinator) {
     // The area pool: every undecided task queued on a robot of the area,
     // new arrivals included, in queue order (model 6.4).
-    for (int r = 0; r < world_.robot_count(); ++r) {
-      if (world_.robot(r).area != t->area) {
-        continue;
-      }
+    for (const int r : world_.robots_in_area(t->area)) {
       for (const TaskId id : world_.robot(r).queue) {
         if (world_.is_pending(id, r)) {
           ids.push_back(id);

@@ -332,6 +332,7 @@ class Simulation final : public WorldObserver {
   std::array<TurnState, kTurnSlots> turns_{};
   void* self_ = nullptr;
   std::optional<OpenOffer> open_offer_;
+  std::vector<int> receivers_;  // of the last offer, for its memory (offer())
   std::optional<Fatal> fatal_;
   std::vector<double> decision_us_;
   Diagnostics diagnostics_;

@@ -3,37 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <boost/graph/adjacency_list.hpp>
-#include <boost/graph/breadth_first_search.hpp>
 #include <cmath>
 #include <stdexcept>
 
 namespace mrta {
 namespace {
-
-// Areas are vertices of an undirected graph; the transfer range is a hop
-// distance over it (model section 3). BFS from every area gives the matrix.
-std::vector<int> hop_distances(int n_areas, const std::vector<std::pair<int, int>>& edges) {
-  using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS>;
-  Graph graph(static_cast<std::size_t>(n_areas));
-  for (const auto& [a, b] : edges) {
-    boost::add_edge(static_cast<std::size_t>(a), static_cast<std::size_t>(b), graph);
-  }
-  const auto n = static_cast<std::size_t>(n_areas);
-  std::vector<int> matrix(n * n, -1);
-  for (std::size_t source = 0; source < n; ++source) {
-    std::vector<int> distance(n, -1);
-    distance[source] = 0;
-    boost::breadth_first_search(graph, boost::vertex(source, graph),
-                                boost::visitor(boost::make_bfs_visitor(boost::record_distances(
-                                    boost::make_iterator_property_map(
-                                        distance.begin(), boost::get(boost::vertex_index, graph)),
-                                    boost::on_tree_edge()))));
-    std::copy(distance.begin(), distance.end(),
-              matrix.begin() + static_cast<std::ptrdiff_t>(source * n));
-  }
-  return matrix;
-}
 
 bool queue_before(const Task& a, const Task& b) {
   // Queue order (model section 4): priority, then earliest deadline, then
@@ -54,8 +28,7 @@ World::World(const Scenario& scenario, EventQueue& kernel)
       n_areas_(scenario.n_areas),
       range_hops_(scenario.range_hops),
       transfer_at_deadline_(scenario.transfer_at_deadline),
-      laxity_(scenario.laxity),
-      hop_matrix_(hop_distances(scenario.n_areas, scenario.area_edges)) {
+      laxity_(scenario.laxity) {
   robots_.reserve(scenario.robots.size());
   for (const RobotSpec& spec : scenario.robots) {
     Robot robot;
@@ -64,29 +37,140 @@ World::World(const Scenario& scenario, EventQueue& kernel)
     robot.area = scenario.start_area;
     robots_.push_back(std::move(robot));
   }
+  // Areas are vertices of an undirected graph; the transfer range is a hop
+  // distance over it (model section 3). Adjacency lists, by counting sort
+  // of the edge ends: linear in areas and edges.
+  const auto n = static_cast<std::size_t>(n_areas_);
+  first_neighbour_.assign(n + 1, 0);
+  for (const auto& [a, b] : scenario.area_edges) {
+    ++first_neighbour_[static_cast<std::size_t>(a) + 1];
+    ++first_neighbour_[static_cast<std::size_t>(b) + 1];
+  }
+  for (std::size_t a = 0; a < n; ++a) {
+    first_neighbour_[a + 1] += first_neighbour_[a];
+  }
+  neighbours_.resize(2 * scenario.area_edges.size());
+  std::vector<int> next(first_neighbour_.begin(), first_neighbour_.end() - 1);
+  for (const auto& [a, b] : scenario.area_edges) {
+    neighbours_[static_cast<std::size_t>(next[static_cast<std::size_t>(a)]++)] = b;
+    neighbours_[static_cast<std::size_t>(next[static_cast<std::size_t>(b)]++)] = a;
+  }
+  // Every robot starts in the start area, in id order.
+  area_robots_.resize(n);
+  area_unsorted_.assign(n, 0);
+  area_slot_.resize(robots_.size());
+  auto& start = area_robots_[static_cast<std::size_t>(scenario.start_area)];
+  start.reserve(robots_.size());
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    area_slot_[r] = r;
+    start.push_back(static_cast<int>(r));
+  }
+}
+
+const std::vector<int>& World::areas_within(int area, int radius, int target) const {
+  if (bfs_stamp_.empty()) {
+    bfs_stamp_.assign(static_cast<std::size_t>(n_areas_), 0);
+    bfs_hops_.assign(static_cast<std::size_t>(n_areas_), 0);
+  }
+  // A new stamp marks every area unvisited without clearing the arrays.
+  if (++bfs_search_ == 0) {
+    std::fill(bfs_stamp_.begin(), bfs_stamp_.end(), 0);
+    bfs_search_ = 1;
+  }
+  bfs_areas_.clear();
+  bfs_areas_.push_back(area);
+  bfs_stamp_[static_cast<std::size_t>(area)] = bfs_search_;
+  bfs_hops_[static_cast<std::size_t>(area)] = 0;
+  for (std::size_t i = 0; i < bfs_areas_.size() && area != target; ++i) {
+    const auto from = static_cast<std::size_t>(bfs_areas_[i]);
+    const int distance = bfs_hops_[from];
+    if (distance == radius) {
+      break;  // breadth-first: every area after it is as far
+    }
+    for (int k = first_neighbour_[from]; k < first_neighbour_[from + 1]; ++k) {
+      const int to = neighbours_[static_cast<std::size_t>(k)];
+      const auto index = static_cast<std::size_t>(to);
+      if (bfs_stamp_[index] != bfs_search_) {
+        bfs_stamp_[index] = bfs_search_;
+        bfs_hops_[index] = distance + 1;
+        bfs_areas_.push_back(to);
+        if (to == target) {
+          return bfs_areas_;
+        }
+      }
+    }
+  }
+  return bfs_areas_;
 }
 
 int World::hops(int area_a, int area_b) const {
-  return hop_matrix_[static_cast<std::size_t>(area_a) * static_cast<std::size_t>(n_areas_) +
-                     static_cast<std::size_t>(area_b)];
+  // Ends at area_b, if it is reachable at all.
+  return areas_within(area_a, n_areas_, area_b).back() == area_b
+             ? bfs_hops_[static_cast<std::size_t>(area_b)]
+             : -1;
 }
 
 bool World::in_range(int a, int b) const {
   if (range_hops_ == kUnboundedRange) {
     return true;
   }
-  const int distance = hops(robot(a).area, robot(b).area);
-  return distance >= 0 && distance <= range_hops_;
+  const int area_a = robot(a).area;
+  const int area_b = robot(b).area;
+  return area_a == area_b ||
+         (range_hops_ > 0 && areas_within(area_a, range_hops_, area_b).back() == area_b);
+}
+
+void World::sort_area(int area) const {
+  const auto index = static_cast<std::size_t>(area);
+  std::vector<int>& robots = area_robots_[index];
+  std::sort(robots.begin(), robots.end());
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    area_slot_[static_cast<std::size_t>(robots[i])] = i;
+  }
+  area_unsorted_[index] = 0;
+}
+
+const std::vector<int>& World::robots_in_area(int area) const {
+  if (area_unsorted_[static_cast<std::size_t>(area)] != 0) {
+    sort_area(area);
+  }
+  return area_robots_[static_cast<std::size_t>(area)];
 }
 
 std::vector<int> World::robots_in_range(int id) const {
   std::vector<int> out;
-  for (int other = 0; other < robot_count(); ++other) {
-    if (other != id && in_range(id, other)) {
-      out.push_back(other);
+  robots_in_range(id, out);
+  return out;
+}
+
+void World::robots_in_range(int id, std::vector<int>& out) const {
+  out.clear();
+  if (range_hops_ == kUnboundedRange) {
+    for (int other = 0; other < robot_count(); ++other) {
+      if (other != id) {
+        out.push_back(other);
+      }
+    }
+    return;
+  }
+  const int area = robot(id).area;
+  if (range_hops_ == 0) {
+    for (const int other : robots_in_area(area)) {
+      if (other != id) {
+        out.push_back(other);
+      }
+    }
+    return;
+  }
+  // The robots of every area within range, then in id order.
+  for (const int reached : areas_within(area, range_hops_, -1)) {
+    for (const int other : area_robots_[static_cast<std::size_t>(reached)]) {
+      if (other != id) {
+        out.push_back(other);
+      }
     }
   }
-  return out;
+  std::sort(out.begin(), out.end());
 }
 
 bool World::fits(const Task& task, int id) const {
@@ -138,7 +222,27 @@ TaskId World::arrive(const Arrival& arrival) {
 }
 
 void World::move(int robot_id, int area) {
-  mutable_robot(robot_id).area = area;
+  Robot& robot = mutable_robot(robot_id);
+  if (robot.area == area) {
+    return;
+  }
+  // Out of the old area's list by a swap with its last robot, O(1) ...
+  std::vector<int>& from = area_robots_[static_cast<std::size_t>(robot.area)];
+  const std::size_t slot = area_slot_[static_cast<std::size_t>(robot_id)];
+  if (slot + 1 != from.size()) {
+    from[slot] = from.back();
+    area_slot_[static_cast<std::size_t>(from[slot])] = slot;
+    area_unsorted_[static_cast<std::size_t>(robot.area)] = 1;
+  }
+  from.pop_back();
+  // ... and at the end of the new one's, sorted again when next read.
+  std::vector<int>& to = area_robots_[static_cast<std::size_t>(area)];
+  if (!to.empty() && to.back() > robot_id) {
+    area_unsorted_[static_cast<std::size_t>(area)] = 1;
+  }
+  area_slot_[static_cast<std::size_t>(robot_id)] = to.size();
+  to.push_back(robot_id);
+  robot.area = area;
 }
 
 void World::start(Task& task, int robot_id) {

@@ -82,12 +82,19 @@ class World {
   [[nodiscard]] const std::vector<Task>& tasks() const { return tasks_; }
   [[nodiscard]] Time now() const { return kernel_.now(); }
 
-  // Hop distance between areas; -1 when unreachable.
+  // Hop distance between areas; -1 when unreachable. A breadth-first
+  // search over the area graph (no count x count matrix is kept).
   [[nodiscard]] int hops(int area_a, int area_b) const;
   // Whether robot b is within the transfer range of robot a.
   [[nodiscard]] bool in_range(int a, int b) const;
-  // Robots in range of `robot`, itself excluded, in id order.
+  // Robots in range of `robot`, itself excluded, in id order. What it costs
+  // is what is in range (the robots of the areas within range_hops), not
+  // the fleet, except for range "all".
   [[nodiscard]] std::vector<int> robots_in_range(int robot) const;
+  // The same into `out` (cleared first), reusing its memory.
+  void robots_in_range(int robot, std::vector<int>& out) const;
+  // The robots now in `area`, in id order. Valid until the next move.
+  [[nodiscard]] const std::vector<int>& robots_in_area(int area) const;
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
   // An undecided queued task of `robot` this cycle.
@@ -165,7 +172,26 @@ class World {
   int range_hops_ = 0;
   bool transfer_at_deadline_ = true;
   int laxity_ = 0;
-  std::vector<int> hop_matrix_;  // n_areas x n_areas, -1 unreachable
+  // The area graph as adjacency lists (compressed: the neighbours of area a
+  // are neighbours_[first_neighbour_[a] .. first_neighbour_[a + 1])).
+  std::vector<int> first_neighbour_;
+  std::vector<int> neighbours_;
+  // The areas within `radius` hops of `area` (itself first), in breadth-first
+  // order; stops early once `target` is reached (when >= 0). Uses the
+  // scratch below: a World belongs to one thread.
+  const std::vector<int>& areas_within(int area, int radius, int target) const;
+  mutable std::vector<int> bfs_areas_;            // the areas found, in order
+  mutable std::vector<int> bfs_hops_;             // per area, valid when stamped
+  mutable std::vector<std::uint32_t> bfs_stamp_;  // per area: search that reached it
+  mutable std::uint32_t bfs_search_ = 0;          // the current search
+  // The robots of each area. A move swaps a robot out of its list in O(1)
+  // (area_slot_ is its index there) and marks the lists it changed
+  // unsorted; a read sorts a list again (by id) the first time it is read
+  // after the moves.
+  void sort_area(int area) const;
+  mutable std::vector<std::vector<int>> area_robots_;
+  mutable std::vector<std::uint8_t> area_unsorted_;
+  mutable std::vector<std::size_t> area_slot_;  // per robot
   std::uint64_t next_start_order_ = 0;
   std::vector<WorldObserver*> observers_;
 };

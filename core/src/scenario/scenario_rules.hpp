@@ -27,17 +27,18 @@ struct IntRange {
   }
 };
 
-// The upper limits keep every size the run allocates from (the hop matrix,
-// per-cycle records, int fields of the Scenario) far from overflow; the
-// memory check then bounds what they add up to.
+// The upper limits keep every size the run allocates from (per-cycle
+// records, per-robot and per-area lists, int fields of the Scenario) far
+// from overflow; the memory check then bounds what they add up to.
 inline constexpr IntRange kSeedRange{0};  // as a TOML integer; strings reach 2^64 - 1
 inline constexpr IntRange kCyclesRange{1, std::int64_t{1} << 40};
 inline constexpr IntRange kWarmupRange{0};  // and below cycles
 inline constexpr IntRange kReplicationsRange{1};
 inline constexpr IntRange kRobotsRange{1, 100000};
 inline constexpr IntRange kStartAreaRange{0, 1 << 20};  // and below areas.count
-// Every run holds an areas x areas hop matrix: keep it small.
-inline constexpr IntRange kAreasRange{1, 1024};
+// Up to as many areas as robots: what a run keeps per area is linear in the
+// count (no count x count structure).
+inline constexpr IntRange kAreasRange{1, 100000};
 inline constexpr IntRange kMovePeriodRange{0, 1 << 30};
 inline constexpr IntRange kRangeHopsRange{0, 1 << 20};  // or kUnboundedRange ("all")
 inline constexpr IntRange kPerCycleRange{0, 1 << 20};   // min_per_cycle and max_per_cycle
