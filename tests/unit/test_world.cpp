@@ -902,6 +902,8 @@ TEST_CASE("world: memory follows the tasks alive, not the run's history") {
   CHECK(b.world->task_slots() <= 8);
   // A finished task is no longer known: it is no pending task anywhere.
   CHECK_FALSE(b.world->has_task(ids.front()));
+  CHECK(b.world->finished(ids.front()));
+  CHECK_FALSE(b.world->finished(ids.back() + 1));  // never arrived
   CHECK_FALSE(b.world->is_pending(ids.front(), 0));
   CHECK(b.world->run(ids.front(), 0, false) == MRTA_E_NOT_PENDING);
   CHECK(b.log.finished.at(ids.front()).state == TaskState::Completed);

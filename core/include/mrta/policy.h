@@ -232,7 +232,8 @@ typedef struct mrta_host {
 
   /* What running `task` on `robot` with MRTA_PREEMPT would evict (model 5.4):
    * returns 1 and the CPU + memory it frees when eviction can make room, 0
-   * when it cannot (or it already fits: then freed = 0). */
+   * when it cannot (or it already fits: then freed = 0). A task that has
+   * completed or failed is no longer kept: 0, freed = 0. */
   int32_t (*eviction_cost)(const mrta_turn* t, uint64_t task, int32_t robot, double* freed);
 
   /* The allocator's own random stream (independent of the environment). */

@@ -22,8 +22,11 @@ struct FileWrite {
 // involved is flushed once. A reader sees each file old or new, never half
 // of one, and a power loss cannot leave a name over an incomplete file;
 // once this returns, every file is on disk under its name. When a write or
-// a flush fails, nothing is renamed and no temporary file is left. Throws
-// IoError naming the path.
+// a flush fails, nothing is renamed and no temporary file is left; when a
+// rename fails (rare: the files are flushed), the files renamed before it
+// are new and the rest old. Not a transaction over the set: a crash between
+// renames can leave some files new and some old. Throws IoError naming the
+// path.
 void write_all_atomically(std::span<const FileWrite> files);
 // The same for one file.
 void write_atomically(const std::filesystem::path& path, std::string_view content);

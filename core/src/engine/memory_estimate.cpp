@@ -68,6 +68,11 @@ Sizes sizes_of(const Scenario& scenario, const MemoryPlan& plan) {
 // One trace in memory (trace.hpp): three per-cycle vectors, the order rows,
 // the move rows and the arrivals.
 Bytes trace_bytes(const Scenario& scenario, const Sizes& s) {
+  if (draw_as_it_runs(scenario)) {
+    // Drawn a cycle at a time (trace.hpp): one cycle's rows are held.
+    return 3 * sizeof(std::vector<int>) + s.robots * 2 * sizeof(int) +
+           static_cast<Bytes>(scenario.max_per_cycle) * sizeof(Arrival);
+  }
   Bytes bytes = s.cycles * (3 * sizeof(std::vector<int>) + s.robots * sizeof(int));
   if (scenario.move_period > 0) {
     bytes += s.cycles / scenario.move_period * s.robots * sizeof(int);

@@ -388,7 +388,8 @@ RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t
   record.replication = replication;
   record.seed = replication_seed(setup.scenario.seed, replication);
   std::optional<Trace> generated;
-  if (!setup.file_trace && runner == nullptr) {
+  const bool drawn_as_it_runs = !setup.file_trace && draw_as_it_runs(setup.scenario);
+  if (!setup.file_trace && runner == nullptr && !drawn_as_it_runs) {
     generated = generate_trace(setup.scenario, record.seed);
   }
   const Trace* trace = setup.file_trace ? &*setup.file_trace : generated ? &*generated : nullptr;
@@ -399,7 +400,9 @@ RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t
       const AllocatorResult result =
           runner != nullptr ? runner->simulate(setup.scenario, trace, record.seed, allocator,
                                                record.seed, options)
-                            : simulate(setup.scenario, *trace, allocator, record.seed, options);
+          : drawn_as_it_runs
+              ? simulate_generated(setup.scenario, record.seed, allocator, record.seed, options)
+              : simulate(setup.scenario, *trace, allocator, record.seed, options);
       outcome.ok = true;
       outcome.timed = result.summary.timed;
       outcome.values = metric_values(result.summary);

@@ -367,6 +367,10 @@ AllocatorResult simulate(const Scenario& scenario, const Trace& trace,
 AllocatorResult simulate_generated(const Scenario& scenario, std::uint64_t trace_seed,
                                    const PreparedAllocator& allocator, std::uint64_t seed,
                                    const RunOptions& options) {
+  if (scenario.trace_file) {
+    // Its trace is the file's: drawing one would run on other arrivals.
+    throw std::logic_error("simulate_generated: the scenario has a trace file");
+  }
   host_detail::Simulation simulation(scenario, TraceGenerator(scenario, trace_seed), allocator,
                                      seed, options);
   return simulation.run();

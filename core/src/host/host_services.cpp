@@ -260,6 +260,14 @@ std::size_t Simulation::area_robots(const TurnState* t, std::int32_t* buf, std::
 }
 
 std::int32_t Simulation::eviction_cost(const TurnState* t, TaskId id, int robot, double* freed) {
+  if (world_.finished(id) && may_see(t, robot)) {
+    // A task that has completed or failed (the world keeps it no more):
+    // nothing can make it run again, and asking is no invalid action.
+    if (freed != nullptr) {
+      *freed = 0;
+    }
+    return 0;
+  }
   if (!world_.has_task(id) || !may_see(t, robot)) {
     refuse(t, "eviction_cost", MRTA_E_BAD_ARGUMENT);
     return 0;

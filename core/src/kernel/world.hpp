@@ -87,6 +87,8 @@ class World {
   // REQUIRES: has_task(id).
   [[nodiscard]] const Task& task(TaskId id) const { return slots_[slot_of(id)]; }
   [[nodiscard]] bool has_task(TaskId id) const { return find_slot(id) != kNoSlot; }
+  // A task that arrived and has completed or failed since.
+  [[nodiscard]] bool finished(TaskId id) const { return id < next_id_ && !has_task(id); }
   // Tasks alive now, and the most that were at once (memory reports).
   [[nodiscard]] std::size_t tasks_alive() const { return slots_.size() - free_slots_.size(); }
   [[nodiscard]] std::size_t task_slots() const { return slots_.size(); }
