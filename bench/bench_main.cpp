@@ -1,6 +1,5 @@
 // Google Benchmark suite: `mrtasim_bench --benchmark_filter=...`.
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include <cstdlib>
 #include <optional>
@@ -8,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "child_cpu.hpp"
 #include "isolation.hpp"
 #include "kernel.hpp"
 #include "scenario.hpp"
@@ -18,16 +18,6 @@
 namespace {
 
 const std::string kBaseline = std::string(MRTASIM_SOURCE_DIR) + "/scenarios/baseline.toml";
-
-// CPU time of the reaped child processes so far, in milliseconds.
-double children_cpu_ms() {
-  rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
-  const auto ms = [](const timeval& t) {
-    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_usec) * 1e-3;
-  };
-  return ms(usage.ru_utime) + ms(usage.ru_stime);
-}
 
 // What a run of the baseline (with `overrides`) by one allocator needs: its
 // trace, drawn once, and options without wall-clock timing or invariants.

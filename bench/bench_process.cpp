@@ -8,7 +8,6 @@
 #include <fcntl.h>
 #include <spawn.h>
 #include <stdlib.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "child_cpu.hpp"
+
 extern char** environ;
 
 namespace {
@@ -24,15 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const std::string kBaseline = std::string(MRTASIM_SOURCE_DIR) + "/scenarios/baseline.toml";
-
-double children_cpu_ms() {
-  rusage usage{};
-  getrusage(RUSAGE_CHILDREN, &usage);
-  const auto ms = [](const timeval& t) {
-    return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_usec) * 1e-3;
-  };
-  return ms(usage.ru_utime) + ms(usage.ru_stime);
-}
 
 // The environment of a user's shell: without the MRTASIM_PLUGIN_PATH that
 // mrtasim_bench sets for itself (the tool finds the build's plugins beside

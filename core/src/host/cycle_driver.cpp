@@ -22,25 +22,18 @@ std::atomic<std::uint64_t> next_serial{1};
 Simulation::Simulation(const Scenario& scenario, const Trace& trace,
                        const PreparedAllocator& allocator, std::uint64_t seed,
                        const RunOptions& options)
-    : scenario_(scenario),
-      trace_(&trace),
-      allocator_(allocator),
-      table_(allocator.library->table()),
-      options_(options),
-      world_(scenario, kernel_),
-      metrics_(scenario.cycles),
-      random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
-      stream_seed_(stream_seed_of(seed, allocator.spec.name)),
-      serial_((next_serial.fetch_add(1, std::memory_order_relaxed) & kSerialMask) << kCounterBits) {
-  world_.add_observer(&metrics_);
-  world_.add_observer(this);
-}
+    : Simulation(scenario, &trace, std::nullopt, allocator, seed, options) {}
 
 Simulation::Simulation(const Scenario& scenario, TraceGenerator generator,
                        const PreparedAllocator& allocator, std::uint64_t seed,
                        const RunOptions& options)
+    : Simulation(scenario, nullptr, std::move(generator), allocator, seed, options) {}
+
+Simulation::Simulation(const Scenario& scenario, const Trace* trace,
+                       std::optional<TraceGenerator> generator, const PreparedAllocator& allocator,
+                       std::uint64_t seed, const RunOptions& options)
     : scenario_(scenario),
-      trace_(nullptr),
+      trace_(trace),
       generator_(std::move(generator)),
       allocator_(allocator),
       table_(allocator.library->table()),

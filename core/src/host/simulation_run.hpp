@@ -316,6 +316,10 @@ class Simulation final : public WorldObserver {
 
   void decide(std::size_t index);
 
+  // Both public constructors: the whole trace, or its generator.
+  Simulation(const Scenario& scenario, const Trace* trace, std::optional<TraceGenerator> generator,
+             const PreparedAllocator& allocator, std::uint64_t seed, const RunOptions& options);
+
   template <class Call>
   void timed_call(const char* what, Call call);
 
