@@ -53,7 +53,7 @@ class DecisionTimes {
     if (ns < (std::uint64_t{1} << kSubBits)) {
       return static_cast<std::size_t>(ns);
     }
-    const int shift = std::bit_width(ns) - 1 - kSubBits;
+    const int shift = static_cast<int>(std::bit_width(ns)) - 1 - kSubBits;
     const std::uint64_t sub = (ns >> shift) - (std::uint64_t{1} << kSubBits);
     return (static_cast<std::size_t>(shift + 1) << kSubBits) + static_cast<std::size_t>(sub);
   }

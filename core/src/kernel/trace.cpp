@@ -307,7 +307,7 @@ Trace parse_trace(const std::function<bool(std::string&)>& next_line,
         reader.fail(fmt::format("task ({} cpu, {} mem) is larger than every robot (largest CPU {})",
                                 arrival.cpu, arrival.mem, largest.cpu_capacity));
       }
-      trace.arrivals[index].push_back(std::move(arrival));
+      trace.arrivals[index].push_back(arrival);
     } else if (fields[0] == "move") {
       const auto robot =
           static_cast<std::size_t>(reader.integer(fields[2], "robot", 0, robots - 1));
