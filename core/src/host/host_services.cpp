@@ -105,7 +105,10 @@ std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t 
     }
     return count;
   }
-  pending_ids(t, pending_scratch_);
+  if (t->kind != TurnState::Kind::Coordinator) {
+    return 0;  // an answer turn decides no task of a queue
+  }
+  area_pool_ids(t->area, pending_scratch_);
   for (std::size_t i = 0; i < pending_scratch_.size() && i < cap; ++i) {
     buf[i] = to_c(world_.task(pending_scratch_[i]));
   }
@@ -326,30 +329,22 @@ bool Simulation::may_see(const TurnState* t, int robot) const {
   return robot == t->robot;
 }
 
-void Simulation::pending_ids(const TurnState* t, std::vector<TaskId>& ids) const {
+void Simulation::area_pool_ids(int area, std::vector<TaskId>& ids) const {
+  // The area pool: every undecided task queued on a robot of the area,
+  // new arrivals included, in queue order (model 6.4).
   ids.clear();
-  if (t->kind == TurnState::Kind::Coordinator) {
-    // The area pool: every undecided task queued on a robot of the area,
-    // new arrivals included, in queue order (model 6.4).
-    for (const int r : world_.robots_in_area(t->area)) {
-      for (const TaskId id : world_.robot(r).queue) {
-        if (world_.is_pending(id, r)) {
-          ids.push_back(id);
-        }
-      }
-    }
-    std::sort(ids.begin(), ids.end(), [this](TaskId a, TaskId b) {
-      const Task& x = world_.task(a);
-      const Task& y = world_.task(b);
-      return std::tie(x.priority, x.deadline, x.id) < std::tie(y.priority, y.deadline, y.id);
-    });
-  } else if (t->kind == TurnState::Kind::Robot) {
-    for (const TaskId id : world_.robot(t->robot).queue) {
-      if (world_.is_pending(id, t->robot)) {
+  for (const int r : world_.robots_in_area(area)) {
+    for (const TaskId id : world_.robot(r).queue) {
+      if (world_.is_pending(id, r)) {
         ids.push_back(id);
       }
     }
   }
+  std::sort(ids.begin(), ids.end(), [this](TaskId a, TaskId b) {
+    const Task& x = world_.task(a);
+    const Task& y = world_.task(b);
+    return std::tie(x.priority, x.deadline, x.id) < std::tie(y.priority, y.deadline, y.id);
+  });
 }
 
 bool Simulation::is_pending_in_turn(const TurnState* t, TaskId id) const {

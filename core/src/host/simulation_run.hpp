@@ -288,8 +288,9 @@ class Simulation final : public WorldObserver {
   // A turn sees its own robot; a coordinator sees the robots of its area.
   [[nodiscard]] bool may_see(const TurnState* t, int robot) const;
 
-  // Into `ids` (cleared first; its capacity is reused from call to call).
-  void pending_ids(const TurnState* t, std::vector<TaskId>& ids) const;
+  // A coordinator's pool, into `ids` (cleared first; its capacity is
+  // reused from call to call). A robot turn reads its queue directly.
+  void area_pool_ids(int area, std::vector<TaskId>& ids) const;
 
   [[nodiscard]] bool is_pending_in_turn(const TurnState* t, TaskId id) const;
 
