@@ -33,30 +33,31 @@ class Auction {
 
   void robot_turn(mrta::Turn& turn) {
     // 1. Run every queued task that fits, in queue order.
-    mrta::bid::run_every_fitting_task(turn);
+    mrta::bid::run_every_fitting_task(turn, pending_);
     // 2. Auction the rest, in queue order. Transfers do not change the
     // auctioneer's own resources, so the remaining list is stable.
-    for (const mrta_task& task : turn.pending()) {
+    for (const mrta_task& task : turn.pending(pending_)) {
       if (!may_offer(turn, task)) {
         turn.postpone(task);
         continue;
       }
-      const std::vector<mrta_answer> answers = turn.offer(task);
-      const int winner = pick_winner(turn, answers);
-      if (winner < 0 || turn.award(task, winner) != MRTA_OK) {
+      const mrta_answer* winner =
+          mrta::bid::highest_valid(turn.offer(task, answers_), validity_,
+                                   [&](std::size_t n) { return turn.random_below(n); });
+      if (winner == nullptr || turn.award(task, winner->robot) != MRTA_OK) {
         // 3. Nobody bought it: a failed transfer, the task is postponed.
         turn.postpone(task);
       }
     }
   }
 
-  // A bidder values the task with the non-preemptive branch of the bid.
+  // A bidder values the task with the non-preemptive branch of the bid,
+  // which looks at free resources only: the running tasks are never listed.
   mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int /*from*/) {
     const mrta_robot_state self = turn.state();
-    const mrta::bid::Bid bid =
-        mrta::bid::evaluate(mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self),
-                            mrta::bid::load_of(turn.running()), mrta::bid::need_of(task),
-                            /*preemptive=*/false);
+    const mrta::bid::Bid bid = mrta::bid::evaluate_with(
+        mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self), [] { return mrta::bid::Load{}; },
+        mrta::bid::need_of(task), /*preemptive=*/false);
     return mrta::bid::to_answer(bid);
   }
 
@@ -65,32 +66,12 @@ class Auction {
     return task.transferred == 0 && (transfer_at_deadline_ || turn.now() < task.deadline);
   }
 
-  // The robot with the highest valid bid; ties uniformly at random; -1 when
-  // no bid is valid.
-  [[nodiscard]] int pick_winner(const mrta::Turn& turn,
-                                const std::vector<mrta_answer>& answers) const {
-    std::vector<int> best;
-    double best_value = 0;
-    for (const mrta_answer& answer : answers) {
-      const bool from_branch = answer.kind == MRTA_ANSWER_BID;
-      if (!mrta::bid::is_valid(from_branch, answer.value, validity_)) {
-        continue;
-      }
-      if (best.empty() || answer.value > best_value) {
-        best.assign(1, answer.robot);
-        best_value = answer.value;
-      } else if (answer.value == best_value) {
-        best.push_back(answer.robot);
-      }
-    }
-    if (best.empty()) {
-      return -1;
-    }
-    return best.size() == 1 ? best.front() : best[turn.random_below(best.size())];
-  }
-
   mrta::bid::Validity validity_;
   bool transfer_at_deadline_;
+  // Kept from turn to turn so that a turn allocates nothing (the spans that
+  // fill them are read before the next fill).
+  std::vector<mrta_task> pending_;
+  std::vector<mrta_answer> answers_;
 };
 
 }  // namespace

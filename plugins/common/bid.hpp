@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstddef>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -73,7 +74,7 @@ struct Need {
 }
 
 // Sums running tasks by priority. Priorities outside 1..3 are refused.
-[[nodiscard]] inline Load load_of(const std::vector<mrta_task>& running) {
+[[nodiscard]] inline Load load_of(std::span<const mrta_task> running) {
   Load load;
   for (const mrta_task& task : running) {
     if (task.priority < 1 || task.priority > 3) {
@@ -88,20 +89,29 @@ struct Need {
 }
 
 // The bid function of model 6.2. `preemptive` enables the second and third
-// branches (P-Auction, model 6.3).
-[[nodiscard]] constexpr Bid evaluate(double free_cpu, double free_mem, const Load& active,
-                                     const Need& task, bool preemptive) {
+// branches (P-Auction, model 6.3). `active_load()` gives the running tasks'
+// Load; it is called only when a preemptive branch needs it, so a bidder
+// whose task fits in its free resources (the first branch, and the only one
+// of `auction`) never has to list its running tasks.
+template <class ActiveLoad>
+[[nodiscard]] constexpr Bid evaluate_with(double free_cpu, double free_mem,
+                                          ActiveLoad&& active_load, const Need& task,
+                                          bool preemptive) {
   if (free_cpu > task.cpu && free_mem > task.mem) {
     return Bid{free_cpu + free_mem, Branch::free};
   }
-  if (preemptive && task.priority == 1) {
+  if (!preemptive || (task.priority != 1 && task.priority != 2)) {
+    return Bid{kNoBid, Branch::none};
+  }
+  const Load active = active_load();
+  if (task.priority == 1) {
     // A \ A1: the running tasks of priorities 2 and 3.
     const double cpu_lower = active.cpu[1] + active.cpu[2];
     const double mem_lower = active.mem[1] + active.mem[2];
     if (free_cpu + cpu_lower > task.cpu && free_mem + mem_lower > task.mem) {
       return Bid{free_cpu + free_mem - (active.cpu[0] + active.mem[0]), Branch::preempt_high};
     }
-  } else if (preemptive && task.priority == 2) {
+  } else {
     // A3: the running tasks of priority 3.
     if (free_cpu + active.cpu[2] > task.cpu && free_mem + active.mem[2] > task.mem) {
       const double kept = active.cpu[0] + active.mem[0] + active.cpu[1] + active.mem[1];
@@ -109,6 +119,13 @@ struct Need {
     }
   }
   return Bid{kNoBid, Branch::none};
+}
+
+// The same with the running tasks' Load already summed.
+[[nodiscard]] constexpr Bid evaluate(double free_cpu, double free_mem, const Load& active,
+                                     const Need& task, bool preemptive) {
+  return evaluate_with(
+      free_cpu, free_mem, [&active] { return active; }, task, preemptive);
 }
 
 // Which bids take part in the auction (model 10, knob `valid_bids`).
@@ -127,9 +144,9 @@ inline constexpr mrta::Parameter kValidBidsParam =
         .one_of(kValidBidsChoices);
 
 // Step 1 of both auctions (model 6.2, 6.3): run every queued task that fits,
-// in queue order.
-inline void run_every_fitting_task(mrta::Turn& turn) {
-  for (const mrta_task& task : turn.pending()) {
+// in queue order. `buffer` is the allocator's own, kept from turn to turn.
+inline void run_every_fitting_task(mrta::Turn& turn, std::vector<mrta_task>& buffer) {
+  for (const mrta_task& task : turn.pending(buffer)) {
     if (turn.fits(task)) {
       turn.run(task);
     }
@@ -158,6 +175,42 @@ inline void run_every_fitting_task(mrta::Turn& turn) {
 
 [[nodiscard]] constexpr bool is_valid(const Bid& bid, Validity rule) {
   return is_valid(bid.from_branch(), bid.value, rule);
+}
+
+// The answer with the highest valid bid under `rule`, ties broken
+// uniformly at random with `random_below(n)` (called once, and only when n > 1
+// answers tie), or nullptr when no bid is valid. Model 6.2 (ties: a
+// documented choice). Allocation-free: the tied answers are counted, then
+// the chosen one is found again in the same order.
+template <class RandomBelow>
+[[nodiscard]] const mrta_answer* highest_valid(std::span<const mrta_answer> answers, Validity rule,
+                                               RandomBelow&& random_below) {
+  std::size_t ties = 0;
+  double best_value = 0;
+  const mrta_answer* first = nullptr;
+  for (const mrta_answer& answer : answers) {
+    if (!is_valid(answer.kind == MRTA_ANSWER_BID, answer.value, rule)) {
+      continue;
+    }
+    if (ties == 0 || answer.value > best_value) {
+      ties = 1;
+      best_value = answer.value;
+      first = &answer;
+    } else if (answer.value == best_value) {
+      ++ties;
+    }
+  }
+  if (ties <= 1) {
+    return first;
+  }
+  std::size_t pick = random_below(ties);
+  for (const mrta_answer& answer : answers) {
+    if (is_valid(answer.kind == MRTA_ANSWER_BID, answer.value, rule) &&
+        answer.value == best_value && pick-- == 0) {
+      return &answer;
+    }
+  }
+  return first;  // not reached: `pick` is below the number of ties
 }
 
 // The answer a bidder sends: a bid (flagged preemptive when it relies on

@@ -23,10 +23,11 @@
 // auctioneer as the only bidder: no broadcast, no messages (choice).
 #include <mrta/policy.hpp>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
-#include <unordered_set>
 #include <vector>
 
 #include "bid.hpp"
@@ -45,25 +46,30 @@ class PAuction {
 
   void robot_turn(mrta::Turn& turn) {
     // 1. Run every queued task that fits, in queue order.
-    mrta::bid::run_every_fitting_task(turn);
-    // 2. Auction the rest. The pending list is re-read each time: tasks this
-    // robot evicts to make room rejoin it, in queue order.
-    std::unordered_set<std::uint64_t> auctioned;
-    for (;;) {
-      const mrta_task* next = nullptr;
-      const std::vector<mrta_task> pending = turn.pending();
-      for (const mrta_task& task : pending) {
-        if (auctioned.count(task.id) == 0) {
-          next = &task;
-          break;
-        }
+    mrta::bid::run_every_fitting_task(turn, pending_);
+    // 2. Auction the rest in queue order, each task at most once per turn.
+    // An auction decides its task and leaves the others pending and in
+    // order, unless the auctioneer evicted its own running tasks to win it:
+    // those rejoin the list in queue order (model 10), so only then is the
+    // list read again, skipping the tasks already auctioned. This is the
+    // published loop that re-reads the list after every auction, without
+    // the quadratic reading.
+    auctioned_.clear();
+    bool read_again = false;
+    std::span<const mrta_task> pending = turn.pending(pending_);
+    std::size_t next = 0;
+    while (next < pending.size()) {
+      const mrta_task task = pending[next++];
+      if (read_again &&
+          std::find(auctioned_.begin(), auctioned_.end(), task.id) != auctioned_.end()) {
+        continue;
       }
-      if (next == nullptr) {
-        return;
+      auctioned_.push_back(task.id);
+      if (hold_auction(turn, task)) {
+        read_again = true;
+        pending = turn.pending(pending_);
+        next = 0;
       }
-      const mrta_task task = *next;
-      auctioned.insert(task.id);
-      hold_auction(turn, task);
     }
   }
 
@@ -73,72 +79,64 @@ class PAuction {
   }
 
  private:
-  struct Candidate {
-    int robot;
-    bool preemptive;
-  };
-
-  static mrta::bid::Bid own_bid(const mrta::Turn& turn, const mrta_task& task) {
+  // The running tasks are listed only when a preemptive branch needs them.
+  mrta::bid::Bid own_bid(const mrta::Turn& turn, const mrta_task& task) {
     const mrta_robot_state self = turn.state();
-    return mrta::bid::evaluate(mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self),
-                               mrta::bid::load_of(turn.running()), mrta::bid::need_of(task),
-                               /*preemptive=*/true);
+    return mrta::bid::evaluate_with(
+        mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self),
+        [&] { return mrta::bid::load_of(turn.running(running_)); }, mrta::bid::need_of(task),
+        /*preemptive=*/true);
   }
 
   [[nodiscard]] bool may_offer(const mrta::Turn& turn, const mrta_task& task) const {
     return task.transferred == 0 && (transfer_at_deadline_ || turn.now() < task.deadline);
   }
 
-  void hold_auction(mrta::Turn& turn, const mrta_task& task) {
+  // Holds the auction of `task`; true when the auctioneer won it through a
+  // preemptive branch, so that its own running tasks may have been evicted.
+  bool hold_auction(mrta::Turn& turn, const mrta_task& task) {
     const mrta::bid::Bid mine = own_bid(turn, task);
-    std::vector<mrta_answer> answers;
+    std::size_t count = 0;
     if (may_offer(turn, task)) {
-      answers = turn.offer(task);
+      count = turn.offer(task, answers_).size();
     }
-    // The auctioneer's own bid takes part like any other (no message).
+    // The auctioneer's own bid takes part like any other (no message), last.
+    if (answers_.size() <= count) {
+      answers_.resize(count + 1);
+    }
     mrta_answer own = mrta::bid::to_answer(mine);
     own.robot = turn.robot();
-    answers.push_back(own);
+    answers_[count] = own;
 
-    const Candidate winner = pick_winner(turn, answers);
+    const mrta_answer* winner =
+        mrta::bid::highest_valid(std::span<const mrta_answer>(answers_.data(), count + 1),
+                                 validity_, [&](std::size_t n) { return turn.random_below(n); });
     mrta_status status = MRTA_E_NO_OFFER;
-    if (winner.robot == turn.robot()) {
-      status = turn.run(task, winner.preemptive);  // an own win: a local run
-    } else if (winner.robot >= 0) {
-      status = turn.award(task, winner.robot, winner.preemptive);
+    bool evicted_own = false;
+    if (winner != nullptr) {
+      const bool preemptive = (winner->flags & MRTA_ANSWER_PREEMPTIVE) != 0;
+      if (winner->robot == turn.robot()) {
+        status = turn.run(task, preemptive);  // an own win: a local run
+        evicted_own = preemptive;
+      } else {
+        status = turn.award(task, winner->robot, preemptive);
+      }
     }
     if (status != MRTA_OK) {
       turn.postpone(task);  // nobody bought it
     }
-  }
-
-  // The robot with the highest valid bid (ties uniformly at random), or
-  // robot -1 when no bid is valid.
-  [[nodiscard]] Candidate pick_winner(const mrta::Turn& turn,
-                                      const std::vector<mrta_answer>& answers) const {
-    std::vector<Candidate> best;
-    double best_value = 0;
-    for (const mrta_answer& answer : answers) {
-      const bool from_branch = answer.kind == MRTA_ANSWER_BID;
-      if (!mrta::bid::is_valid(from_branch, answer.value, validity_)) {
-        continue;
-      }
-      const Candidate candidate{answer.robot, (answer.flags & MRTA_ANSWER_PREEMPTIVE) != 0};
-      if (best.empty() || answer.value > best_value) {
-        best.assign(1, candidate);
-        best_value = answer.value;
-      } else if (answer.value == best_value) {
-        best.push_back(candidate);
-      }
-    }
-    if (best.empty()) {
-      return Candidate{-1, false};
-    }
-    return best.size() == 1 ? best.front() : best[turn.random_below(best.size())];
+    return evicted_own;
   }
 
   mrta::bid::Validity validity_;
   bool transfer_at_deadline_;
+  // Kept from turn to turn so that a turn allocates nothing. `running_` is
+  // filled only inside own_bid, which an answer may call in the middle of a
+  // turn, so it shares no buffer with the turn's own lists.
+  std::vector<mrta_task> pending_;
+  std::vector<mrta_task> running_;
+  std::vector<mrta_answer> answers_;
+  std::vector<std::uint64_t> auctioned_;
 };
 
 }  // namespace

@@ -10,8 +10,10 @@ PROGRAM = """
 import sys, mrtasim
 print("started", flush=True)
 try:
-    # Far too long to finish while the test waits: only a cancel ends it.
-    mrtasim.run(sys.argv[1], allocators=["local"], replications=1, set={"cycles": 200000},
+    # Far too long to finish while the test waits (about 10 s of a fast
+    # machine; 200,000 cycles once took under the 1 s wait): only a cancel
+    # ends it.
+    mrtasim.run(sys.argv[1], allocators=["local"], replications=1, set={"cycles": 2000000},
                 jobs=1)
 except KeyboardInterrupt:
     print("interrupted", flush=True)

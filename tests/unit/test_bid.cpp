@@ -2,6 +2,8 @@
 // with the boundary values where the strict comparisons matter.
 #include <doctest/doctest.h>
 
+#include <cstddef>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -170,7 +172,77 @@ TEST_CASE("bid function: every branch and the strict boundaries") {
     CHECK(bid.from_branch() == (row.branch != Branch::none));
     CHECK(bid.preemptive() ==
           (row.branch == Branch::preempt_high || row.branch == Branch::preempt_medium));
+    // The lazy form gives the same bid, and sums the running tasks only
+    // when the task does not fit in the free resources and a preemptive
+    // branch of its priority exists.
+    int asked = 0;
+    const mrta::bid::Bid lazy = mrta::bid::evaluate_with(
+        row.free_cpu, row.free_mem,
+        [&] {
+          ++asked;
+          return row.active;
+        },
+        row.task, row.preemptive);
+    CHECK(lazy.branch == bid.branch);
+    CHECK(lazy.value == bid.value);
+    const bool fits = row.free_cpu > row.task.cpu && row.free_mem > row.task.mem;
+    const bool needs_load = !fits && row.preemptive && row.task.priority <= 2;
+    CHECK(asked == (needs_load ? 1 : 0));
   }
+}
+
+namespace {
+
+mrta_answer answer_of(int robot, int kind, double value) {
+  mrta_answer answer{};
+  answer.robot = robot;
+  answer.kind = kind;
+  answer.value = value;
+  return answer;
+}
+
+}  // namespace
+
+TEST_CASE("the highest valid bid wins, and ties are drawn once in answer order") {
+  using mrta::bid::Validity;
+  const std::vector<mrta_answer> answers = {
+      answer_of(0, MRTA_ANSWER_BID, 5),    answer_of(1, MRTA_ANSWER_NO_BID, 99),
+      answer_of(2, MRTA_ANSWER_BID, 7),    answer_of(3, MRTA_ANSWER_BID, -3),
+      answer_of(4, MRTA_ANSWER_BID, 7),    answer_of(5, MRTA_ANSWER_BID, 7),
+      answer_of(6, MRTA_ANSWER_DECLINE, 7)};
+  std::vector<std::size_t> draws;
+  for (std::size_t pick = 0; pick < 3; ++pick) {
+    const mrta_answer* winner =
+        mrta::bid::highest_valid(answers, Validity::any_branch, [&](std::size_t n) {
+          draws.push_back(n);
+          return pick;
+        });
+    REQUIRE(winner != nullptr);
+    // The three tied bids of 7, robots 2, 4 and 5, in answer order.
+    CHECK(winner->robot == std::vector<int>{2, 4, 5}[pick]);
+  }
+  CHECK(draws == std::vector<std::size_t>{3, 3, 3});
+
+  // A single best bid draws nothing.
+  const std::vector<mrta_answer> one = {answer_of(0, MRTA_ANSWER_BID, 1),
+                                        answer_of(1, MRTA_ANSWER_BID, 2)};
+  const auto never = [](std::size_t) -> std::size_t {
+    FAIL("no draw without a tie");
+    return 0;
+  };
+  const mrta_answer* single = mrta::bid::highest_valid(one, Validity::any_branch, never);
+  REQUIRE(single != nullptr);
+  CHECK(single->robot == 1);
+
+  // Bids of -2 and below count under any_branch only.
+  const std::vector<mrta_answer> low = {answer_of(0, MRTA_ANSWER_BID, -2),
+                                        answer_of(1, MRTA_ANSWER_BID, -5)};
+  const mrta_answer* any = mrta::bid::highest_valid(low, Validity::any_branch, never);
+  REQUIRE(any != nullptr);
+  CHECK(any->robot == 0);
+  CHECK(mrta::bid::highest_valid(low, Validity::above_sentinel, never) == nullptr);
+  CHECK(mrta::bid::highest_valid(std::span<const mrta_answer>{}, Validity::any_branch, never) ==
+        nullptr);
 }
 
 TEST_CASE("bid validity: any_branch keeps bids of -2 and below, above_sentinel drops them") {

@@ -158,8 +158,9 @@ TEST_CASE("engine: cancel abandons a run in progress between cycles, in a child 
   const mrta::PluginRegistry plugins;
   for (const bool contained : {true, false}) {
     CAPTURE(contained);
-    // Far too long to finish while the test waits: only a cancel ends it.
-    const mrta::Experiment experiment(baseline({"cycles=200000", "allocators=[\"local\"]"}),
+    // Far too long to finish while the test waits (seconds even on a fast
+    // machine): only a cancel ends it.
+    const mrta::Experiment experiment(baseline({"cycles=2000000", "allocators=[\"local\"]"}),
                                       plugins, options(1, 1, contained));
     mrta::RunSettings settings = untimed();
     std::thread canceller([token = settings.cancel] {

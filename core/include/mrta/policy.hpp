@@ -302,25 +302,34 @@ class Turn {
   mrta_status postpone(const mrta_task& task) { return host_->postpone(turn_, task.id); }
   // Broadcast to the robots in range; their answers (empty when none).
   std::vector<mrta_answer> offer(const mrta_task& task) {
-    std::array<mrta_answer, 64> buf{};
-    const std::int64_t count = host_->offer(turn_, task.id, buf.data(), buf.size());
+    std::vector<mrta_answer> answers;
+    answers.resize(offer(task, answers).size());
+    return answers;
+  }
+  // The same into a buffer the allocator keeps from offer to offer: once it
+  // has grown, an offer allocates nothing (docs/performance.md). The span
+  // views the buffer: valid until the buffer is next filled or changed.
+  std::span<const mrta_answer> offer(const mrta_task& task, std::vector<mrta_answer>& buffer) {
+    if (buffer.size() < 16) {
+      buffer.resize(16);
+    }
+    const std::int64_t count = host_->offer(turn_, task.id, buffer.data(), buffer.size());
     if (count < 0) {
       last_status_ = static_cast<mrta_status>(count);
       return {};
     }
     last_status_ = MRTA_OK;
-    const auto n = static_cast<std::size_t>(count);
-    if (n <= buf.size()) {
-      return {buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n)};
+    auto n = static_cast<std::size_t>(count);
+    if (n > buffer.size()) {
+      // More robots answered than the buffer held: read them all, from a
+      // host that can repeat them (an older host gave only the first ones).
+      const std::size_t held = buffer.size();
+      buffer.resize(n);
+      n = host_->struct_size >= offsetof(mrta_host, offer_answers) + sizeof(void*)
+              ? std::min(n, host_->offer_answers(turn_, buffer.data(), buffer.size()))
+              : held;
     }
-    // More robots answered than the stack buffer holds: read them all.
-    std::vector<mrta_answer> all(n);
-    if (host_->struct_size >= offsetof(mrta_host, offer_answers) + sizeof(void*)) {
-      all.resize(host_->offer_answers(turn_, all.data(), all.size()));
-    } else {
-      all.assign(buf.begin(), buf.end());
-    }
-    return all;
+    return {buffer.data(), n};
   }
   [[nodiscard]] mrta_status last_offer_status() const { return last_status_; }
   mrta_status award(const mrta_task& task, int receiver, bool preempt = false) {

@@ -315,7 +315,7 @@ void Simulation::decide(std::size_t index) {
     timed_call("robot_turn", [&] { return table_.robot_turn(self_, turn.handle()); });
     if (open_offer_) {
       metrics_.transfer_failed();
-      open_offer_.reset();
+      close_open_offer();
     }
   }
   // Tasks left undecided (including tasks evicted onto a robot that had

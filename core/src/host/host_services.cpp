@@ -129,7 +129,7 @@ mrta_status Simulation::run_task(const TurnState* t, TaskId id, std::uint32_t fl
   if (open_offer_ && open_offer_->task == id) {
     // The auctioneer won its own auction: a local run, no transfer (model 10).
     metrics_.own_win();
-    open_offer_.reset();
+    close_open_offer();
   }
   return MRTA_OK;
 }
@@ -162,6 +162,8 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
   metrics_.messages(1);
   OpenOffer offer;
   offer.task = id;
+  offer.answers = std::move(spare_answers_);  // its capacity, from the last offer
+  offer.answers.clear();
   const mrta_task info = to_c(task);
   if (table_.answer == nullptr) {
     ++diagnostics_.offers_without_answer;
@@ -230,7 +232,7 @@ mrta_status Simulation::award(const TurnState* t, TaskId id, int receiver, std::
     return refuse(t, "award", status);
   }
   metrics_.messages(1);
-  open_offer_.reset();
+  close_open_offer();
   return MRTA_OK;
 }
 
@@ -358,10 +360,17 @@ bool Simulation::is_pending_in_turn(const TurnState* t, TaskId id) const {
   return world_.is_pending(id, t->robot);
 }
 
+void Simulation::close_open_offer() {
+  if (open_offer_) {
+    spare_answers_ = std::move(open_offer_->answers);
+    open_offer_.reset();
+  }
+}
+
 void Simulation::close_offer_as_failed(TaskId id) {
   if (open_offer_ && open_offer_->task == id) {
     metrics_.transfer_failed();
-    open_offer_.reset();
+    close_open_offer();
   }
 }
 

@@ -296,6 +296,8 @@ class Simulation final : public WorldObserver {
 
   // An offer not followed by an award (or an own win) failed (model 10).
   void close_offer_as_failed(TaskId id);
+  // Ends the open offer, keeping its answers' buffer for the next one.
+  void close_open_offer();
 
   void report(const char* what, int kind, const Task& task);
 
@@ -355,6 +357,9 @@ class Simulation final : public WorldObserver {
   std::array<TurnState, kTurnSlots> turns_{};
   void* self_ = nullptr;
   std::optional<OpenOffer> open_offer_;
+  // The answers' buffer of the last closed offer, so that an offer
+  // allocates nothing once it has grown.
+  std::vector<mrta_answer> spare_answers_;
   std::vector<int> receivers_;  // of the last offer, for its memory (offer())
   std::optional<Fatal> fatal_;
   // Wall-clock times of the decision calls, with --timing only;
