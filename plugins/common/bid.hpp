@@ -88,6 +88,12 @@ struct Need {
   return load;
 }
 
+// The same from the host's per-priority sums (mrta::Turn::running_load):
+// bit for bit those of load_of over `running()`, summed in the same order.
+[[nodiscard]] inline Load load_of(const mrta::Turn::RunningLoad& running) {
+  return Load{running.cpu, running.mem};
+}
+
 // The bid function of model 6.2. `preemptive` enables the second and third
 // branches (P-Auction, model 6.3). `active_load()` gives the running tasks'
 // Load; it is called only when a preemptive branch needs it, so a bidder

@@ -79,12 +79,13 @@ class PAuction {
   }
 
  private:
-  // The running tasks are listed only when a preemptive branch needs them.
+  // The running tasks' load is asked for only when a preemptive branch
+  // needs it.
   mrta::bid::Bid own_bid(const mrta::Turn& turn, const mrta_task& task) {
     const mrta_robot_state self = turn.state();
     return mrta::bid::evaluate_with(
         mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self),
-        [&] { return mrta::bid::load_of(turn.running(running_)); }, mrta::bid::need_of(task),
+        [&] { return mrta::bid::load_of(turn.running_load()); }, mrta::bid::need_of(task),
         /*preemptive=*/true);
   }
 
@@ -130,11 +131,9 @@ class PAuction {
 
   mrta::bid::Validity validity_;
   bool transfer_at_deadline_;
-  // Kept from turn to turn so that a turn allocates nothing. `running_` is
-  // filled only inside own_bid, which an answer may call in the middle of a
-  // turn, so it shares no buffer with the turn's own lists.
+  // Kept from turn to turn so that a turn allocates nothing; an answer,
+  // called in the middle of a turn, touches none of them.
   std::vector<mrta_task> pending_;
-  std::vector<mrta_task> running_;
   std::vector<mrta_answer> answers_;
   std::vector<std::uint64_t> auctioned_;
 };

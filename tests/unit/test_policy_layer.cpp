@@ -8,13 +8,15 @@
 #include <string>
 #include <type_traits>
 
+#include "plugin.hpp"
 #include "support.hpp"
+#include "trace.hpp"
 
 using namespace mrta;
 
-TEST_CASE("policy.hpp: an offer answered by more robots than the stack buffer holds") {
+TEST_CASE("policy.hpp: an offer answered by more robots than the first buffer holds") {
   // 70 robots in one area, transfers reach all of them: robot 0's auction of
-  // task 1 gets 69 answers, more than Turn::offer's 64-answer stack buffer.
+  // task 1 gets 69 answers, more than the 16 Turn::offer first asks for.
   // Robot 69 has twice the capacity, so its bid (200 + 200 free) is the one
   // highest bid; it must win, which it can only if all 69 answers are read.
   std::string cpu = "[";
@@ -189,4 +191,72 @@ TEST_CASE("policy.hpp: a void hook's exception (for an older host) fails the nex
   cycle.table.end_cycle(cycle.self, 4);
   CHECK(cycle.table.robot_turn(cycle.self, nullptr) == MRTA_ERROR);
   CHECK(cycle.error() == "end_cycle at 4");
+}
+
+namespace {
+
+// Checks mrta::Turn::running_load against its definition, the per-priority
+// sums over running() in start order, at every robot turn and answer.
+class LoadProbe {
+ public:
+  static constexpr mrta::PluginInfo info{"load-probe", "running_load against running()", "0"};
+  explicit LoadProbe(const mrta::Config& /*config*/) {}
+  void robot_turn(mrta::Turn& turn) {
+    compare(turn);
+    for (const mrta_task& task : turn.pending()) {
+      if (turn.fits(task)) {
+        turn.run(task);
+      } else {
+        (void)turn.offer(task);  // the answers compare the receivers' loads
+        turn.postpone(task);
+      }
+    }
+  }
+  mrta_answer answer(const mrta::Turn& turn, const mrta_task& /*task*/, int /*from*/) {
+    compare(turn);
+    mrta_answer answer{};
+    answer.kind = MRTA_ANSWER_DECLINE;
+    return answer;
+  }
+  static inline int compared = 0;
+  static inline int differed = 0;
+  static inline int with_several_priorities = 0;
+
+ private:
+  static void compare(const mrta::Turn& turn) {
+    std::array<double, 3> cpu{};
+    std::array<double, 3> mem{};
+    int priorities = 0;
+    for (const mrta_task& task : turn.running()) {
+      const auto i = static_cast<std::size_t>(task.priority - 1);
+      priorities += cpu[i] == 0 ? 1 : 0;
+      cpu[i] += task.cpu;
+      mem[i] += task.mem;
+    }
+    const mrta::Turn::RunningLoad load = turn.running_load();
+    ++compared;
+    differed += load.cpu == cpu && load.mem == mem ? 0 : 1;  // bit for bit
+    with_several_priorities += priorities > 1 ? 1 : 0;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("policy.hpp: running_load is the per-priority sum over running(), bit for bit") {
+  static const mrta_policy table = mrta::detail::make_table<LoadProbe>();
+  const Scenario scenario = test::scenario_from(
+      "cycles = 200\nwarmup = 0\nrobots = 4\nseed = 5\nallocators = [\"local\"]\n");
+  const Trace trace = generate_trace(scenario, scenario.seed);
+  PreparedAllocator prepared;
+  prepared.spec.name = "load-probe";
+  prepared.spec.plugin = "load-probe";
+  prepared.library = PluginLibrary::in_process(table, nullptr);
+  RunOptions options;
+  options.check_invariants = true;
+  options.timing = false;
+  const AllocatorResult result = simulate(scenario, trace, prepared, scenario.seed, options);
+  CHECK(result.summary.invalid_actions == 0);
+  CHECK(LoadProbe::compared > 500);
+  CHECK(LoadProbe::with_several_priorities > 100);
+  CHECK(LoadProbe::differed == 0);
 }

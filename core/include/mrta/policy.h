@@ -252,6 +252,12 @@ typedef struct mrta_host {
    * Python package's, for one) tells whose instance `create` makes. Null for
    * a plugin loaded from a file. Valid during `create` only. */
   void* (*create_context)(const mrta_params* p);
+
+  /* The bid function's active load (model 6.2) without listing the tasks:
+   * CPU and memory of `robot`'s running tasks summed per priority (index 0
+   * = priority 1), in start order, so each sum is bit for bit the one over
+   * what `running` lists. Seen as `running` is; MRTA_OK or a refusal. */
+  mrta_status (*running_load)(const mrta_turn* t, int32_t robot, double cpu[3], double mem[3]);
 } mrta_host;
 
 /* ---- The plugin's table ------------------------------------------------ */

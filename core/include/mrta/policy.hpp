@@ -268,6 +268,30 @@ class Turn {
       return host_->running(turn_, robot_id < 0 ? robot() : robot_id, buf, cap);
     });
   }
+  // CPU and memory of a robot's running tasks per priority (index 0 =
+  // priority 1), summed in start order: the bid function's active load
+  // (model 6.2) without listing the tasks. An older host without the
+  // service gets the same sums from `running()`.
+  struct RunningLoad {
+    std::array<double, 3> cpu{};
+    std::array<double, 3> mem{};
+  };
+  [[nodiscard]] RunningLoad running_load(int robot_id = -1) const {
+    RunningLoad load;
+    const int robot_of_turn = robot_id < 0 ? robot() : robot_id;
+    if (host_->struct_size >= offsetof(mrta_host, running_load) + sizeof(void*)) {
+      host_->running_load(turn_, robot_of_turn, load.cpu.data(), load.mem.data());
+      return load;
+    }
+    for (const mrta_task& task : running(robot_of_turn)) {
+      if (task.priority >= 1 && task.priority <= 3) {
+        const auto i = static_cast<std::size_t>(task.priority - 1);
+        load.cpu[i] += task.cpu;
+        load.mem[i] += task.mem;
+      }
+    }
+    return load;
+  }
   [[nodiscard]] std::vector<int> area_robots() const {
     std::vector<int> ids(16);
     for (;;) {

@@ -87,6 +87,23 @@ std::size_t Simulation::running(const TurnState* t, int robot, mrta_task* buf, s
   return ids.size();
 }
 
+mrta_status Simulation::running_load(const TurnState* t, int robot, double* cpu, double* mem) {
+  if (cpu == nullptr || mem == nullptr || !may_see(t, robot)) {
+    return refuse(t, "running_load", MRTA_E_BAD_ARGUMENT);
+  }
+  std::fill_n(cpu, 3, 0.0);
+  std::fill_n(mem, 3, 0.0);
+  // In start order, as `running` lists them: the same sums, bit for bit, as
+  // a plugin's own loop over that list (mrta::bid::load_of).
+  for (const TaskId id : world_.robot(robot).running) {
+    const Task& task = world_.task(id);
+    const auto i = static_cast<std::size_t>(task.priority - 1);  // 1..3 (model 2, trace checks)
+    cpu[i] += task.cpu;
+    mem[i] += task.mem;
+  }
+  return MRTA_OK;
+}
+
 std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t cap) {
   if (buf == nullptr) {
     cap = 0;
@@ -529,6 +546,11 @@ const mrta_host& Simulation::host_table() {
     h.offer_answers = [](const mrta_turn* t, mrta_answer* buf, std::size_t cap) {
       return guard(t, std::size_t{0}, [&](Simulation& s, const TurnState* turn) {
         return s.offer_answers(turn, buf, cap);
+      });
+    };
+    h.running_load = [](const mrta_turn* t, std::int32_t robot, double* cpu, double* mem) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.running_load(turn, robot, cpu, mem);
       });
     };
     return h;

@@ -143,6 +143,7 @@ class Simulation final : public WorldObserver {
 
   mrta_status robot_state(const TurnState* t, int robot, mrta_robot_state* out);
 
+  mrta_status running_load(const TurnState* t, int robot, double* cpu, double* mem);
   std::size_t running(const TurnState* t, int robot, mrta_task* buf, std::size_t cap);
 
   std::size_t pending(const TurnState* t, mrta_task* buf, std::size_t cap);
