@@ -33,10 +33,9 @@ class Auction {
 
   void robot_turn(mrta::Turn& turn) {
     // 1. Run every queued task that fits, in queue order.
-    mrta::bid::run_every_fitting_task(turn, pending_);
     // 2. Auction the rest, in queue order. Transfers do not change the
     // auctioneer's own resources, so the remaining list is stable.
-    for (const mrta_task& task : turn.pending(pending_)) {
+    for (const mrta_task& task : mrta::bid::run_every_fitting_task(turn, pending_)) {
       if (!may_offer(turn, task)) {
         turn.postpone(task);
         continue;

@@ -151,12 +151,19 @@ inline constexpr mrta::Parameter kValidBidsParam =
 
 // Step 1 of both auctions (model 6.2, 6.3): run every queued task that fits,
 // in queue order. `buffer` is the allocator's own, kept from turn to turn.
-inline void run_every_fitting_task(mrta::Turn& turn, std::vector<mrta_task>& buffer) {
-  for (const mrta_task& task : turn.pending(buffer)) {
-    if (turn.fits(task)) {
-      turn.run(task);
+// Returns the tasks still pending, in queue order, compacted in `buffer`:
+// what pending() would read again, since a run without preemption evicts
+// nothing and decides only its own task.
+inline std::span<const mrta_task> run_every_fitting_task(mrta::Turn& turn,
+                                                         std::vector<mrta_task>& buffer) {
+  const std::span<const mrta_task> pending = turn.pending(buffer);
+  std::size_t kept = 0;
+  for (const mrta_task& task : pending) {
+    if (!turn.fits(task) || turn.run(task) != MRTA_OK) {
+      buffer[kept++] = task;
     }
   }
+  return {buffer.data(), kept};
 }
 
 [[nodiscard]] inline Validity parse_validity(const std::string& text) {

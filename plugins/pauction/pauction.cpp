@@ -46,7 +46,7 @@ class PAuction {
 
   void robot_turn(mrta::Turn& turn) {
     // 1. Run every queued task that fits, in queue order.
-    mrta::bid::run_every_fitting_task(turn, pending_);
+    std::span<const mrta_task> pending = mrta::bid::run_every_fitting_task(turn, pending_);
     // 2. Auction the rest in queue order, each task at most once per turn.
     // An auction decides its task and leaves the others pending and in
     // order, unless the auctioneer evicted its own running tasks to win it:
@@ -56,7 +56,6 @@ class PAuction {
     // the quadratic reading.
     auctioned_.clear();
     bool read_again = false;
-    std::span<const mrta_task> pending = turn.pending(pending_);
     std::size_t next = 0;
     while (next < pending.size()) {
       const mrta_task task = pending[next++];
