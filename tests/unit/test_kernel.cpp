@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <functional>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -255,4 +256,81 @@ TEST_CASE("kernel: handlers chaining events one cycle ahead run until end exactl
   CHECK(cycles.front() == 0);
   CHECK(cycles.back() == 9);
   CHECK(queue.pending() == 1);  // cycle 10 scheduled, not run
+}
+
+TEST_CASE("kernel: the calendar runs in exactly a heap's (time, phase, sequence) order") {
+  // Random schedules from inside handlers, near (in the window) and far
+  // (beyond it, up to several growths and the far heap), same-time later
+  // phases, typed and std::function events, and cancellations, checked
+  // event by event against a plain list ordered by the full key.
+  struct Expected {
+    mrta::EventKey key;
+    EventId id;
+    bool live;
+  };
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    EventQueue queue;
+    std::mt19937_64 random(seed);
+    std::vector<Expected> expected;
+    std::uint64_t sequence = 0;
+    std::size_t runs = 0;
+    bool in_order = true;
+    const auto draw = [&](std::uint64_t n) { return random() % n; };
+    std::function<void(std::uint64_t)> ran;
+    struct Typed {
+      std::function<void(std::uint64_t)>* ran;
+      static void call(void* self, std::uint64_t index) {
+        (*static_cast<Typed*>(self)->ran)(index);
+      }
+    } typed{&ran};
+    const auto add = [&](Time time, int phase) {
+      const std::uint64_t index = expected.size();
+      const EventId id = draw(2) == 0 ? queue.schedule(time, phase, &Typed::call, &typed, index)
+                                      : queue.schedule(time, phase, [&ran, index] { ran(index); });
+      expected.push_back(Expected{mrta::EventKey{time, phase, sequence++}, id, true});
+    };
+    ran = [&](std::uint64_t index) {
+      ++runs;
+      // The event run must be the first live one by the full key.
+      const Expected* first = nullptr;
+      for (const Expected& e : expected) {
+        if (e.live && (first == nullptr || e.key < first->key)) {
+          first = &e;
+        }
+      }
+      in_order = in_order && first == &expected[index] && queue.now() == first->key.time &&
+                 queue.phase() == first->key.phase;
+      expected[index].live = false;
+      if (expected.size() > 3000) {
+        return;  // let the queue drain
+      }
+      for (std::uint64_t k = draw(4); k > 0; --k) {
+        const std::uint64_t kind = draw(10);
+        const Time ahead = kind < 2   ? 0
+                           : kind < 7 ? static_cast<Time>(draw(8))
+                           : kind < 9 ? static_cast<Time>(draw(40))
+                                      : static_cast<Time>(500 + draw(3000));
+        const int phase =
+            ahead == 0 ? queue.phase() + static_cast<int>(draw(3)) : static_cast<int>(draw(6));
+        add(queue.now() + ahead, phase);
+      }
+      if (draw(4) == 0) {
+        Expected& victim = expected[draw(expected.size())];
+        CHECK(queue.cancel(victim.id) == victim.live);
+        victim.live = false;
+      }
+    };
+    for (int i = 0; i < 10; ++i) {
+      add(static_cast<Time>(draw(5)), static_cast<int>(draw(6)));
+    }
+    queue.run_until(1'000'000);
+    CHECK(in_order);
+    CHECK(queue.empty());
+    CHECK(runs > 1000);
+    std::size_t cancelled = 0;
+    for (const Expected& e : expected) {
+      cancelled += e.live ? 1 : 0;
+    }
+    CHECK(cancelled == 0);
+  }
 }

@@ -222,11 +222,9 @@ void Simulation::report(const char* what, int kind, const Task& task) {
   notify(kind, task);
 }
 
-void Simulation::log(const char* what, const Task& task) {
-  if (options_.event_log != nullptr) {
-    options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(),
-                                              what, task.id, task.robot, task.priority));
-  }
+void Simulation::write_log(const char* what, const Task& task) {
+  options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(), what,
+                                            task.id, task.robot, task.priority));
 }
 
 void Simulation::deliver(int kind, const Task& task) {
@@ -258,28 +256,54 @@ void Simulation::schedule_cycle(Time t) {
     // rows can go.
     generator_->next(cycle_);
   }
+  // Typed events (a function, this, the cycle): no std::function per event.
+  const auto cycle = static_cast<std::uint64_t>(t);
   if (!moves_at(index).empty()) {
-    kernel_.schedule(t, kMove, [this, index] {
-      const auto& areas = moves_at(index);
-      for (std::size_t r = 0; r < areas.size(); ++r) {
-        world_.move(static_cast<int>(r), areas[r]);
-      }
-    });
+    kernel_.schedule(
+        t, kMove,
+        [](void* self, std::uint64_t c) {
+          static_cast<Simulation*>(self)->move_robots(static_cast<std::size_t>(c));
+        },
+        this, cycle);
   }
-  kernel_.schedule(t, kArrive, [this, index, t] {
-    // An on_event of the finish phase may have failed.
-    raise_if_failed();
-    // Between cycles, a cancelled run stops (CancellationToken::cancel(),
-    // seen through memory shared with the parent in a child process).
-    if (options_.cancel != nullptr && options_.cancel->cancelled()) {
-      throw RunCancelled(fmt::format("allocator '{}': cancelled at cycle {}", name(), t));
-    }
-    for (const Arrival& arrival : arrivals_at(index)) {
-      world_.arrive(arrival);
-    }
-  });
-  kernel_.schedule(t, kDecide, [this, index] { decide(index); });
-  kernel_.schedule(t, kSample, [this, t] { sample(t); });
+  kernel_.schedule(
+      t, kArrive,
+      [](void* self, std::uint64_t c) {
+        static_cast<Simulation*>(self)->arrive(static_cast<Time>(c));
+      },
+      this, cycle);
+  kernel_.schedule(
+      t, kDecide,
+      [](void* self, std::uint64_t c) {
+        static_cast<Simulation*>(self)->decide(static_cast<std::size_t>(c));
+      },
+      this, cycle);
+  kernel_.schedule(
+      t, kSample,
+      [](void* self, std::uint64_t c) {
+        static_cast<Simulation*>(self)->sample(static_cast<Time>(c));
+      },
+      this, cycle);
+}
+
+void Simulation::move_robots(std::size_t index) {
+  const auto& areas = moves_at(index);
+  for (std::size_t r = 0; r < areas.size(); ++r) {
+    world_.move(static_cast<int>(r), areas[r]);
+  }
+}
+
+void Simulation::arrive(Time t) {
+  // An on_event of the finish phase may have failed.
+  raise_if_failed();
+  // Between cycles, a cancelled run stops (CancellationToken::cancel(),
+  // seen through memory shared with the parent in a child process).
+  if (options_.cancel != nullptr && options_.cancel->cancelled()) {
+    throw RunCancelled(fmt::format("allocator '{}': cancelled at cycle {}", name(), t));
+  }
+  for (const Arrival& arrival : arrivals_at(static_cast<std::size_t>(t))) {
+    world_.arrive(arrival);
+  }
 }
 
 template <class Call>

@@ -56,12 +56,15 @@ void Simulation::bad_turn_handle() {
       "used a turn handle after its call returned, or one the host never gave it ({})", where()));
 }
 
+static_assert(sizeof(mrta_robot_state) == 64, "robot_state writes every field");
+
 mrta_status Simulation::robot_state(const TurnState* t, int robot, mrta_robot_state* out) {
   if (out == nullptr || !may_see(t, robot)) {
     return refuse(t, "robot_state", MRTA_E_BAD_ARGUMENT);
   }
+  // Every field written in place (mrta_robot_state has no padding), not a
+  // zeroed copy first: see write_c.
   const Robot& r = world_.robot(robot);
-  *out = mrta_robot_state{};
   out->robot = robot;
   out->area = r.area;
   out->cpu_capacity = r.cpu_capacity;
@@ -82,7 +85,7 @@ std::size_t Simulation::running(const TurnState* t, int robot, mrta_task* buf, s
   }
   const auto& ids = world_.robot(robot).running;
   for (std::size_t i = 0; i < ids.size() && i < cap && buf != nullptr; ++i) {
-    buf[i] = to_c(world_.task(ids[i]));
+    write_c(world_.task(ids[i]), &buf[i]);
   }
   return ids.size();
 }
@@ -93,12 +96,18 @@ std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t 
   }
   if (t->kind == TurnState::Kind::Robot) {
     // The robot's queue is in queue order already: copy as it goes, with
-    // no list of ids in between (a robot turn is the hot path).
+    // no list of ids in between (a robot turn is the hot path). The world
+    // keeps the number of undecided tasks: once that many are found, the
+    // rest of the queue is decided.
+    const std::size_t undecided = world_.undecided(t->robot);
     std::size_t count = 0;
     for (const TaskId id : world_.robot(t->robot).queue) {
-      if (world_.is_pending(id, t->robot)) {
+      if (count == undecided) {
+        break;
+      }
+      if (const Task* task = world_.pending_task(id, t->robot); task != nullptr) {
         if (count < cap) {
-          buf[count] = to_c(world_.task(id));
+          write_c(*task, &buf[count]);
         }
         ++count;
       }

@@ -67,6 +67,26 @@ class Simulation;
 // so that no translation unit pays for a thread_local init wrapper.)
 inline thread_local Simulation* current_simulation = nullptr;
 
+// Writes the C view of a task in place: the field stores go straight to
+// the plugin's buffer. (Building a copy and assigning it made the compiler
+// reload the copy in 16-byte pieces from narrower stores, which stalls on
+// store forwarding: most of a robot turn's pending() before.) mrta_task has
+// no padding but reserved_, so every byte is written.
+inline void write_c(const Task& task, mrta_task* out) {
+  out->id = task.id;
+  out->cpu = task.cpu;
+  out->mem = task.mem;
+  out->priority = task.priority;
+  out->execution_time = task.execution_time;
+  out->arrival = task.arrival;
+  out->deadline = task.deadline;
+  out->postponements = task.postponements;
+  out->transferred = task.transferred ? 1 : 0;
+  out->robot = task.robot;
+  out->reserved_ = 0;
+}
+static_assert(sizeof(mrta_task) == 64, "write_c writes every field of mrta_task");
+
 inline mrta_task to_c(const Task& task) {
   mrta_task out{};
   out.id = task.id;
@@ -299,7 +319,13 @@ class Simulation final : public WorldObserver {
 
   void report(const char* what, int kind, const Task& task);
 
-  void log(const char* what, const Task& task);
+  // Inline: a run without an event log pays one test per task event.
+  void log(const char* what, const Task& task) {
+    if (options_.event_log != nullptr) {
+      write_log(what, task);
+    }
+  }
+  void write_log(const char* what, const Task& task);
 
   // The checked hook when the plugin has it: a failure stops the run (it
   // is raised once the host is back in control: this may be deep inside a
@@ -314,6 +340,10 @@ class Simulation final : public WorldObserver {
 
   // ---- The cycle as kernel events (model section 1) --------------------
   void schedule_cycle(Time t);
+
+  void move_robots(std::size_t index);
+
+  void arrive(Time t);
 
   void decide(std::size_t index);
 

@@ -4,7 +4,15 @@
 // The sequence counter makes events scheduled for the same time and phase run
 // in the order they were scheduled (SimPy's event id, OMNeT++'s insertOrder),
 // so a run is deterministic. Cancellation uses tombstones: a cancelled event
-// stays in the heap and is skipped when it reaches the top.
+// stays queued and is skipped when it comes up.
+//
+// A calendar queue: one bucket per time over a window of times from now(),
+// each bucket its events in (phase, sequence) order, so scheduling and
+// running an event cost O(1) where a heap cost O(log n) and mispredicted
+// branches. Events beyond the window (a time further ahead than the window
+// may grow to) wait in a heap and move into their bucket when the window
+// reaches them, before any later-scheduled event of that time can. The
+// order is exactly the (time, phase, sequence) order of a heap.
 #ifndef MRTA_KERNEL_HPP
 #define MRTA_KERNEL_HPP
 
@@ -39,9 +47,19 @@ using EventId = std::uint64_t;
 class EventQueue {
  public:
   using Handler = std::function<void()>;
+  // A typed event: a plain function, its object and one argument (a task
+  // id, a cycle). The run's own events are all of this kind, so they cost
+  // no std::function (no allocation, no type-erased copy and destroy).
+  using Callback = void (*)(void* context, std::uint64_t argument);
 
-  // Schedules handler at (time, phase). REQUIRES: time >= now(), and not
-  // earlier in the same time than the phase being run.
+  EventQueue();
+
+  // Schedules callback(context, argument) at (time, phase). REQUIRES:
+  // time >= now(), and not earlier in the same time than the phase being
+  // run.
+  EventId schedule(Time time, int phase, Callback callback, void* context,
+                   std::uint64_t argument = 0);
+  // The same for any callable.
   EventId schedule(Time time, int phase, Handler handler);
   // Cancels a pending event. Returns false if it already ran or was cancelled.
   bool cancel(EventId id);
@@ -57,26 +75,64 @@ class EventQueue {
   [[nodiscard]] std::size_t pending() const { return live_; }
 
  private:
+  struct Slot {
+    Callback callback = nullptr;
+    void* context = nullptr;
+    std::uint64_t argument = 0;  // while free: the next free slot
+    std::uint32_t generation = 1;
+    bool live = false;
+  };
+  // An event in its time's bucket: the bucket gives the time, the place
+  // in it the sequence among events of one phase.
   struct Entry {
+    int phase;
+    std::uint32_t slot;
+  };
+  struct Bucket {
+    Time time = 0;
+    std::size_t head = 0;  // entries before it have run (or were skipped)
+    std::vector<Entry> entries;
+  };
+  // An event beyond the window, in a heap by its full key.
+  struct Far {
     EventKey key;
     std::uint32_t slot;
   };
   struct Later {
-    bool operator()(const Entry& a, const Entry& b) const { return b.key < a.key; }
-  };
-  struct Slot {
-    Handler handler;
-    std::uint32_t generation = 1;
-    bool live = false;
+    bool operator()(const Far& a, const Far& b) const { return b.key < a.key; }
   };
 
+  // The window never grows past this many times: a later event waits in
+  // far_ (scenarios allow tasks of 2^20 cycles).
+  static constexpr std::size_t kMaxWindow = 1024;
+
+  static constexpr std::uint32_t kNoSlot = 0xffffffffU;
+
+  static void call_handler(void* queue, std::uint64_t slot);
+  std::uint32_t take_slot();
   void release(std::uint32_t slot);
+  // Into its time's bucket, after every entry of a phase <= its own.
+  void place(Time time, int phase, std::uint32_t slot);
+  // Doubles the window until it holds `time`, up to kMaxWindow.
+  void grow_window(Time time);
+  // Moves the events of far_ that the window now holds into their buckets.
+  void take_far();
+  // Drops the tombstones at the front of far_; false when it is empty.
+  bool live_far();
+  // Runs the next live event if its time is before `end` (dropping the
+  // tombstones before it); false, with the clock unchanged, otherwise.
+  bool run_next(Time end);
 
-  std::vector<Entry> heap_;
-  // Handlers live in reusable slots so memory stays bounded by the number of
-  // pending events; a generation count makes stale ids harmless.
+  std::vector<Bucket> buckets_;  // buckets_[time & mask_], times [now_, now_ + size)
+  std::size_t mask_ = 0;
+  std::size_t in_buckets_ = 0;  // entries in buckets_, tombstones included
+  std::vector<Far> far_;
+  // Callbacks live in reusable slots so memory stays bounded by the number
+  // of pending events; a generation count makes stale ids harmless.
   std::vector<Slot> slots_;
-  std::vector<std::uint32_t> free_slots_;
+  std::uint32_t free_slot_ = kNoSlot;  // a list through Slot::argument
+  // The callables of schedule(..., Handler), by slot (call_handler).
+  std::vector<Handler> handlers_;
   std::uint64_t next_sequence_ = 0;
   std::size_t live_ = 0;
   Time now_ = 0;

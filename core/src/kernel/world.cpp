@@ -180,15 +180,6 @@ bool World::fits(const Task& task, int id) const {
          r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity;
 }
 
-bool World::is_pending(TaskId id, int robot_id) const {
-  const std::uint32_t slot = find_slot(id);
-  if (slot == kNoSlot) {
-    return false;
-  }
-  const Task& t = slots_[slot];
-  return t.state == TaskState::Queued && t.robot == robot_id && t.decided_at != now();
-}
-
 void World::refresh_undecided(Robot& robot) const {
   // Before any decision of cycle now(), no queued task has decided_at ==
   // now(): all are undecided.
@@ -198,20 +189,24 @@ void World::refresh_undecided(Robot& robot) const {
   }
 }
 
-std::size_t World::undecided(int robot_id) const {
-  const Robot& r = robot(robot_id);
-  return r.undecided_at == now() ? r.undecided : r.queue.size();
-}
-
 void World::insert_queued(Robot& robot, TaskId id) {
   refresh_undecided(robot);
   if (task(id).decided_at != now()) {
     ++robot.undecided;
   }
-  const auto position =
-      std::lower_bound(robot.queue.begin(), robot.queue.end(), id,
-                       [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); });
-  robot.queue.insert(position, id);
+  // The place lower_bound would find, searched from the back: an arrival
+  // (the latest deadline and id) goes after every task of its priority and
+  // above, so it usually passes few tasks. The tasks after it move up by
+  // one in place: queues are short, a memmove call costs more.
+  std::vector<TaskId>& queue = robot.queue;
+  const Task& added = task(id);
+  std::size_t position = queue.size();
+  queue.push_back(id);
+  while (position > 0 && !queue_before(task(queue[position - 1]), added)) {
+    queue[position] = queue[position - 1];
+    --position;
+  }
+  queue[position] = id;
 }
 
 void World::remove_queued(Robot& robot, TaskId id) {
@@ -309,8 +304,10 @@ void World::start(Task& task, int robot_id) {
   task.start_order = next_start_order_++;
   const TaskId id = task.id;
   // The completion is an event at its finish time; preemption cancels it.
-  task.completion =
-      kernel_.schedule(now() + task.execution_time, kFinish, [this, id] { complete(id); });
+  task.completion = kernel_.schedule(
+      now() + task.execution_time, kFinish,
+      [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->complete(task_id); },
+      this, id);
   notify([&](WorldObserver& o) { o.on_start(task); });
 }
 
@@ -476,7 +473,10 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   task.transferred = true;
   task.decided_at = now();
   // It lands, and starts, at the next cycle (model 5.3).
-  kernel_.schedule(now() + 1, kLand, [this, id] { land(id); });
+  kernel_.schedule(
+      now() + 1, kLand,
+      [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->land(task_id); }, this,
+      id);
   notify([&](WorldObserver& o) { o.on_transfer(task, sender); });
   return MRTA_OK;
 }
@@ -503,6 +503,9 @@ void World::complete(TaskId id) {
 
 void World::postpone_undecided() {
   for (int r = 0; r < robot_count(); ++r) {
+    if (undecided(r) == 0) {
+      continue;  // the kept count: nothing of this queue is left to postpone
+    }
     // Postponing keeps a task's place in the queue (the order does not look
     // at postponements) or fails it, which removes it: so the next task is
     // at the same index then, and no copy of the queue is needed.

@@ -109,11 +109,26 @@ class World {
   [[nodiscard]] const std::vector<int>& robots_in_area(int area) const;
 
   // Undecided queued tasks of `robot` this cycle (is_pending of its queue).
-  [[nodiscard]] std::size_t undecided(int robot) const;
+  [[nodiscard]] std::size_t undecided(int robot_id) const {
+    const Robot& r = robot(robot_id);
+    return r.undecided_at == now() ? r.undecided : r.queue.size();
+  }
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
-  // An undecided queued task of `robot` this cycle.
-  [[nodiscard]] bool is_pending(TaskId id, int robot) const;
+  // An undecided queued task of `robot` this cycle. (Inline: the host asks
+  // for every task of every turn.)
+  [[nodiscard]] bool is_pending(TaskId id, int robot) const {
+    return pending_task(id, robot) != nullptr;
+  }
+  // The same, giving the task; null when it is not pending there.
+  [[nodiscard]] const Task* pending_task(TaskId id, int robot) const {
+    const std::uint32_t slot = find_slot(id);
+    if (slot == kNoSlot) {
+      return nullptr;
+    }
+    const Task& t = slots_[slot];
+    return t.state == TaskState::Queued && t.robot == robot && t.decided_at != now() ? &t : nullptr;
+  }
 
   // --- Environment -------------------------------------------------------
   TaskId arrive(const Arrival& arrival);
