@@ -20,44 +20,27 @@ EventQueue::EventQueue() : buckets_(kInitialWindow), mask_(kInitialWindow - 1) {
 // callable out before the slot is freed, so this is never called.
 void EventQueue::call_handler(void* /*queue*/, std::uint64_t /*slot*/) {}
 
-std::uint32_t EventQueue::take_slot() {
-  if (free_slot_ == kNoSlot) {
-    const auto slot = static_cast<std::uint32_t>(slots_.size());
-    if (slot == kNoSlot) {
-      throw std::length_error("more than 2^32 - 1 events pending");
-    }
-    slots_.emplace_back();
-    return slot;
+void EventQueue::scheduled_in_the_past() {
+  throw std::logic_error("event scheduled in the past");
+}
+
+std::uint32_t EventQueue::new_slot() {
+  const auto slot = static_cast<std::uint32_t>(slots_.size());
+  if (slot == kNoSlot) {
+    throw std::length_error("more than 2^32 - 1 events pending");
   }
-  const std::uint32_t slot = free_slot_;
-  free_slot_ = static_cast<std::uint32_t>(slots_[slot].argument);
+  slots_.emplace_back();
   return slot;
 }
 
-EventId EventQueue::schedule(Time time, int phase, Callback callback, void* context,
-                             std::uint64_t argument) {
-  if (time < now_ || (time == now_ && phase < phase_)) {
-    throw std::logic_error("event scheduled in the past");
-  }
-  const std::uint32_t slot = take_slot();
-  Slot& entry = slots_[slot];
-  entry.callback = callback;
-  entry.context = context;
-  entry.argument = argument;
-  entry.live = true;
-  ++live_;
-  const auto ahead = static_cast<std::uint64_t>(time - now_);
-  if (ahead > mask_) {
-    grow_window(time);
-  }
-  if (ahead <= mask_) {
+void EventQueue::place_ahead(Time time, int phase, std::uint32_t slot) {
+  grow_window(time);
+  if (static_cast<std::uint64_t>(time - now_) <= mask_) {
     place(time, phase, slot);
   } else {
     far_.push_back(Far{EventKey{time, phase, next_sequence_}, slot});
     std::push_heap(far_.begin(), far_.end(), Later{});
   }
-  ++next_sequence_;
-  return (static_cast<EventId>(entry.generation) << 32U) | slot;
 }
 
 EventId EventQueue::schedule(Time time, int phase, Handler handler) {
@@ -70,24 +53,18 @@ EventId EventQueue::schedule(Time time, int phase, Handler handler) {
   return id;
 }
 
-void EventQueue::place(Time time, int phase, std::uint32_t slot) {
-  Bucket& bucket = buckets_[static_cast<std::size_t>(time) & mask_];
-  std::vector<Entry>& entries = bucket.entries;
-  if (entries.empty()) {
-    bucket.time = time;
-    bucket.head = 0;
-  }
+void EventQueue::insert_before_later_phases(Bucket& bucket, Entry entry) {
   // Sequence order within a phase is the order of placing; a later phase
   // may already be there (a landing placed after the next cycle's
-  // completions), so the entry goes before those.
-  entries.push_back(Entry{phase, slot});
+  // completions, or a later cycle's phases), so the entry goes before those.
+  std::vector<Entry>& entries = bucket.entries;
+  entries.push_back(entry);
   std::size_t i = entries.size() - 1;
-  while (i > bucket.head && entries[i - 1].phase > phase) {
+  while (i > bucket.head && entries[i - 1].phase > entry.phase) {
     entries[i] = entries[i - 1];
     --i;
   }
-  entries[i] = Entry{phase, slot};
-  ++in_buckets_;
+  entries[i] = entry;
 }
 
 void EventQueue::grow_window(Time time) {

@@ -57,8 +57,27 @@ class EventQueue {
   // Schedules callback(context, argument) at (time, phase). REQUIRES:
   // time >= now(), and not earlier in the same time than the phase being
   // run.
+  // (Inline: the world schedules every task's completion.)
   EventId schedule(Time time, int phase, Callback callback, void* context,
-                   std::uint64_t argument = 0);
+                   std::uint64_t argument = 0) {
+    if (time < now_ || (time == now_ && phase < phase_)) [[unlikely]] {
+      scheduled_in_the_past();
+    }
+    const std::uint32_t slot = take_slot();
+    Slot& entry = slots_[slot];
+    entry.callback = callback;
+    entry.context = context;
+    entry.argument = argument;
+    entry.live = true;
+    ++live_;
+    if (static_cast<std::uint64_t>(time - now_) <= mask_) [[likely]] {
+      place(time, phase, slot);
+    } else {
+      place_ahead(time, phase, slot);
+    }
+    ++next_sequence_;
+    return (static_cast<EventId>(entry.generation) << 32U) | slot;
+  }
   // The same for any callable.
   EventId schedule(Time time, int phase, Handler handler);
   // Cancels a pending event. Returns false if it already ran or was cancelled.
@@ -109,10 +128,35 @@ class EventQueue {
   static constexpr std::uint32_t kNoSlot = 0xffffffffU;
 
   static void call_handler(void* queue, std::uint64_t slot);
-  std::uint32_t take_slot();
+  [[noreturn, gnu::cold]] static void scheduled_in_the_past();
+  std::uint32_t take_slot() {
+    if (free_slot_ == kNoSlot) [[unlikely]] {
+      return new_slot();
+    }
+    const std::uint32_t slot = free_slot_;
+    free_slot_ = static_cast<std::uint32_t>(slots_[slot].argument);
+    return slot;
+  }
+  std::uint32_t new_slot();
   void release(std::uint32_t slot);
   // Into its time's bucket, after every entry of a phase <= its own.
-  void place(Time time, int phase, std::uint32_t slot);
+  void place(Time time, int phase, std::uint32_t slot) {
+    Bucket& bucket = buckets_[static_cast<std::size_t>(time) & mask_];
+    std::vector<Entry>& entries = bucket.entries;
+    if (entries.empty()) {
+      bucket.time = time;  // (an empty bucket's head is 0)
+      entries.push_back(Entry{phase, slot});
+    } else if (entries.back().phase <= phase) {
+      entries.push_back(Entry{phase, slot});
+    } else {
+      insert_before_later_phases(bucket, Entry{phase, slot});
+    }
+    ++in_buckets_;
+  }
+  void insert_before_later_phases(Bucket& bucket, Entry entry);
+  // An event the window does not reach yet: the window grows, or it waits
+  // in far_.
+  void place_ahead(Time time, int phase, std::uint32_t slot);
   // Doubles the window until it holds `time`, up to kMaxWindow.
   void grow_window(Time time);
   // Moves the events of far_ that the window now holds into their buckets.

@@ -21,6 +21,29 @@ bool queue_before(const Task& a, const Task& b) {
   return a.id < b.id;
 }
 
+// Removes ids[i], keeping the order (queue order, start order): an
+// element at a time rather than vector::erase's memmove call, since the
+// lists are a few ids long.
+void erase_at(std::vector<TaskId>& ids, std::size_t i) {
+  // Carried down from the back: a plain forward copy loop is turned back
+  // into a memmove call by the compiler.
+  TaskId* data = ids.data();
+  TaskId carry = ids.back();
+  for (std::size_t k = ids.size() - 1; k > i; --k) {
+    std::swap(carry, data[k - 1]);
+  }
+  ids.pop_back();
+}
+
+// The index of `id` in `ids`. REQUIRES: it is there.
+std::size_t index_of(const std::vector<TaskId>& ids, TaskId id) {
+  std::size_t i = 0;
+  while (ids[i] != id) {
+    ++i;
+  }
+  return i;
+}
+
 }  // namespace
 
 World::World(const Scenario& scenario, EventQueue& kernel)
@@ -218,11 +241,25 @@ void World::remove_queued(Robot& robot, TaskId id) {
   if (task(id).decided_at != now()) {
     --robot.undecided;
   }
-  robot.queue.erase(position);
+  erase_at(robot.queue, static_cast<std::size_t>(position - robot.queue.begin()));
 }
 
 TaskId World::arrive(const Arrival& arrival) {
-  Task task;
+  std::uint32_t slot = 0;
+  if (free_slots_.empty()) {
+    slot = static_cast<std::uint32_t>(slots_.size());
+    if (slot == kNoSlot) {
+      throw std::length_error("more than 2^32 - 1 tasks alive at once");
+    }
+    slots_.emplace_back();
+  } else {
+    slot = free_slots_.back();
+    free_slots_.pop_back();
+  }
+  // Filled in its slot: a copy built on the stack and assigned was read
+  // back in wide pieces from narrower stores (a store-forwarding stall).
+  Task& task = slots_[slot];
+  task = Task{};
   task.id = next_id_;
   task.cpu = arrival.cpu;
   task.mem = arrival.mem;
@@ -231,24 +268,12 @@ TaskId World::arrive(const Arrival& arrival) {
   task.arrival = now();
   task.deadline = now() + laxity_;
   task.robot = arrival.robot;
-  std::uint32_t slot = 0;
-  if (free_slots_.empty()) {
-    slot = static_cast<std::uint32_t>(slots_.size());
-    if (slot == kNoSlot) {
-      throw std::length_error("more than 2^32 - 1 tasks alive at once");
-    }
-    slots_.push_back(task);
-  } else {
-    slot = free_slots_.back();
-    free_slots_.pop_back();
-    slots_[slot] = task;
-  }
   window_.push_back(slot);
   ++next_id_;
   ++counts_.arrived;
   ++counts_.queued;
   insert_queued(mutable_robot(arrival.robot), task.id);
-  notify([&](WorldObserver& o) { o.on_arrival(slots_[slot]); });
+  notify([&](WorldObserver& o) { o.on_arrival(task); });
   return task.id;
 }
 
@@ -359,7 +384,7 @@ void World::evict(TaskId id) {
   task.completion = 0;
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  erase_at(robot.running, index_of(robot.running, id));
   // Back to its robot's queue, from scratch, with its original deadline.
   set_state(task, TaskState::Queued);
   task.started = -1;
@@ -494,7 +519,7 @@ void World::complete(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  erase_at(robot.running, index_of(robot.running, id));
   set_state(task, TaskState::Completed);
   task.completion = 0;
   notify([&](WorldObserver& o) { o.on_complete(task); });
