@@ -43,7 +43,9 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
       random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
       stream_seed_(stream_seed_of(seed, allocator.spec.name)),
       serial_((next_serial.fetch_add(1, std::memory_order_relaxed) & kSerialMask) << kCounterBits) {
-  world_.add_observer(&metrics_);
+  // The metrics hear of the world's events through this simulation (first,
+  // as when they were an observer of their own before it): one virtual call
+  // per event instead of two.
   world_.add_observer(this);
 }
 
@@ -96,6 +98,7 @@ AllocatorResult Simulation::run() {
 }
 
 void Simulation::on_arrival(const Task& task) {
+  metrics_.on_arrival(task);
   log("arrive", task);
 }
 
@@ -104,10 +107,12 @@ void Simulation::on_start(const Task& task) {
 }
 
 void Simulation::on_complete(const Task& task) {
+  metrics_.on_complete(task);
   report("complete", MRTA_EVENT_COMPLETED, task);
 }
 
 void Simulation::on_fail(const Task& task) {
+  metrics_.on_fail(task);
   report("fail", MRTA_EVENT_FAILED, task);
 }
 
@@ -116,10 +121,12 @@ void Simulation::on_postpone(const Task& task) {
 }
 
 void Simulation::on_preempt(const Task& task) {
+  metrics_.on_preempt(task);
   report("preempt", MRTA_EVENT_PREEMPTED, task);
 }
 
 void Simulation::on_transfer(const Task& task, int from) {
+  metrics_.on_transfer(task, from);
   if (options_.event_log != nullptr) {
     options_.event_log->push_back(fmt::format("t={} transfer task={} from={} robot={} prio={}",
                                               world_.now(), task.id, from, task.robot,

@@ -11,14 +11,10 @@ namespace {
 
 bool queue_before(const Task& a, const Task& b) {
   // Queue order (model section 4): priority, then earliest deadline, then
-  // arrival order.
-  if (a.priority != b.priority) {
-    return a.priority < b.priority;
-  }
-  if (a.deadline != b.deadline) {
-    return a.deadline < b.deadline;
-  }
-  return a.id < b.id;
+  // arrival order. Without short circuits: one hard-to-predict branch on
+  // the result instead of one per key.
+  const bool by_deadline = (a.deadline < b.deadline) | ((a.deadline == b.deadline) & (a.id < b.id));
+  return (a.priority < b.priority) | ((a.priority == b.priority) & by_deadline);
 }
 
 // Removes ids[i], keeping the order (queue order, start order): an
