@@ -144,7 +144,10 @@ mrta_status Simulation::run_task(const TurnState* t, TaskId id, std::uint32_t fl
 }
 
 mrta_status Simulation::postpone(const TurnState* t, TaskId id) {
-  if (t->kind == TurnState::Kind::Answer || !is_pending_in_turn(t, id)) {
+  // A robot turn (local's every other call) asks the world inline.
+  const bool pending = t->kind == TurnState::Kind::Robot ? world_.is_pending(id, t->robot)
+                                                         : is_pending_in_turn(t, id);
+  if (t->kind == TurnState::Kind::Answer || !pending) {
     return refuse(t, "postpone",
                   t->kind == TurnState::Kind::Answer ? MRTA_E_NOT_ALLOWED : MRTA_E_NOT_PENDING);
   }
