@@ -43,7 +43,9 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
       random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
       stream_seed_(stream_seed_of(seed, allocator.spec.name)),
       serial_((next_serial.fetch_add(1, std::memory_order_relaxed) & kSerialMask) << kCounterBits) {
-  world_.add_observer(&metrics_);
+  // The metrics hear of the world's events through this simulation (first,
+  // as when they were an observer of their own before it): one virtual call
+  // per event instead of two.
   world_.add_observer(this);
 }
 
@@ -96,6 +98,7 @@ AllocatorResult Simulation::run() {
 }
 
 void Simulation::on_arrival(const Task& task) {
+  metrics_.on_arrival(task);
   log("arrive", task);
 }
 
@@ -104,10 +107,12 @@ void Simulation::on_start(const Task& task) {
 }
 
 void Simulation::on_complete(const Task& task) {
+  metrics_.on_complete(task);
   report("complete", MRTA_EVENT_COMPLETED, task);
 }
 
 void Simulation::on_fail(const Task& task) {
+  metrics_.on_fail(task);
   report("fail", MRTA_EVENT_FAILED, task);
 }
 
@@ -116,10 +121,12 @@ void Simulation::on_postpone(const Task& task) {
 }
 
 void Simulation::on_preempt(const Task& task) {
+  metrics_.on_preempt(task);
   report("preempt", MRTA_EVENT_PREEMPTED, task);
 }
 
 void Simulation::on_transfer(const Task& task, int from) {
+  metrics_.on_transfer(task, from);
   if (options_.event_log != nullptr) {
     options_.event_log->push_back(fmt::format("t={} transfer task={} from={} robot={} prio={}",
                                               world_.now(), task.id, from, task.robot,
@@ -222,11 +229,9 @@ void Simulation::report(const char* what, int kind, const Task& task) {
   notify(kind, task);
 }
 
-void Simulation::log(const char* what, const Task& task) {
-  if (options_.event_log != nullptr) {
-    options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(),
-                                              what, task.id, task.robot, task.priority));
-  }
+void Simulation::write_log(const char* what, const Task& task) {
+  options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(), what,
+                                            task.id, task.robot, task.priority));
 }
 
 void Simulation::deliver(int kind, const Task& task) {
@@ -258,28 +263,54 @@ void Simulation::schedule_cycle(Time t) {
     // rows can go.
     generator_->next(cycle_);
   }
+  // Typed events (a function, this, the cycle): no std::function per event.
+  const auto cycle = static_cast<std::uint64_t>(t);
   if (!moves_at(index).empty()) {
-    kernel_.schedule(t, kMove, [this, index] {
-      const auto& areas = moves_at(index);
-      for (std::size_t r = 0; r < areas.size(); ++r) {
-        world_.move(static_cast<int>(r), areas[r]);
-      }
-    });
+    kernel_.schedule(
+        t, kMove,
+        [](void* self, std::uint64_t c) {
+          static_cast<Simulation*>(self)->move_robots(static_cast<std::size_t>(c));
+        },
+        this, cycle);
   }
-  kernel_.schedule(t, kArrive, [this, index, t] {
-    // An on_event of the finish phase may have failed.
-    raise_if_failed();
-    // Between cycles, a cancelled run stops (CancellationToken::cancel(),
-    // seen through memory shared with the parent in a child process).
-    if (options_.cancel != nullptr && options_.cancel->cancelled()) {
-      throw RunCancelled(fmt::format("allocator '{}': cancelled at cycle {}", name(), t));
-    }
-    for (const Arrival& arrival : arrivals_at(index)) {
-      world_.arrive(arrival);
-    }
-  });
-  kernel_.schedule(t, kDecide, [this, index] { decide(index); });
-  kernel_.schedule(t, kSample, [this, t] { sample(t); });
+  kernel_.schedule(
+      t, kArrive,
+      [](void* self, std::uint64_t c) {
+        static_cast<Simulation*>(self)->arrive(static_cast<Time>(c));
+      },
+      this, cycle);
+  kernel_.schedule(
+      t, kDecide,
+      [](void* self, std::uint64_t c) {
+        static_cast<Simulation*>(self)->decide(static_cast<std::size_t>(c));
+      },
+      this, cycle);
+  kernel_.schedule(
+      t, kSample,
+      [](void* self, std::uint64_t c) {
+        static_cast<Simulation*>(self)->sample(static_cast<Time>(c));
+      },
+      this, cycle);
+}
+
+void Simulation::move_robots(std::size_t index) {
+  const auto& areas = moves_at(index);
+  for (std::size_t r = 0; r < areas.size(); ++r) {
+    world_.move(static_cast<int>(r), areas[r]);
+  }
+}
+
+void Simulation::arrive(Time t) {
+  // An on_event of the finish phase may have failed.
+  raise_if_failed();
+  // Between cycles, a cancelled run stops (CancellationToken::cancel(),
+  // seen through memory shared with the parent in a child process).
+  if (options_.cancel != nullptr && options_.cancel->cancelled()) {
+    throw RunCancelled(fmt::format("allocator '{}': cancelled at cycle {}", name(), t));
+  }
+  for (const Arrival& arrival : arrivals_at(static_cast<std::size_t>(t))) {
+    world_.arrive(arrival);
+  }
 }
 
 template <class Call>

@@ -11,14 +11,33 @@ namespace {
 
 bool queue_before(const Task& a, const Task& b) {
   // Queue order (model section 4): priority, then earliest deadline, then
-  // arrival order.
-  if (a.priority != b.priority) {
-    return a.priority < b.priority;
+  // arrival order. Without short circuits: one hard-to-predict branch on
+  // the result instead of one per key.
+  const bool by_deadline = (a.deadline < b.deadline) | ((a.deadline == b.deadline) & (a.id < b.id));
+  return (a.priority < b.priority) | ((a.priority == b.priority) & by_deadline);
+}
+
+// Removes ids[i], keeping the order (queue order, start order): an
+// element at a time rather than vector::erase's memmove call, since the
+// lists are a few ids long.
+void erase_at(std::vector<TaskId>& ids, std::size_t i) {
+  // Carried down from the back: a plain forward copy loop is turned back
+  // into a memmove call by the compiler.
+  TaskId* data = ids.data();
+  TaskId carry = ids.back();
+  for (std::size_t k = ids.size() - 1; k > i; --k) {
+    std::swap(carry, data[k - 1]);
   }
-  if (a.deadline != b.deadline) {
-    return a.deadline < b.deadline;
+  ids.pop_back();
+}
+
+// The index of `id` in `ids`. REQUIRES: it is there.
+std::size_t index_of(const std::vector<TaskId>& ids, TaskId id) {
+  std::size_t i = 0;
+  while (ids[i] != id) {
+    ++i;
   }
-  return a.id < b.id;
+  return i;
 }
 
 }  // namespace
@@ -180,15 +199,6 @@ bool World::fits(const Task& task, int id) const {
          r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity;
 }
 
-bool World::is_pending(TaskId id, int robot_id) const {
-  const std::uint32_t slot = find_slot(id);
-  if (slot == kNoSlot) {
-    return false;
-  }
-  const Task& t = slots_[slot];
-  return t.state == TaskState::Queued && t.robot == robot_id && t.decided_at != now();
-}
-
 void World::refresh_undecided(Robot& robot) const {
   // Before any decision of cycle now(), no queued task has decided_at ==
   // now(): all are undecided.
@@ -198,20 +208,24 @@ void World::refresh_undecided(Robot& robot) const {
   }
 }
 
-std::size_t World::undecided(int robot_id) const {
-  const Robot& r = robot(robot_id);
-  return r.undecided_at == now() ? r.undecided : r.queue.size();
-}
-
 void World::insert_queued(Robot& robot, TaskId id) {
   refresh_undecided(robot);
   if (task(id).decided_at != now()) {
     ++robot.undecided;
   }
-  const auto position =
-      std::lower_bound(robot.queue.begin(), robot.queue.end(), id,
-                       [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); });
-  robot.queue.insert(position, id);
+  // The place lower_bound would find, searched from the back: an arrival
+  // (the latest deadline and id) goes after every task of its priority and
+  // above, so it usually passes few tasks. The tasks after it move up by
+  // one in place: queues are short, a memmove call costs more.
+  std::vector<TaskId>& queue = robot.queue;
+  const Task& added = task(id);
+  std::size_t position = queue.size();
+  queue.push_back(id);
+  while (position > 0 && !queue_before(task(queue[position - 1]), added)) {
+    queue[position] = queue[position - 1];
+    --position;
+  }
+  queue[position] = id;
 }
 
 void World::remove_queued(Robot& robot, TaskId id) {
@@ -223,11 +237,25 @@ void World::remove_queued(Robot& robot, TaskId id) {
   if (task(id).decided_at != now()) {
     --robot.undecided;
   }
-  robot.queue.erase(position);
+  erase_at(robot.queue, static_cast<std::size_t>(position - robot.queue.begin()));
 }
 
 TaskId World::arrive(const Arrival& arrival) {
-  Task task;
+  std::uint32_t slot = 0;
+  if (free_slots_.empty()) {
+    slot = static_cast<std::uint32_t>(slots_.size());
+    if (slot == kNoSlot) {
+      throw std::length_error("more than 2^32 - 1 tasks alive at once");
+    }
+    slots_.emplace_back();
+  } else {
+    slot = free_slots_.back();
+    free_slots_.pop_back();
+  }
+  // Filled in its slot: a copy built on the stack and assigned was read
+  // back in wide pieces from narrower stores (a store-forwarding stall).
+  Task& task = slots_[slot];
+  task = Task{};
   task.id = next_id_;
   task.cpu = arrival.cpu;
   task.mem = arrival.mem;
@@ -236,24 +264,12 @@ TaskId World::arrive(const Arrival& arrival) {
   task.arrival = now();
   task.deadline = now() + laxity_;
   task.robot = arrival.robot;
-  std::uint32_t slot = 0;
-  if (free_slots_.empty()) {
-    slot = static_cast<std::uint32_t>(slots_.size());
-    if (slot == kNoSlot) {
-      throw std::length_error("more than 2^32 - 1 tasks alive at once");
-    }
-    slots_.push_back(task);
-  } else {
-    slot = free_slots_.back();
-    free_slots_.pop_back();
-    slots_[slot] = task;
-  }
   window_.push_back(slot);
   ++next_id_;
   ++counts_.arrived;
   ++counts_.queued;
   insert_queued(mutable_robot(arrival.robot), task.id);
-  notify([&](WorldObserver& o) { o.on_arrival(slots_[slot]); });
+  notify([&](WorldObserver& o) { o.on_arrival(task); });
   return task.id;
 }
 
@@ -309,8 +325,10 @@ void World::start(Task& task, int robot_id) {
   task.start_order = next_start_order_++;
   const TaskId id = task.id;
   // The completion is an event at its finish time; preemption cancels it.
-  task.completion =
-      kernel_.schedule(now() + task.execution_time, kFinish, [this, id] { complete(id); });
+  task.completion = kernel_.schedule(
+      now() + task.execution_time, kFinish,
+      [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->complete(task_id); },
+      this, id);
   notify([&](WorldObserver& o) { o.on_start(task); });
 }
 
@@ -362,7 +380,7 @@ void World::evict(TaskId id) {
   task.completion = 0;
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  erase_at(robot.running, index_of(robot.running, id));
   // Back to its robot's queue, from scratch, with its original deadline.
   set_state(task, TaskState::Queued);
   task.started = -1;
@@ -476,7 +494,10 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   task.transferred = true;
   task.decided_at = now();
   // It lands, and starts, at the next cycle (model 5.3).
-  kernel_.schedule(now() + 1, kLand, [this, id] { land(id); });
+  kernel_.schedule(
+      now() + 1, kLand,
+      [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->land(task_id); }, this,
+      id);
   notify([&](WorldObserver& o) { o.on_transfer(task, sender); });
   return MRTA_OK;
 }
@@ -494,7 +515,7 @@ void World::complete(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  erase_at(robot.running, index_of(robot.running, id));
   set_state(task, TaskState::Completed);
   task.completion = 0;
   notify([&](WorldObserver& o) { o.on_complete(task); });
@@ -503,6 +524,9 @@ void World::complete(TaskId id) {
 
 void World::postpone_undecided() {
   for (int r = 0; r < robot_count(); ++r) {
+    if (undecided(r) == 0) {
+      continue;  // the kept count: nothing of this queue is left to postpone
+    }
     // Postponing keeps a task's place in the queue (the order does not look
     // at postponements) or fails it, which removes it: so the next task is
     // at the same index then, and no copy of the queue is needed.
