@@ -19,6 +19,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,40 +38,55 @@ class Central {
   void robot_turn(mrta::Turn& /*turn*/) {}
 
   void coordinator_turn(mrta::Turn& turn) {
-    const std::vector<int> robots = turn.area_robots();
+    const std::span<const int> robots = turn.area_robots(robots_);
     if (robots.empty()) {
       return;  // an area without robots has an empty pool
     }
+    // The pool is read once and placed in order: a placement only takes its
+    // own task out of the pool (run, queued as postponed, or failed) and
+    // leaves the others and their order as they were. Only an eviction puts
+    // tasks back, so the pool is read again after each preemptive placement
+    // (reading it after every placement made a turn quadratic in its pool).
     for (;;) {
-      // Re-read the pool: evictions put tasks back into it, in queue order.
-      const std::vector<mrta_task> pool = turn.pending();
+      const std::span<const mrta_task> pool = turn.pending(pool_);
       if (pool.empty()) {
         return;
       }
-      place(turn, robots, pool.front());
+      bool evicted = false;
+      for (const mrta_task& task : pool) {
+        if (place(turn, robots, task)) {
+          evicted = true;
+          break;
+        }
+      }
+      if (!evicted) {
+        return;  // every task of the pool is decided: it is empty now
+      }
     }
   }
 
  private:
-  void place(mrta::Turn& turn, const std::vector<int>& robots, const mrta_task& task) {
+  // Places the task; true when it evicted tasks (which rejoin the pool).
+  bool place(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
     if (const int robot = most_free_fitting(turn, robots, task); robot >= 0) {
       check(turn.assign(task, robot), "assign", task, robot);
-      return;
+      return false;
     }
     if (const int robot = cheapest_eviction(turn, robots, task); robot >= 0) {
       check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
-      return;
+      return true;
     }
     std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(turn.area()));
     const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
     ++pointer;
     check(turn.enqueue(task, robot), "enqueue", task, robot);
+    return false;
   }
 
   // The fitting robot with the most free CPU + memory; -1 when none fits.
-  static int most_free_fitting(const mrta::Turn& turn, const std::vector<int>& robots,
-                               const mrta_task& task) {
-    std::vector<int> best;
+  int most_free_fitting(const mrta::Turn& turn, std::span<const int> robots,
+                        const mrta_task& task) {
+    tied_.clear();
     double best_free = 0;
     for (const int robot : robots) {
       const mrta_robot_state state = turn.state(robot);
@@ -78,35 +94,35 @@ class Central {
         continue;
       }
       const double free = mrta::Turn::free_cpu(state) + mrta::Turn::free_mem(state);
-      if (best.empty() || free > best_free) {
-        best.assign(1, robot);
+      if (tied_.empty() || free > best_free) {
+        tied_.assign(1, robot);
         best_free = free;
       } else if (free == best_free) {
-        best.push_back(robot);
+        tied_.push_back(robot);
       }
     }
-    return draw(turn, best);
+    return draw(turn, tied_);
   }
 
   // The robot where preemption frees the least CPU + memory; -1 when
   // eviction cannot make room anywhere.
-  static int cheapest_eviction(const mrta::Turn& turn, const std::vector<int>& robots,
-                               const mrta_task& task) {
-    std::vector<int> best;
+  int cheapest_eviction(const mrta::Turn& turn, std::span<const int> robots,
+                        const mrta_task& task) {
+    tied_.clear();
     double best_cost = 0;
     for (const int robot : robots) {
       const double cost = turn.eviction_cost(task, robot);
       if (cost < 0) {
         continue;
       }
-      if (best.empty() || cost < best_cost) {
-        best.assign(1, robot);
+      if (tied_.empty() || cost < best_cost) {
+        tied_.assign(1, robot);
         best_cost = cost;
       } else if (cost == best_cost) {
-        best.push_back(robot);
+        tied_.push_back(robot);
       }
     }
-    return draw(turn, best);
+    return draw(turn, tied_);
   }
 
   // One of the tied robots, uniformly from the allocator's stream (no draw
@@ -128,6 +144,10 @@ class Central {
   }
 
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
+  // Buffers kept from turn to turn, so that a turn allocates nothing.
+  std::vector<int> robots_;      // the area's robots
+  std::vector<mrta_task> pool_;  // the area pool
+  std::vector<int> tied_;        // the robots tied for the best choice
 };
 
 }  // namespace

@@ -279,6 +279,12 @@ class Turn {
       ids.resize(count);
     }
   }
+  // The same into a buffer the allocator keeps (as pending(buffer)): a
+  // coordinator reads its area's robots every turn without allocating.
+  std::span<const int> area_robots(std::vector<int>& buffer) const {
+    return collect_into(
+        buffer, [&](int* buf, std::size_t cap) { return host_->area_robots(turn_, buf, cap); });
+  }
 
   // Free CPU and memory: capacity minus running minus reserved (model 10).
   [[nodiscard]] static double free_cpu(const mrta_robot_state& s) {
@@ -363,8 +369,8 @@ class Turn {
 
   // Keeps the buffer's size at its high-water mark, so that refilling it
   // neither allocates nor clears; the span says how much is this call's.
-  template <class Fill>
-  static std::span<const mrta_task> collect_into(std::vector<mrta_task>& buffer, Fill fill) {
+  template <class T, class Fill>
+  static std::span<const T> collect_into(std::vector<T>& buffer, Fill fill) {
     if (buffer.size() < 32) {
       buffer.resize(32);
     }
