@@ -10,7 +10,7 @@
 //   - else, with preemption (5.4), to the robot where the eviction order
 //     frees the least CPU + memory to make it fit (ties at random); the tasks
 //     it evicts rejoin this cycle's pool in queue order, so the pool is
-//     re-read after every placement;
+//     re-read after every preemptive placement;
 //   - else it is surplus: queued (postponed, j += 1, failing at its deadline)
 //     on the area's robots in round robin, the pointer kept per area across
 //     cycles (model 10), so that a robot that moves carries its share away.
@@ -52,6 +52,7 @@ class Central {
       if (pool.empty()) {
         return;
       }
+      read_states(turn, robots);
       bool evicted = false;
       for (const mrta_task& task : pool) {
         if (place(turn, robots, task)) {
@@ -66,13 +67,28 @@ class Central {
   }
 
  private:
+  // The resources of the area's robots, states_[i] for robots[i]. Nothing
+  // but this turn's own placements changes them during the turn: an assign
+  // changes its robot's (read again after it), an enqueue none (only queue
+  // sizes, which this allocator does not look at), an eviction its robot's
+  // (everything is read again then, with the pool).
+  void read_states(const mrta::Turn& turn, std::span<const int> robots) {
+    states_.resize(robots.size());
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      states_[i] = turn.state(robots[i]);
+    }
+  }
+
   // Places the task; true when it evicted tasks (which rejoin the pool).
   bool place(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
-    if (const int robot = most_free_fitting(turn, robots, task); robot >= 0) {
+    if (const int index = most_free_fitting(turn, task); index >= 0) {
+      const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
+      states_[static_cast<std::size_t>(index)] = turn.state(robot);
       return false;
     }
-    if (const int robot = cheapest_eviction(turn, robots, task); robot >= 0) {
+    if (const int index = cheapest_eviction(turn, robots, task); index >= 0) {
+      const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
       return true;
     }
@@ -83,50 +99,50 @@ class Central {
     return false;
   }
 
-  // The fitting robot with the most free CPU + memory; -1 when none fits.
-  int most_free_fitting(const mrta::Turn& turn, std::span<const int> robots,
-                        const mrta_task& task) {
+  // The fitting robot with the most free CPU + memory (its index in the
+  // area's robots); -1 when none fits.
+  int most_free_fitting(const mrta::Turn& turn, const mrta_task& task) {
     tied_.clear();
     double best_free = 0;
-    for (const int robot : robots) {
-      const mrta_robot_state state = turn.state(robot);
+    for (std::size_t i = 0; i < states_.size(); ++i) {
+      const mrta_robot_state& state = states_[i];
       if (!mrta::Turn::fits(state, task)) {
         continue;
       }
       const double free = mrta::Turn::free_cpu(state) + mrta::Turn::free_mem(state);
       if (tied_.empty() || free > best_free) {
-        tied_.assign(1, robot);
+        tied_.assign(1, static_cast<int>(i));
         best_free = free;
       } else if (free == best_free) {
-        tied_.push_back(robot);
+        tied_.push_back(static_cast<int>(i));
       }
     }
     return draw(turn, tied_);
   }
 
-  // The robot where preemption frees the least CPU + memory; -1 when
-  // eviction cannot make room anywhere.
+  // The robot where preemption frees the least CPU + memory (its index);
+  // -1 when eviction cannot make room anywhere.
   int cheapest_eviction(const mrta::Turn& turn, std::span<const int> robots,
                         const mrta_task& task) {
     tied_.clear();
     double best_cost = 0;
-    for (const int robot : robots) {
-      const double cost = turn.eviction_cost(task, robot);
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      const double cost = turn.eviction_cost(task, robots[i]);
       if (cost < 0) {
         continue;
       }
       if (tied_.empty() || cost < best_cost) {
-        tied_.assign(1, robot);
+        tied_.assign(1, static_cast<int>(i));
         best_cost = cost;
       } else if (cost == best_cost) {
-        tied_.push_back(robot);
+        tied_.push_back(static_cast<int>(i));
       }
     }
     return draw(turn, tied_);
   }
 
-  // One of the tied robots, uniformly from the allocator's stream (no draw
-  // when there is no tie).
+  // One of the tied robots (indices), uniformly from the allocator's stream
+  // (no draw when there is no tie).
   static int draw(const mrta::Turn& turn, const std::vector<int>& tied) {
     if (tied.empty()) {
       return -1;
@@ -145,9 +161,10 @@ class Central {
 
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
   // Buffers kept from turn to turn, so that a turn allocates nothing.
-  std::vector<int> robots_;      // the area's robots
-  std::vector<mrta_task> pool_;  // the area pool
-  std::vector<int> tied_;        // the robots tied for the best choice
+  std::vector<int> robots_;               // the area's robots
+  std::vector<mrta_task> pool_;           // the area pool
+  std::vector<mrta_robot_state> states_;  // of robots_, this turn
+  std::vector<int> tied_;                 // indices of the robots tied for the best choice
 };
 
 }  // namespace

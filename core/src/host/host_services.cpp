@@ -96,9 +96,10 @@ std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t 
     // no list of ids in between (a robot turn is the hot path).
     std::size_t count = 0;
     for (const TaskId id : world_.robot(t->robot).queue) {
-      if (world_.is_pending(id, t->robot)) {
+      const Task* task = world_.find_task(id);
+      if (task != nullptr && task->robot == t->robot && world_.undecided_queued(*task)) {
         if (count < cap) {
-          buf[count] = to_c(world_.task(id));
+          buf[count] = to_c(*task);
         }
         ++count;
       }
@@ -108,9 +109,9 @@ std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t 
   if (t->kind != TurnState::Kind::Coordinator) {
     return 0;  // an answer turn decides no task of a queue
   }
-  area_pool_ids(t->area, pending_scratch_);
+  area_pool(t->area, pending_scratch_);
   for (std::size_t i = 0; i < pending_scratch_.size() && i < cap; ++i) {
-    buf[i] = to_c(world_.task(pending_scratch_[i]));
+    buf[i] = to_c(*pending_scratch_[i]);
   }
   return pending_scratch_.size();
 }
@@ -263,23 +264,26 @@ std::size_t Simulation::area_robots(const TurnState* t, std::int32_t* buf, std::
 }
 
 std::int32_t Simulation::eviction_cost(const TurnState* t, TaskId id, int robot, double* freed) {
-  if (world_.finished(id) && may_see(t, robot)) {
-    // A task that has completed or failed (the world keeps it no more):
-    // nothing can make it run again, and asking is no invalid action.
-    if (freed != nullptr) {
-      *freed = 0;
-    }
-    return 0;
-  }
-  if (!world_.has_task(id) || !may_see(t, robot)) {
+  // A coordinator asks this for every robot of its area and task it cannot
+  // fit: the task is looked up once.
+  if (!may_see(t, robot)) {
     refuse(t, "eviction_cost", MRTA_E_BAD_ARGUMENT);
     return 0;
   }
-  const World::EvictionPlan plan = world_.eviction_plan(world_.task(id), robot);
-  if (freed != nullptr) {
-    *freed = plan.freed;
+  double cost = 0;
+  bool possible = false;
+  if (const Task* task = world_.find_task(id); task != nullptr) {
+    possible = world_.eviction_freed(*task, robot, cost);
+  } else if (!world_.finished(id)) {
+    refuse(t, "eviction_cost", MRTA_E_BAD_ARGUMENT);
+    return 0;
   }
-  return plan.possible ? 1 : 0;
+  // A task that has completed or failed (the world keeps it no more):
+  // nothing can make it run again, and asking is no invalid action.
+  if (freed != nullptr) {
+    *freed = cost;
+  }
+  return possible ? 1 : 0;
 }
 
 mrta_status Simulation::refuse(const TurnState* t, const char* service, mrta_status status) {
@@ -329,31 +333,34 @@ bool Simulation::may_see(const TurnState* t, int robot) const {
   return robot == t->robot;
 }
 
-void Simulation::area_pool_ids(int area, std::vector<TaskId>& ids) const {
+void Simulation::area_pool(int area, std::vector<const Task*>& tasks) const {
   // The area pool: every undecided task queued on a robot of the area,
-  // new arrivals included, in queue order (model 6.4).
-  ids.clear();
-  for (const int r : world_.robots_in_area(area)) {
+  // new arrivals included, in queue order (model 6.4). The tasks are kept
+  // as pointers, valid during this call's copy-out: the sort and the copy
+  // look no task up again.
+  tasks.clear();
+  const std::vector<int>& robots = world_.robots_in_area(area);
+  for (const int r : robots) {
     for (const TaskId id : world_.robot(r).queue) {
-      if (world_.is_pending(id, r)) {
-        ids.push_back(id);
+      const Task* task = world_.find_task(id);
+      if (task != nullptr && task->robot == r && world_.undecided_queued(*task)) {
+        tasks.push_back(task);
       }
     }
   }
-  std::sort(ids.begin(), ids.end(), [this](TaskId a, TaskId b) {
-    const Task& x = world_.task(a);
-    const Task& y = world_.task(b);
-    return std::tie(x.priority, x.deadline, x.id) < std::tie(y.priority, y.deadline, y.id);
-  });
+  // Each robot's queue is in queue order already: one robot's needs no sort.
+  if (robots.size() > 1) {
+    std::sort(tasks.begin(), tasks.end(), [](const Task* x, const Task* y) {
+      return std::tie(x->priority, x->deadline, x->id) < std::tie(y->priority, y->deadline, y->id);
+    });
+  }
 }
 
 bool Simulation::is_pending_in_turn(const TurnState* t, TaskId id) const {
-  if (!world_.has_task(id)) {
-    return false;
-  }
   if (t->kind == TurnState::Kind::Coordinator) {
-    const Task& task = world_.task(id);
-    return world_.robot(task.robot).area == t->area && world_.is_pending(id, task.robot);
+    const Task* task = world_.find_task(id);
+    return task != nullptr && world_.robot(task->robot).area == t->area &&
+           world_.undecided_queued(*task);
   }
   return world_.is_pending(id, t->robot);
 }

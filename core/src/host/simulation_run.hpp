@@ -288,9 +288,9 @@ class Simulation final : public WorldObserver {
   // A turn sees its own robot; a coordinator sees the robots of its area.
   [[nodiscard]] bool may_see(const TurnState* t, int robot) const;
 
-  // A coordinator's pool, into `ids` (cleared first; its capacity is
+  // A coordinator's pool, into `tasks` (cleared first; its capacity is
   // reused from call to call). A robot turn reads its queue directly.
-  void area_pool_ids(int area, std::vector<TaskId>& ids) const;
+  void area_pool(int area, std::vector<const Task*>& tasks) const;
 
   [[nodiscard]] bool is_pending_in_turn(const TurnState* t, TaskId id) const;
 
@@ -361,7 +361,7 @@ class Simulation final : public WorldObserver {
   // otherwise only their number.
   DecisionTimes decision_times_;
   std::uint64_t decision_calls_ = 0;
-  std::vector<TaskId> pending_scratch_;
+  std::vector<const Task*> pending_scratch_;  // area_pool's, for pending()
   Diagnostics diagnostics_;
 };
 

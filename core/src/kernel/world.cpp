@@ -180,15 +180,6 @@ bool World::fits(const Task& task, int id) const {
          r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity;
 }
 
-bool World::is_pending(TaskId id, int robot_id) const {
-  const std::uint32_t slot = find_slot(id);
-  if (slot == kNoSlot) {
-    return false;
-  }
-  const Task& t = slots_[slot];
-  return t.state == TaskState::Queued && t.robot == robot_id && t.decided_at != now();
-}
-
 void World::refresh_undecided(Robot& robot) const {
   // Before any decision of cycle now(), no queued task has decided_at ==
   // now(): all are undecided.
@@ -204,13 +195,15 @@ std::size_t World::undecided(int robot_id) const {
 }
 
 void World::insert_queued(Robot& robot, TaskId id) {
+  // The new task is looked up once, not at every step of the search.
+  const Task& inserted = task(id);
   refresh_undecided(robot);
-  if (task(id).decided_at != now()) {
+  if (inserted.decided_at != now()) {
     ++robot.undecided;
   }
   const auto position =
-      std::lower_bound(robot.queue.begin(), robot.queue.end(), id,
-                       [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); });
+      std::lower_bound(robot.queue.begin(), robot.queue.end(), inserted,
+                       [this](TaskId a, const Task& b) { return queue_before(task(a), b); });
   robot.queue.insert(position, id);
 }
 
@@ -302,6 +295,7 @@ void World::start(Task& task, int robot_id) {
   robot.cpu_running += task.cpu;
   robot.mem_running += task.mem;
   robot.running.push_back(task.id);
+  robot.running_priority.push_back(task.priority);
   set_state(task, TaskState::Running);
   task.robot = robot_id;
   task.started = now();
@@ -316,43 +310,77 @@ void World::start(Task& task, int robot_id) {
 
 World::EvictionPlan World::eviction_plan(const Task& task, int robot_id) const {
   EvictionPlan plan;
+  plan.possible = plan_eviction(task, robot_id, &plan.victims, plan.freed);
+  return plan;
+}
+
+bool World::eviction_freed(const Task& task, int robot_id, double& freed) const {
+  return plan_eviction(task, robot_id, nullptr, freed);
+}
+
+bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* victims,
+                          double& freed) const {
+  freed = 0;
+  if (victims != nullptr) {
+    victims->clear();
+  }
   if (fits(task, robot_id)) {
-    plan.possible = true;
-    return plan;
+    return true;
   }
   // Model 5.4: only strictly lower priority may go; lowest priority first,
   // and among equals the most recently started (our documented choice).
+  // The candidates' keys are copied into a kept scratch list: a coordinator
+  // asks this for every robot of its area and task it cannot fit, so it
+  // allocates nothing and its sort reads no task slots.
   const Robot& robot = this->robot(robot_id);
-  std::vector<TaskId> candidates;
+  // Most often nothing running has a strictly lower priority (a coordinator
+  // asks for every robot of its area): answered from the priorities alone.
+  if (std::none_of(robot.running_priority.begin(), robot.running_priority.end(),
+                   [&](int priority) { return priority > task.priority; })) {
+    return false;
+  }
+  std::vector<EvictionCandidate>& candidates = eviction_candidates_;
+  candidates.clear();
   for (const TaskId id : robot.running) {
-    if (this->task(id).priority > task.priority) {
-      candidates.push_back(id);
+    const Task& running = this->task(id);
+    if (running.priority > task.priority) {
+      candidates.push_back({running.priority, running.start_order, running.cpu, running.mem, id});
     }
   }
-  std::sort(candidates.begin(), candidates.end(), [this](TaskId a, TaskId b) {
-    const Task& x = this->task(a);
-    const Task& y = this->task(b);
-    if (x.priority != y.priority) {
-      return x.priority > y.priority;
-    }
-    return x.start_order > y.start_order;
-  });
+  // start_order is unique, so this order is total: no tie is left to the sort.
+  std::sort(candidates.begin(), candidates.end(),
+            [](const EvictionCandidate& x, const EvictionCandidate& y) {
+              if (x.priority != y.priority) {
+                return x.priority > y.priority;
+              }
+              return x.start_order > y.start_order;
+            });
   double cpu_used = robot.cpu_running + robot.cpu_reserved;
   double mem_used = robot.mem_running + robot.mem_reserved;
-  for (const TaskId id : candidates) {
-    const Task& victim = this->task(id);
+  double sum = 0;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const EvictionCandidate& victim = candidates[i];
     cpu_used -= victim.cpu;
     mem_used -= victim.mem;
-    plan.victims.push_back(id);
-    plan.freed += victim.cpu + victim.mem;
+    sum += victim.cpu + victim.mem;
     if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity) {
-      plan.possible = true;
-      return plan;
+      if (victims != nullptr) {
+        for (std::size_t k = 0; k <= i; ++k) {
+          victims->push_back(candidates[k].id);
+        }
+      }
+      freed = sum;
+      return true;
     }
   }
-  plan.victims.clear();
-  plan.freed = 0;
-  return plan;
+  return false;
+}
+
+void World::remove_running(Robot& robot, TaskId id) {
+  const auto index =
+      std::find(robot.running.begin(), robot.running.end(), id) - robot.running.begin();
+  robot.running.erase(robot.running.begin() + index);
+  robot.running_priority.erase(robot.running_priority.begin() + index);
 }
 
 void World::evict(TaskId id) {
@@ -362,7 +390,7 @@ void World::evict(TaskId id) {
   task.completion = 0;
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  remove_running(robot, id);
   // Back to its robot's queue, from scratch, with its original deadline.
   set_state(task, TaskState::Queued);
   task.started = -1;
@@ -494,7 +522,7 @@ void World::complete(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  robot.running.erase(std::find(robot.running.begin(), robot.running.end(), id));
+  remove_running(robot, id);
   set_state(task, TaskState::Completed);
   task.completion = 0;
   notify([&](WorldObserver& o) { o.on_complete(task); });
@@ -616,8 +644,14 @@ void World::check_invariants() const {
       fail_with("resource bookkeeping differs from its tasks");
     }
     if (static_cast<int>(robot.queue.size()) != queued[r] ||
-        static_cast<int>(robot.running.size()) != running[r]) {
+        static_cast<int>(robot.running.size()) != running[r] ||
+        robot.running_priority.size() != robot.running.size()) {
       fail_with("queue or running list differs from its tasks");
+    }
+    for (std::size_t i = 0; i < robot.running.size(); ++i) {
+      if (robot.running_priority[i] != task(robot.running[i]).priority) {
+        fail_with("the kept priorities of the running tasks differ from the tasks");
+      }
     }
     if (this->undecided(static_cast<int>(r)) != undecided[r]) {
       fail_with("the kept number of undecided tasks differs from its queue");

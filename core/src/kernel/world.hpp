@@ -53,6 +53,9 @@ struct Robot {
   int area = 0;
   std::vector<TaskId> queue;    // sorted by (priority, deadline, arrival, id)
   std::vector<TaskId> running;  // in start order
+  // The priority of running[i], kept beside it: an eviction plan learns
+  // whether there is anything to evict without a lookup of every task.
+  std::vector<int> running_priority;
   // Queued tasks not yet decided at cycle undecided_at (World::undecided):
   // kept as the queue changes, so reading it costs no scan of the queue.
   std::size_t undecided = 0;
@@ -87,6 +90,11 @@ class World {
   // REQUIRES: has_task(id).
   [[nodiscard]] const Task& task(TaskId id) const { return slots_[slot_of(id)]; }
   [[nodiscard]] bool has_task(TaskId id) const { return find_slot(id) != kNoSlot; }
+  // The task if it is alive, else null: has_task and task in one lookup.
+  [[nodiscard]] const Task* find_task(TaskId id) const {
+    const std::uint32_t slot = find_slot(id);
+    return slot == kNoSlot ? nullptr : &slots_[slot];
+  }
   // A task that arrived and has completed or failed since.
   [[nodiscard]] bool finished(TaskId id) const { return id < next_id_ && !has_task(id); }
   // Tasks alive now, and the most that were at once (memory reports).
@@ -113,7 +121,15 @@ class World {
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
   // An undecided queued task of `robot` this cycle.
-  [[nodiscard]] bool is_pending(TaskId id, int robot) const;
+  // (Inline: every robot turn and every placement asks it.)
+  [[nodiscard]] bool is_pending(TaskId id, int robot) const {
+    const Task* t = find_task(id);
+    return t != nullptr && t->robot == robot && undecided_queued(*t);
+  }
+  // A queued task not decided yet this cycle.
+  [[nodiscard]] bool undecided_queued(const Task& t) const {
+    return t.state == TaskState::Queued && t.decided_at != now();
+  }
 
   // --- Environment -------------------------------------------------------
   TaskId arrive(const Arrival& arrival);
@@ -139,6 +155,10 @@ class World {
     double freed = 0;  // CPU + memory of the victims
   };
   [[nodiscard]] EvictionPlan eviction_plan(const Task& task, int robot) const;
+  // The same without the list of victims, allocating nothing: whether
+  // eviction can make `task` fit on `robot`, and the CPU + memory it frees
+  // (0 when it cannot, or when it fits already).
+  [[nodiscard]] bool eviction_freed(const Task& task, int robot, double& freed) const;
 
   // Postpones every undecided queued task (end of the decide phase).
   void postpone_undecided();
@@ -177,6 +197,20 @@ class World {
   void remove_queued(Robot& robot, TaskId id);
   void start(Task& task, int robot);
   void evict(TaskId id);
+  // Takes a task out of its robot's running list (and the priorities beside it).
+  static void remove_running(Robot& robot, TaskId id);
+  // eviction_plan and eviction_freed: fills `victims` when it is not null.
+  bool plan_eviction(const Task& task, int robot, std::vector<TaskId>* victims,
+                     double& freed) const;
+  struct EvictionCandidate {
+    int priority;
+    std::uint64_t start_order;
+    double cpu, mem;
+    TaskId id;
+  };
+  // Scratch of plan_eviction, kept from call to call (a World belongs to
+  // one thread).
+  mutable std::vector<EvictionCandidate> eviction_candidates_;
   void complete(TaskId id);
   void land(TaskId id);
   void fail(Task& task);
