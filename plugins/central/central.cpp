@@ -67,16 +67,38 @@ class Central {
   }
 
  private:
-  // The resources of the area's robots, states_[i] for robots[i]. Nothing
-  // but this turn's own placements changes them during the turn: an assign
-  // changes its robot's (read again after it), an enqueue none (only queue
-  // sizes, which this allocator does not look at), an eviction its robot's
-  // (everything is read again then, with the pool).
+  // The resources of the area's robots, states_[i] for robots[i], and what
+  // runs on them. Nothing but this turn's own placements changes them during
+  // the turn: an assign changes its robot's (read again after it), an
+  // enqueue none (only queue sizes, which this allocator does not look at),
+  // an eviction its robot's (everything is read again then, with the pool).
   void read_states(const mrta::Turn& turn, std::span<const int> robots) {
     states_.resize(robots.size());
+    lowest_running_.assign(robots.size(), LowestRunning{});
     for (std::size_t i = 0; i < robots.size(); ++i) {
       states_[i] = turn.state(robots[i]);
     }
+  }
+
+  // Whether anything of a strictly lower priority than `priority` runs on
+  // robots[i], the only tasks preemption may evict (model 5.4). When
+  // nothing does, eviction cannot make room there and the coordinator need
+  // not ask: most of its eviction questions are of this kind. The running
+  // tasks are read when first needed after the robot last changed.
+  bool may_evict_for(const mrta::Turn& turn, std::span<const int> robots, std::size_t i,
+                     int priority) {
+    LowestRunning& lowest = lowest_running_[i];
+    if (!lowest.known) {
+      lowest.known = true;
+      lowest.any = false;
+      for (const mrta_task& running : turn.running(running_, robots[i])) {
+        if (!lowest.any || running.priority > lowest.priority) {
+          lowest.priority = running.priority;
+          lowest.any = true;
+        }
+      }
+    }
+    return lowest.any && lowest.priority > priority;
   }
 
   // Places the task; true when it evicted tasks (which rejoin the pool).
@@ -85,6 +107,7 @@ class Central {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
       states_[static_cast<std::size_t>(index)] = turn.state(robot);
+      lowest_running_[static_cast<std::size_t>(index)].known = false;
       return false;
     }
     if (const int index = cheapest_eviction(turn, robots, task); index >= 0) {
@@ -127,6 +150,9 @@ class Central {
     tied_.clear();
     double best_cost = 0;
     for (std::size_t i = 0; i < robots.size(); ++i) {
+      if (!may_evict_for(turn, robots, i, task.priority)) {
+        continue;  // eviction_cost would say it cannot
+      }
       const double cost = turn.eviction_cost(task, robots[i]);
       if (cost < 0) {
         continue;
@@ -164,7 +190,14 @@ class Central {
   std::vector<int> robots_;               // the area's robots
   std::vector<mrta_task> pool_;           // the area pool
   std::vector<mrta_robot_state> states_;  // of robots_, this turn
-  std::vector<int> tied_;                 // indices of the robots tied for the best choice
+  struct LowestRunning {
+    bool known = false;  // read since the robot last changed
+    bool any = false;    // anything runs there
+    int priority = 0;    // the lowest priority running (the largest number)
+  };
+  std::vector<LowestRunning> lowest_running_;  // of robots_, this turn
+  std::vector<mrta_task> running_;             // buffer of may_evict_for
+  std::vector<int> tied_;                      // indices of the robots tied for the best choice
 };
 
 }  // namespace

@@ -82,7 +82,7 @@ std::size_t Simulation::running(const TurnState* t, int robot, mrta_task* buf, s
   }
   const auto& ids = world_.robot(robot).running;
   for (std::size_t i = 0; i < ids.size() && i < cap && buf != nullptr; ++i) {
-    buf[i] = to_c(world_.task(ids[i]));
+    to_c(world_.task(ids[i]), buf[i]);
   }
   return ids.size();
 }
@@ -99,7 +99,7 @@ std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t 
       const Task* task = world_.find_task(id);
       if (task != nullptr && task->robot == t->robot && world_.undecided_queued(*task)) {
         if (count < cap) {
-          buf[count] = to_c(*task);
+          to_c(*task, buf[count]);
         }
         ++count;
       }
@@ -111,7 +111,7 @@ std::size_t Simulation::pending(const TurnState* t, mrta_task* buf, std::size_t 
   }
   area_pool(t->area, pending_scratch_);
   for (std::size_t i = 0; i < pending_scratch_.size() && i < cap; ++i) {
-    buf[i] = to_c(*pending_scratch_[i]);
+    to_c(*pending_scratch_[i], buf[i]);
   }
   return pending_scratch_.size();
 }
@@ -333,26 +333,48 @@ bool Simulation::may_see(const TurnState* t, int robot) const {
   return robot == t->robot;
 }
 
-void Simulation::area_pool(int area, std::vector<const Task*>& tasks) const {
+void Simulation::area_pool(int area, std::vector<const Task*>& tasks) {
   // The area pool: every undecided task queued on a robot of the area,
   // new arrivals included, in queue order (model 6.4). The tasks are kept
-  // as pointers, valid during this call's copy-out: the sort and the copy
+  // as pointers, valid during this call's copy-out: the merge and the copy
   // look no task up again.
   tasks.clear();
-  const std::vector<int>& robots = world_.robots_in_area(area);
-  for (const int r : robots) {
+  std::vector<std::size_t>& ends = pool_run_ends_;
+  ends.clear();
+  for (const int r : world_.robots_in_area(area)) {
     for (const TaskId id : world_.robot(r).queue) {
       const Task* task = world_.find_task(id);
       if (task != nullptr && task->robot == r && world_.undecided_queued(*task)) {
         tasks.push_back(task);
       }
     }
+    if (tasks.size() > (ends.empty() ? 0 : ends.back())) {
+      ends.push_back(tasks.size());
+    }
   }
-  // Each robot's queue is in queue order already: one robot's needs no sort.
-  if (robots.size() > 1) {
-    std::sort(tasks.begin(), tasks.end(), [](const Task* x, const Task* y) {
-      return std::tie(x->priority, x->deadline, x->id) < std::tie(y->priority, y->deadline, y->id);
-    });
+  // Each robot's queue is in queue order already, so the pool is a merge of
+  // sorted runs, pairwise (log of the runs passes): cheaper than sorting it,
+  // and the order is the same, since no two tasks compare equal.
+  const auto before = [](const Task* x, const Task* y) {
+    return std::tie(x->priority, x->deadline, x->id) < std::tie(y->priority, y->deadline, y->id);
+  };
+  std::vector<const Task*>& merged = pool_merge_scratch_;
+  std::vector<std::size_t>& merged_ends = pool_merge_ends_;
+  while (ends.size() > 1) {
+    merged.resize(tasks.size());
+    merged_ends.clear();
+    std::size_t begin = 0;
+    for (std::size_t i = 0; i < ends.size(); i += 2) {
+      const std::size_t middle = ends[i];
+      const std::size_t end = i + 1 < ends.size() ? ends[i + 1] : middle;
+      const auto at = [&](std::size_t k) { return tasks.begin() + static_cast<std::ptrdiff_t>(k); };
+      std::merge(at(begin), at(middle), at(middle), at(end),
+                 merged.begin() + static_cast<std::ptrdiff_t>(begin), before);
+      merged_ends.push_back(end);
+      begin = end;
+    }
+    tasks.swap(merged);
+    ends.swap(merged_ends);
   }
 }
 

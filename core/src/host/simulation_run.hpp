@@ -67,6 +67,23 @@ class Simulation;
 // so that no translation unit pays for a thread_local init wrapper.)
 inline thread_local Simulation* current_simulation = nullptr;
 
+// Into the plugin's buffer field by field: building the struct on the stack
+// and copying it made every copy wait on a failed store forwarding (its
+// wide loads read back narrow stores), which showed in the pool's copy.
+inline void to_c(const Task& task, mrta_task& out) {
+  out.id = task.id;
+  out.cpu = task.cpu;
+  out.mem = task.mem;
+  out.priority = task.priority;
+  out.execution_time = task.execution_time;
+  out.arrival = task.arrival;
+  out.deadline = task.deadline;
+  out.postponements = task.postponements;
+  out.transferred = task.transferred ? 1 : 0;
+  out.robot = task.robot;
+  out.reserved_ = 0;
+}
+
 inline mrta_task to_c(const Task& task) {
   mrta_task out{};
   out.id = task.id;
@@ -290,7 +307,7 @@ class Simulation final : public WorldObserver {
 
   // A coordinator's pool, into `tasks` (cleared first; its capacity is
   // reused from call to call). A robot turn reads its queue directly.
-  void area_pool(int area, std::vector<const Task*>& tasks) const;
+  void area_pool(int area, std::vector<const Task*>& tasks);
 
   [[nodiscard]] bool is_pending_in_turn(const TurnState* t, TaskId id) const;
 
@@ -362,6 +379,9 @@ class Simulation final : public WorldObserver {
   DecisionTimes decision_times_;
   std::uint64_t decision_calls_ = 0;
   std::vector<const Task*> pending_scratch_;  // area_pool's, for pending()
+  // area_pool's scratch: where each robot's run ends, and the merge's.
+  std::vector<std::size_t> pool_run_ends_, pool_merge_ends_;
+  std::vector<const Task*> pool_merge_scratch_;
   Diagnostics diagnostics_;
 };
 
