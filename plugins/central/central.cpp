@@ -42,6 +42,7 @@ class Central {
     if (robots.empty()) {
       return;  // an area without robots has an empty pool
     }
+    area_ = turn.area();
     // The pool is read once and placed in order: a placement only takes its
     // own task out of the pool (run, queued as postponed, or failed) and
     // leaves the others and their order as they were. Only an eviction puts
@@ -69,9 +70,10 @@ class Central {
  private:
   // The resources of the area's robots, states_[i] for robots[i], and what
   // runs on them. Nothing but this turn's own placements changes them during
-  // the turn: an assign changes its robot's (read again after it), an
-  // enqueue none (only queue sizes, which this allocator does not look at),
-  // an eviction its robot's (everything is read again then, with the pool).
+  // the turn: an assign changes its robot's (its state is read again after
+  // it, and its task runs there too), an enqueue none (only queue sizes,
+  // which this allocator does not look at), an eviction its robot's
+  // (everything is read again then, with the pool).
   void read_states(const mrta::Turn& turn, std::span<const int> robots) {
     states_.resize(robots.size());
     lowest_running_.assign(robots.size(), LowestRunning{});
@@ -107,7 +109,12 @@ class Central {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
       states_[static_cast<std::size_t>(index)] = turn.state(robot);
-      lowest_running_[static_cast<std::size_t>(index)].known = false;
+      // It runs there now, beside what ran before (no eviction).
+      LowestRunning& lowest = lowest_running_[static_cast<std::size_t>(index)];
+      if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
+        lowest.priority = task.priority;
+        lowest.any = true;
+      }
       return false;
     }
     if (const int index = cheapest_eviction(turn, robots, task); index >= 0) {
@@ -115,7 +122,7 @@ class Central {
       check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
       return true;
     }
-    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(turn.area()));
+    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(area_));
     const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
     ++pointer;
     check(turn.enqueue(task, robot), "enqueue", task, robot);
@@ -186,6 +193,7 @@ class Central {
   }
 
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
+  int area_ = 0;                            // of this turn
   // Buffers kept from turn to turn, so that a turn allocates nothing.
   std::vector<int> robots_;               // the area's robots
   std::vector<mrta_task> pool_;           // the area pool

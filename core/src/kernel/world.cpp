@@ -189,14 +189,7 @@ void World::refresh_undecided(Robot& robot) const {
   }
 }
 
-std::size_t World::undecided(int robot_id) const {
-  const Robot& r = robot(robot_id);
-  return r.undecided_at == now() ? r.undecided : r.queue.size();
-}
-
-void World::insert_queued(Robot& robot, TaskId id) {
-  // The new task is looked up once, not at every step of the search.
-  const Task& inserted = task(id);
+void World::insert_queued(Robot& robot, const Task& inserted) {
   refresh_undecided(robot);
   if (inserted.decided_at != now()) {
     ++robot.undecided;
@@ -204,16 +197,17 @@ void World::insert_queued(Robot& robot, TaskId id) {
   const auto position =
       std::lower_bound(robot.queue.begin(), robot.queue.end(), inserted,
                        [this](TaskId a, const Task& b) { return queue_before(task(a), b); });
-  robot.queue.insert(position, id);
+  robot.queue.insert(position, inserted.id);
 }
 
-void World::remove_queued(Robot& robot, TaskId id) {
-  const auto position = std::find(robot.queue.begin(), robot.queue.end(), id);
+void World::remove_queued(Robot& robot, const Task& removed) {
+  const auto position = std::find(robot.queue.begin(), robot.queue.end(), removed.id);
   if (position == robot.queue.end()) {
-    throw std::logic_error(fmt::format("task {} is not in robot {}'s queue", id, task(id).robot));
+    throw std::logic_error(
+        fmt::format("task {} is not in robot {}'s queue", removed.id, removed.robot));
   }
   refresh_undecided(robot);
-  if (task(id).decided_at != now()) {
+  if (removed.decided_at != now()) {
     --robot.undecided;
   }
   robot.queue.erase(position);
@@ -245,7 +239,7 @@ TaskId World::arrive(const Arrival& arrival) {
   ++next_id_;
   ++counts_.arrived;
   ++counts_.queued;
-  insert_queued(mutable_robot(arrival.robot), task.id);
+  insert_queued(mutable_robot(arrival.robot), slots_[slot]);
   notify([&](WorldObserver& o) { o.on_arrival(slots_[slot]); });
   return task.id;
 }
@@ -395,19 +389,20 @@ void World::evict(TaskId id) {
   set_state(task, TaskState::Queued);
   task.started = -1;
   task.decided_at = -1;
-  insert_queued(robot, id);
+  insert_queued(robot, task);
   notify([&](WorldObserver& o) { o.on_preempt(task); });
   if (now() > task.deadline) {
-    remove_queued(robot, id);
+    remove_queued(robot, task);
     fail(task);
   }
 }
 
 mrta_status World::run(TaskId id, int robot_id, bool preempt) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* found = queued_task(id);
+  if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  Task& task = *found;
   if (!fits(task, robot_id)) {
     if (!preempt) {
       return MRTA_E_NO_FIT;
@@ -420,7 +415,7 @@ mrta_status World::run(TaskId id, int robot_id, bool preempt) {
       evict(victim);
     }
   }
-  remove_queued(mutable_robot(task.robot), id);
+  remove_queued(mutable_robot(task.robot), task);
   start(task, robot_id);
   return MRTA_OK;
 }
@@ -433,15 +428,20 @@ void World::fail(Task& task) {
 }
 
 mrta_status World::postpone(TaskId id) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* task = queued_task(id);
+  if (task == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  postpone(*task);
+  return MRTA_OK;
+}
+
+void World::postpone(Task& task) {
   if (now() >= task.deadline) {
     // Postponing at j = L (the deadline) fails the task (model 4, 10).
-    remove_queued(mutable_robot(task.robot), id);
+    remove_queued(mutable_robot(task.robot), task);
     fail(task);
-    return MRTA_OK;
+    return;
   }
   task.postponements += 1;
   Robot& robot = mutable_robot(task.robot);
@@ -451,27 +451,29 @@ mrta_status World::postpone(TaskId id) {
   }
   task.decided_at = now();
   notify([&](WorldObserver& o) { o.on_postpone(task); });
-  return MRTA_OK;
 }
 
 mrta_status World::enqueue(TaskId id, int robot_id) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* found = queued_task(id);
+  if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  Task& task = *found;
   if (task.robot != robot_id) {
-    remove_queued(mutable_robot(task.robot), id);
+    remove_queued(mutable_robot(task.robot), task);
     task.robot = robot_id;
-    insert_queued(mutable_robot(robot_id), id);
+    insert_queued(mutable_robot(robot_id), task);
   }
-  return postpone(id);
+  postpone(task);
+  return MRTA_OK;
 }
 
 mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* found = queued_task(id);
+  if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  Task& task = *found;
   if (task.transferred) {
     return MRTA_E_ALREADY_MOVED;
   }
@@ -495,7 +497,7 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
     }
   }
   const int sender = task.robot;
-  remove_queued(mutable_robot(sender), id);
+  remove_queued(mutable_robot(sender), task);
   Robot& robot = mutable_robot(receiver);
   robot.cpu_reserved += task.cpu;
   robot.mem_reserved += task.mem;
@@ -538,9 +540,9 @@ void World::postpone_undecided() {
     std::size_t i = 0;
     while (i < queue.size()) {
       const TaskId id = queue[i];
-      const Task& task = this->task(id);
+      Task& task = mutable_task(id);
       if (task.state == TaskState::Queued && task.decided_at != now()) {
-        postpone(id);
+        postpone(task);
         if (i < queue.size() && queue[i] == id) {
           ++i;
         }

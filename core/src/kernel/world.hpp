@@ -117,7 +117,10 @@ class World {
   [[nodiscard]] const std::vector<int>& robots_in_area(int area) const;
 
   // Undecided queued tasks of `robot` this cycle (is_pending of its queue).
-  [[nodiscard]] std::size_t undecided(int robot) const;
+  [[nodiscard]] std::size_t undecided(int robot_id) const {
+    const Robot& r = robot(robot_id);
+    return r.undecided_at == now() ? r.undecided : r.queue.size();
+  }
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
   // An undecided queued task of `robot` this cycle.
@@ -193,8 +196,16 @@ class World {
   Robot& mutable_robot(int id) { return robots_[static_cast<std::size_t>(id)]; }
   // A new cycle makes every queued task undecided again.
   void refresh_undecided(Robot& robot) const;
-  void insert_queued(Robot& robot, TaskId id);
-  void remove_queued(Robot& robot, TaskId id);
+  void insert_queued(Robot& robot, const Task& inserted);
+  void remove_queued(Robot& robot, const Task& removed);
+  // A queued task (alive, state Queued), or null: one lookup for the
+  // mechanics that act on one.
+  Task* queued_task(TaskId id) {
+    const std::uint32_t slot = find_slot(id);
+    return slot != kNoSlot && slots_[slot].state == TaskState::Queued ? &slots_[slot] : nullptr;
+  }
+  // postpone() of a queued task.
+  void postpone(Task& task);
   void start(Task& task, int robot);
   void evict(TaskId id);
   // Takes a task out of its robot's running list (and the priorities beside it).
