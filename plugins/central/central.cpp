@@ -76,6 +76,7 @@ class Central {
   // (everything is read again then, with the pool).
   void read_states(const mrta::Turn& turn, std::span<const int> robots) {
     states_.resize(robots.size());
+    fit_tied_.resize(robots.size());
     lowest_running_.assign(robots.size(), LowestRunning{});
     for (std::size_t i = 0; i < robots.size(); ++i) {
       states_[i] = turn.state(robots[i]);
@@ -130,24 +131,40 @@ class Central {
   }
 
   // The fitting robot with the most free CPU + memory (its index in the
-  // area's robots); -1 when none fits.
+  // area's robots); -1 when none fits. Whether a robot fits, and whether it
+  // is the freest, change from task to task as good as at random: the
+  // robots are compared with selects, not branches, which were mostly
+  // mispredicted. The ties are the fitting robots as free as the freest, in
+  // index order (a second pass, which computes the same values again).
   int most_free_fitting(const mrta::Turn& turn, const mrta_task& task) {
-    tied_.clear();
+    const std::size_t n = states_.size();
+    bool any = false;
     double best_free = 0;
-    for (std::size_t i = 0; i < states_.size(); ++i) {
-      const mrta_robot_state& state = states_[i];
-      if (!mrta::Turn::fits(state, task)) {
-        continue;
-      }
-      const double free = mrta::Turn::free_cpu(state) + mrta::Turn::free_mem(state);
-      if (tied_.empty() || free > best_free) {
-        tied_.assign(1, static_cast<int>(i));
-        best_free = free;
-      } else if (free == best_free) {
-        tied_.push_back(static_cast<int>(i));
-      }
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool fit = fits(states_[i], task);
+      const double free = free_of(states_[i]);
+      const bool better = fit & (!any | (free > best_free));
+      best_free = better ? free : best_free;
+      any = any | fit;
     }
-    return draw(turn, tied_);
+    if (!any) {
+      return -1;
+    }
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      fit_tied_[count] = static_cast<int>(i);
+      count += (fits(states_[i], task) & (free_of(states_[i]) == best_free)) ? 1 : 0;
+    }
+    return count == 1 ? fit_tied_[0] : fit_tied_[turn.random_below(count)];
+  }
+
+  // mrta::Turn::fits with both sides evaluated (no branch between them).
+  static bool fits(const mrta_robot_state& s, const mrta_task& task) {
+    return (s.cpu_running + s.cpu_reserved + task.cpu <= s.cpu_capacity) &
+           (s.mem_running + s.mem_reserved + task.mem <= s.mem_capacity);
+  }
+  static double free_of(const mrta_robot_state& s) {
+    return mrta::Turn::free_cpu(s) + mrta::Turn::free_mem(s);
   }
 
   // The robot where preemption frees the least CPU + memory (its index);
@@ -206,6 +223,7 @@ class Central {
   std::vector<LowestRunning> lowest_running_;  // of robots_, this turn
   std::vector<mrta_task> running_;             // buffer of may_evict_for
   std::vector<int> tied_;                      // indices of the robots tied for the best choice
+  std::vector<int> fit_tied_;                  // most_free_fitting's ties, one per robot
 };
 
 }  // namespace
