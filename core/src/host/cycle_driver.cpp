@@ -222,11 +222,9 @@ void Simulation::report(const char* what, int kind, const Task& task) {
   notify(kind, task);
 }
 
-void Simulation::log(const char* what, const Task& task) {
-  if (options_.event_log != nullptr) {
-    options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(),
-                                              what, task.id, task.robot, task.priority));
-  }
+void Simulation::log_line(const char* what, const Task& task) {
+  options_.event_log->push_back(fmt::format("t={} {} task={} robot={} prio={}", world_.now(), what,
+                                            task.id, task.robot, task.priority));
 }
 
 void Simulation::deliver(int kind, const Task& task) {

@@ -316,7 +316,13 @@ class Simulation final : public WorldObserver {
 
   void report(const char* what, int kind, const Task& task);
 
-  void log(const char* what, const Task& task);
+  // Inline: most runs keep no event log, and every task event asks.
+  void log(const char* what, const Task& task) {
+    if (options_.event_log != nullptr) {
+      log_line(what, task);
+    }
+  }
+  void log_line(const char* what, const Task& task);
 
   // The checked hook when the plugin has it: a failure stops the run (it
   // is raised once the host is back in control: this may be deep inside a
