@@ -10,7 +10,7 @@
 //   - else, with preemption (5.4), to the robot where the eviction order
 //     frees the least CPU + memory to make it fit (ties at random); the tasks
 //     it evicts rejoin this cycle's pool in queue order, so the pool is
-//     re-read after every placement;
+//     re-read after every preemptive placement;
 //   - else it is surplus: queued (postponed, j += 1, failing at its deadline)
 //     on the area's robots in round robin, the pointer kept per area across
 //     cycles (model 10), so that a robot that moves carries its share away.
@@ -19,6 +19,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,80 +38,161 @@ class Central {
   void robot_turn(mrta::Turn& /*turn*/) {}
 
   void coordinator_turn(mrta::Turn& turn) {
-    const std::vector<int> robots = turn.area_robots();
+    const std::span<const int> robots = turn.area_robots(robots_);
     if (robots.empty()) {
       return;  // an area without robots has an empty pool
     }
+    area_ = turn.area();
+    // The pool is read once and placed in order: a placement only takes its
+    // own task out of the pool (run, queued as postponed, or failed) and
+    // leaves the others and their order as they were. Only an eviction puts
+    // tasks back, so the pool is read again after each preemptive placement
+    // (reading it after every placement made a turn quadratic in its pool).
     for (;;) {
-      // Re-read the pool: evictions put tasks back into it, in queue order.
-      const std::vector<mrta_task> pool = turn.pending();
+      const std::span<const mrta_task> pool = turn.pending(pool_);
       if (pool.empty()) {
         return;
       }
-      place(turn, robots, pool.front());
+      read_states(turn, robots);
+      bool evicted = false;
+      for (const mrta_task& task : pool) {
+        if (place(turn, robots, task)) {
+          evicted = true;
+          break;
+        }
+      }
+      if (!evicted) {
+        return;  // every task of the pool is decided: it is empty now
+      }
     }
   }
 
  private:
-  void place(mrta::Turn& turn, const std::vector<int>& robots, const mrta_task& task) {
-    if (const int robot = most_free_fitting(turn, robots, task); robot >= 0) {
+  // The resources of the area's robots, states_[i] for robots[i], and what
+  // runs on them. Nothing but this turn's own placements changes them during
+  // the turn: an assign changes its robot's (its state is read again after
+  // it, and its task runs there too), an enqueue none (only queue sizes,
+  // which this allocator does not look at), an eviction its robot's
+  // (everything is read again then, with the pool).
+  void read_states(const mrta::Turn& turn, std::span<const int> robots) {
+    states_.resize(robots.size());
+    fit_tied_.resize(robots.size());
+    lowest_running_.assign(robots.size(), LowestRunning{});
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      states_[i] = turn.state(robots[i]);
+    }
+  }
+
+  // Whether anything of a strictly lower priority than `priority` runs on
+  // robots[i], the only tasks preemption may evict (model 5.4). When
+  // nothing does, eviction cannot make room there and the coordinator need
+  // not ask: most of its eviction questions are of this kind. The running
+  // tasks are read when first needed after the robot last changed.
+  bool may_evict_for(const mrta::Turn& turn, std::span<const int> robots, std::size_t i,
+                     int priority) {
+    LowestRunning& lowest = lowest_running_[i];
+    if (!lowest.known) {
+      lowest.known = true;
+      lowest.any = false;
+      for (const mrta_task& running : turn.running(running_, robots[i])) {
+        if (!lowest.any || running.priority > lowest.priority) {
+          lowest.priority = running.priority;
+          lowest.any = true;
+        }
+      }
+    }
+    return lowest.any && lowest.priority > priority;
+  }
+
+  // Places the task; true when it evicted tasks (which rejoin the pool).
+  bool place(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
+    if (const int index = most_free_fitting(turn, task); index >= 0) {
+      const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
-      return;
+      states_[static_cast<std::size_t>(index)] = turn.state(robot);
+      // It runs there now, beside what ran before (no eviction).
+      LowestRunning& lowest = lowest_running_[static_cast<std::size_t>(index)];
+      if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
+        lowest.priority = task.priority;
+        lowest.any = true;
+      }
+      return false;
     }
-    if (const int robot = cheapest_eviction(turn, robots, task); robot >= 0) {
+    if (const int index = cheapest_eviction(turn, robots, task); index >= 0) {
+      const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
-      return;
+      return true;
     }
-    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(turn.area()));
+    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(area_));
     const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
     ++pointer;
     check(turn.enqueue(task, robot), "enqueue", task, robot);
+    return false;
   }
 
-  // The fitting robot with the most free CPU + memory; -1 when none fits.
-  static int most_free_fitting(const mrta::Turn& turn, const std::vector<int>& robots,
-                               const mrta_task& task) {
-    std::vector<int> best;
+  // The fitting robot with the most free CPU + memory (its index in the
+  // area's robots); -1 when none fits. Whether a robot fits, and whether it
+  // is the freest, change from task to task as good as at random: the
+  // robots are compared with selects, not branches, which were mostly
+  // mispredicted. The ties are the fitting robots as free as the freest, in
+  // index order (a second pass, which computes the same values again).
+  int most_free_fitting(const mrta::Turn& turn, const mrta_task& task) {
+    const std::size_t n = states_.size();
+    bool any = false;
     double best_free = 0;
-    for (const int robot : robots) {
-      const mrta_robot_state state = turn.state(robot);
-      if (!mrta::Turn::fits(state, task)) {
-        continue;
-      }
-      const double free = mrta::Turn::free_cpu(state) + mrta::Turn::free_mem(state);
-      if (best.empty() || free > best_free) {
-        best.assign(1, robot);
-        best_free = free;
-      } else if (free == best_free) {
-        best.push_back(robot);
-      }
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool fit = fits(states_[i], task);
+      const double free = free_of(states_[i]);
+      const bool better = fit & (!any | (free > best_free));
+      best_free = better ? free : best_free;
+      any = any | fit;
     }
-    return draw(turn, best);
+    if (!any) {
+      return -1;
+    }
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      fit_tied_[count] = static_cast<int>(i);
+      count += (fits(states_[i], task) & (free_of(states_[i]) == best_free)) ? 1 : 0;
+    }
+    return count == 1 ? fit_tied_[0] : fit_tied_[turn.random_below(count)];
   }
 
-  // The robot where preemption frees the least CPU + memory; -1 when
-  // eviction cannot make room anywhere.
-  static int cheapest_eviction(const mrta::Turn& turn, const std::vector<int>& robots,
-                               const mrta_task& task) {
-    std::vector<int> best;
+  // mrta::Turn::fits with both sides evaluated (no branch between them).
+  static bool fits(const mrta_robot_state& s, const mrta_task& task) {
+    return (s.cpu_running + s.cpu_reserved + task.cpu <= s.cpu_capacity) &
+           (s.mem_running + s.mem_reserved + task.mem <= s.mem_capacity);
+  }
+  static double free_of(const mrta_robot_state& s) {
+    return mrta::Turn::free_cpu(s) + mrta::Turn::free_mem(s);
+  }
+
+  // The robot where preemption frees the least CPU + memory (its index);
+  // -1 when eviction cannot make room anywhere.
+  int cheapest_eviction(const mrta::Turn& turn, std::span<const int> robots,
+                        const mrta_task& task) {
+    tied_.clear();
     double best_cost = 0;
-    for (const int robot : robots) {
-      const double cost = turn.eviction_cost(task, robot);
+    for (std::size_t i = 0; i < robots.size(); ++i) {
+      if (!may_evict_for(turn, robots, i, task.priority)) {
+        continue;  // eviction_cost would say it cannot
+      }
+      const double cost = turn.eviction_cost(task, robots[i]);
       if (cost < 0) {
         continue;
       }
-      if (best.empty() || cost < best_cost) {
-        best.assign(1, robot);
+      if (tied_.empty() || cost < best_cost) {
+        tied_.assign(1, static_cast<int>(i));
         best_cost = cost;
       } else if (cost == best_cost) {
-        best.push_back(robot);
+        tied_.push_back(static_cast<int>(i));
       }
     }
-    return draw(turn, best);
+    return draw(turn, tied_);
   }
 
-  // One of the tied robots, uniformly from the allocator's stream (no draw
-  // when there is no tie).
+  // One of the tied robots (indices), uniformly from the allocator's stream
+  // (no draw when there is no tie).
   static int draw(const mrta::Turn& turn, const std::vector<int>& tied) {
     if (tied.empty()) {
       return -1;
@@ -128,6 +210,20 @@ class Central {
   }
 
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
+  int area_ = 0;                            // of this turn
+  // Buffers kept from turn to turn, so that a turn allocates nothing.
+  std::vector<int> robots_;               // the area's robots
+  std::vector<mrta_task> pool_;           // the area pool
+  std::vector<mrta_robot_state> states_;  // of robots_, this turn
+  struct LowestRunning {
+    bool known = false;  // read since the robot last changed
+    bool any = false;    // anything runs there
+    int priority = 0;    // the lowest priority running (the largest number)
+  };
+  std::vector<LowestRunning> lowest_running_;  // of robots_, this turn
+  std::vector<mrta_task> running_;             // buffer of may_evict_for
+  std::vector<int> tied_;                      // indices of the robots tied for the best choice
+  std::vector<int> fit_tied_;                  // most_free_fitting's ties, one per robot
 };
 
 }  // namespace

@@ -208,9 +208,9 @@ void World::refresh_undecided(Robot& robot) const {
   }
 }
 
-void World::insert_queued(Robot& robot, TaskId id) {
+void World::insert_queued(Robot& robot, const Task& inserted) {
   refresh_undecided(robot);
-  if (task(id).decided_at != now()) {
+  if (inserted.decided_at != now()) {
     ++robot.undecided;
   }
   // The place lower_bound would find, searched from the back: an arrival
@@ -218,23 +218,23 @@ void World::insert_queued(Robot& robot, TaskId id) {
   // above, so it usually passes few tasks. The tasks after it move up by
   // one in place: queues are short, a memmove call costs more.
   std::vector<TaskId>& queue = robot.queue;
-  const Task& added = task(id);
   std::size_t position = queue.size();
-  queue.push_back(id);
-  while (position > 0 && !queue_before(task(queue[position - 1]), added)) {
+  queue.push_back(inserted.id);
+  while (position > 0 && !queue_before(task(queue[position - 1]), inserted)) {
     queue[position] = queue[position - 1];
     --position;
   }
-  queue[position] = id;
+  queue[position] = inserted.id;
 }
 
-void World::remove_queued(Robot& robot, TaskId id) {
-  const auto position = std::find(robot.queue.begin(), robot.queue.end(), id);
+void World::remove_queued(Robot& robot, const Task& removed) {
+  const auto position = std::find(robot.queue.begin(), robot.queue.end(), removed.id);
   if (position == robot.queue.end()) {
-    throw std::logic_error(fmt::format("task {} is not in robot {}'s queue", id, task(id).robot));
+    throw std::logic_error(
+        fmt::format("task {} is not in robot {}'s queue", removed.id, removed.robot));
   }
   refresh_undecided(robot);
-  if (task(id).decided_at != now()) {
+  if (removed.decided_at != now()) {
     --robot.undecided;
   }
   erase_at(robot.queue, static_cast<std::size_t>(position - robot.queue.begin()));
@@ -268,7 +268,7 @@ TaskId World::arrive(const Arrival& arrival) {
   ++next_id_;
   ++counts_.arrived;
   ++counts_.queued;
-  insert_queued(mutable_robot(arrival.robot), task.id);
+  insert_queued(mutable_robot(arrival.robot), task);
   notify([&](WorldObserver& o) { o.on_arrival(task); });
   return task.id;
 }
@@ -318,6 +318,7 @@ void World::start(Task& task, int robot_id) {
   robot.cpu_running += task.cpu;
   robot.mem_running += task.mem;
   robot.running.push_back(task.id);
+  robot.running_priority.push_back(task.priority);
   set_state(task, TaskState::Running);
   task.robot = robot_id;
   task.started = now();
@@ -334,43 +335,77 @@ void World::start(Task& task, int robot_id) {
 
 World::EvictionPlan World::eviction_plan(const Task& task, int robot_id) const {
   EvictionPlan plan;
+  plan.possible = plan_eviction(task, robot_id, &plan.victims, plan.freed);
+  return plan;
+}
+
+bool World::eviction_freed(const Task& task, int robot_id, double& freed) const {
+  return plan_eviction(task, robot_id, nullptr, freed);
+}
+
+bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* victims,
+                          double& freed) const {
+  freed = 0;
+  if (victims != nullptr) {
+    victims->clear();
+  }
   if (fits(task, robot_id)) {
-    plan.possible = true;
-    return plan;
+    return true;
   }
   // Model 5.4: only strictly lower priority may go; lowest priority first,
   // and among equals the most recently started (our documented choice).
+  // The candidates' keys are copied into a kept scratch list: a coordinator
+  // asks this for every robot of its area and task it cannot fit, so it
+  // allocates nothing and its sort reads no task slots.
   const Robot& robot = this->robot(robot_id);
-  std::vector<TaskId> candidates;
+  // Most often nothing running has a strictly lower priority (a coordinator
+  // asks for every robot of its area): answered from the priorities alone.
+  if (std::none_of(robot.running_priority.begin(), robot.running_priority.end(),
+                   [&](int priority) { return priority > task.priority; })) {
+    return false;
+  }
+  std::vector<EvictionCandidate>& candidates = eviction_candidates_;
+  candidates.clear();
   for (const TaskId id : robot.running) {
-    if (this->task(id).priority > task.priority) {
-      candidates.push_back(id);
+    const Task& running = this->task(id);
+    if (running.priority > task.priority) {
+      candidates.push_back({running.priority, running.start_order, running.cpu, running.mem, id});
     }
   }
-  std::sort(candidates.begin(), candidates.end(), [this](TaskId a, TaskId b) {
-    const Task& x = this->task(a);
-    const Task& y = this->task(b);
-    if (x.priority != y.priority) {
-      return x.priority > y.priority;
-    }
-    return x.start_order > y.start_order;
-  });
+  // start_order is unique, so this order is total: no tie is left to the sort.
+  std::sort(candidates.begin(), candidates.end(),
+            [](const EvictionCandidate& x, const EvictionCandidate& y) {
+              if (x.priority != y.priority) {
+                return x.priority > y.priority;
+              }
+              return x.start_order > y.start_order;
+            });
   double cpu_used = robot.cpu_running + robot.cpu_reserved;
   double mem_used = robot.mem_running + robot.mem_reserved;
-  for (const TaskId id : candidates) {
-    const Task& victim = this->task(id);
+  double sum = 0;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const EvictionCandidate& victim = candidates[i];
     cpu_used -= victim.cpu;
     mem_used -= victim.mem;
-    plan.victims.push_back(id);
-    plan.freed += victim.cpu + victim.mem;
+    sum += victim.cpu + victim.mem;
     if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity) {
-      plan.possible = true;
-      return plan;
+      if (victims != nullptr) {
+        for (std::size_t k = 0; k <= i; ++k) {
+          victims->push_back(candidates[k].id);
+        }
+      }
+      freed = sum;
+      return true;
     }
   }
-  plan.victims.clear();
-  plan.freed = 0;
-  return plan;
+  return false;
+}
+
+void World::remove_running(Robot& robot, TaskId id) {
+  const std::size_t index = index_of(robot.running, id);
+  erase_at(robot.running, index);
+  robot.running_priority.erase(robot.running_priority.begin() +
+                               static_cast<std::ptrdiff_t>(index));
 }
 
 void World::evict(TaskId id) {
@@ -380,24 +415,25 @@ void World::evict(TaskId id) {
   task.completion = 0;
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  erase_at(robot.running, index_of(robot.running, id));
+  remove_running(robot, id);
   // Back to its robot's queue, from scratch, with its original deadline.
   set_state(task, TaskState::Queued);
   task.started = -1;
   task.decided_at = -1;
-  insert_queued(robot, id);
+  insert_queued(robot, task);
   notify([&](WorldObserver& o) { o.on_preempt(task); });
   if (now() > task.deadline) {
-    remove_queued(robot, id);
+    remove_queued(robot, task);
     fail(task);
   }
 }
 
 mrta_status World::run(TaskId id, int robot_id, bool preempt) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* found = queued_task(id);
+  if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  Task& task = *found;
   if (!fits(task, robot_id)) {
     if (!preempt) {
       return MRTA_E_NO_FIT;
@@ -410,7 +446,7 @@ mrta_status World::run(TaskId id, int robot_id, bool preempt) {
       evict(victim);
     }
   }
-  remove_queued(mutable_robot(task.robot), id);
+  remove_queued(mutable_robot(task.robot), task);
   start(task, robot_id);
   return MRTA_OK;
 }
@@ -423,15 +459,20 @@ void World::fail(Task& task) {
 }
 
 mrta_status World::postpone(TaskId id) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* task = queued_task(id);
+  if (task == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  postpone(*task);
+  return MRTA_OK;
+}
+
+void World::postpone(Task& task) {
   if (now() >= task.deadline) {
     // Postponing at j = L (the deadline) fails the task (model 4, 10).
-    remove_queued(mutable_robot(task.robot), id);
+    remove_queued(mutable_robot(task.robot), task);
     fail(task);
-    return MRTA_OK;
+    return;
   }
   task.postponements += 1;
   Robot& robot = mutable_robot(task.robot);
@@ -441,27 +482,29 @@ mrta_status World::postpone(TaskId id) {
   }
   task.decided_at = now();
   notify([&](WorldObserver& o) { o.on_postpone(task); });
-  return MRTA_OK;
 }
 
 mrta_status World::enqueue(TaskId id, int robot_id) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* found = queued_task(id);
+  if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  Task& task = *found;
   if (task.robot != robot_id) {
-    remove_queued(mutable_robot(task.robot), id);
+    remove_queued(mutable_robot(task.robot), task);
     task.robot = robot_id;
-    insert_queued(mutable_robot(robot_id), id);
+    insert_queued(mutable_robot(robot_id), task);
   }
-  return postpone(id);
+  postpone(task);
+  return MRTA_OK;
 }
 
 mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
-  if (!has_task(id) || task(id).state != TaskState::Queued) {
+  Task* found = queued_task(id);
+  if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
   }
-  Task& task = mutable_task(id);
+  Task& task = *found;
   if (task.transferred) {
     return MRTA_E_ALREADY_MOVED;
   }
@@ -485,7 +528,7 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
     }
   }
   const int sender = task.robot;
-  remove_queued(mutable_robot(sender), id);
+  remove_queued(mutable_robot(sender), task);
   Robot& robot = mutable_robot(receiver);
   robot.cpu_reserved += task.cpu;
   robot.mem_reserved += task.mem;
@@ -515,7 +558,7 @@ void World::complete(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  erase_at(robot.running, index_of(robot.running, id));
+  remove_running(robot, id);
   set_state(task, TaskState::Completed);
   task.completion = 0;
   notify([&](WorldObserver& o) { o.on_complete(task); });
@@ -534,9 +577,9 @@ void World::postpone_undecided() {
     std::size_t i = 0;
     while (i < queue.size()) {
       const TaskId id = queue[i];
-      const Task& task = this->task(id);
+      Task& task = mutable_task(id);
       if (task.state == TaskState::Queued && task.decided_at != now()) {
-        postpone(id);
+        postpone(task);
         if (i < queue.size() && queue[i] == id) {
           ++i;
         }
@@ -640,8 +683,14 @@ void World::check_invariants() const {
       fail_with("resource bookkeeping differs from its tasks");
     }
     if (static_cast<int>(robot.queue.size()) != queued[r] ||
-        static_cast<int>(robot.running.size()) != running[r]) {
+        static_cast<int>(robot.running.size()) != running[r] ||
+        robot.running_priority.size() != robot.running.size()) {
       fail_with("queue or running list differs from its tasks");
+    }
+    for (std::size_t i = 0; i < robot.running.size(); ++i) {
+      if (robot.running_priority[i] != task(robot.running[i]).priority) {
+        fail_with("the kept priorities of the running tasks differ from the tasks");
+      }
     }
     if (this->undecided(static_cast<int>(r)) != undecided[r]) {
       fail_with("the kept number of undecided tasks differs from its queue");
