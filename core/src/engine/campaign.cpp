@@ -121,9 +121,7 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
       }
       // Every point's allocators are created once before any run starts or
       // anything is written (also for a dry run), each distinct one once.
-      for (const PreparedAllocator& prepared : setup.allocators) {
-        probe_allocator(setup.scenario, prepared, &probed, !c.contained);
-      }
+      probe_allocators(setup.scenario, setup.allocators, &probed, !c.contained);
       for (const AllocatorSpec& spec : setup.scenario.unlisted_allocators) {
         prepare_allocator(spec, &cache);
       }

@@ -53,9 +53,7 @@ Experiment::Experiment(const Scenario& scenario, const PluginRegistry& plugins,
     for (const PreparedAllocator& allocator : x.allocators) {
       check_allocator_state(allocator, replications);
     }
-    for (const PreparedAllocator& allocator : x.allocators) {
-      probe_allocator(x.scenario, allocator, nullptr, !options.contain_failures);
-    }
+    probe_allocators(x.scenario, x.allocators, nullptr, !options.contain_failures);
     for (const AllocatorSpec& spec : x.scenario.unlisted_allocators) {
       prepare_allocator(spec, &cache);
     }

@@ -3,10 +3,13 @@
 // instance of it.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <span>
+#include <vector>
 
 #include "child_call.hpp"
 #include "simulation.hpp"
@@ -202,89 +205,150 @@ void check_allocator_state(const PreparedAllocator& allocator, std::int64_t repl
   }
 }
 
-void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
-                     ProbeCache* cache, bool in_process) {
+namespace {
+
+// What probe_allocators' cache knows an allocator by: everything a
+// constructor may judge, but the seed. A campaign varying `seed` would
+// otherwise create every allocator once per point, and a plugin has no
+// business refusing one seed and accepting another.
+std::string probe_key(const PreparedAllocator& allocator, const mrta_run_info& info) {
+  const AllocatorSpec& spec = allocator.spec;
+  std::string key = fmt::format("{}\n{} {} {} {} {} {}\n{}\n", allocator.library->path().string(),
+                                info.n_robots, info.n_areas, info.cycles, info.warmup, info.laxity,
+                                info.transfer_at_deadline,
+                                spec.load_state ? spec.load_state->string() : std::string());
+  for (const Param& p : spec.params) {
+    key += fmt::format("{} {} {} {} {} {:a} {} {}\n", p.key.size(), p.key, static_cast<int>(p.type),
+                       p.as_bool, p.as_int, p.as_double, p.as_string.size(), p.as_string);
+  }
+  return key;
+}
+
+std::string probe_who(const AllocatorSpec& spec) {
+  return (spec.where.empty() ? "" : spec.where + ": ") + spec.name;
+}
+
+// One instance created with `info`, its state loaded, destroyed. Throws
+// ScenarioError naming the allocator.
+void probe_once(const PreparedAllocator& allocator, const mrta_run_info& info) {
   const AllocatorSpec& spec = allocator.spec;
   const mrta_policy& table = allocator.library->table();
-  // Replication 0's seed: the others differ only in it.
-  const mrta_run_info info = run_info(scenario, stream_seed_of(scenario.seed, spec.name));
-  std::string key;
-  if (cache != nullptr) {
-    // Everything a constructor may judge, but the seed: a campaign varying
-    // `seed` would otherwise create every allocator once per point, and a
-    // plugin has no business refusing one seed and accepting another.
-    key = fmt::format("{}\n{} {} {} {} {} {}\n{}\n", allocator.library->path().string(),
-                      info.n_robots, info.n_areas, info.cycles, info.warmup, info.laxity,
-                      info.transfer_at_deadline,
-                      spec.load_state ? spec.load_state->string() : std::string());
-    for (const Param& p : spec.params) {
-      key +=
-          fmt::format("{} {} {} {} {} {:a} {} {}\n", p.key.size(), p.key, static_cast<int>(p.type),
-                      p.as_bool, p.as_int, p.as_double, p.as_string.size(), p.as_string);
-    }
-    if (cache->contains(key)) {
-      return;
-    }
-  }
-  const std::string who = (spec.where.empty() ? "" : spec.where + ": ") + spec.name;
-  const auto probe = [&] {
-    const mrta_params params{&spec.params, allocator.library->context()};
-    // The plugin's calls are guarded as in a run: an exception that escapes
-    // through the C ABI is the allocator's failure, not the host's.
-    const auto guarded = [&](const char* what, const auto& call) {
-      try {
-        return call();
-      } catch (const std::exception& thrown) {
-        throw ScenarioError(fmt::format("{}: {} threw a C++ exception through the C ABI: {}", who,
-                                        what, thrown.what()));
-      } catch (...) {
-        throw ScenarioError(fmt::format(
-            "{}: {} threw a C++ exception (not a std::exception) through the C ABI", who, what));
-      }
-    };
-    std::array<char, 1024> error{};
-    void* self = guarded("create", [&] {
-      return table.create(&host_detail::Simulation::host_table(), &params, &info, error.data(),
-                          error.size());
-    });
-    if (self == nullptr) {
-      error.back() = '\0';
-      throw ScenarioError(fmt::format("{}: create failed: {}", who,
-                                      error[0] != '\0' ? error.data() : "no message"));
-    }
-    std::string load_failure;
+  const std::string who = probe_who(spec);
+  const mrta_params params{&spec.params, allocator.library->context()};
+  // The plugin's calls are guarded as in a run: an exception that escapes
+  // through the C ABI is the allocator's failure, not the host's.
+  const auto guarded = [&](const char* what, const auto& call) {
     try {
-      if (spec.load_state && table.load_state != nullptr &&
-          guarded("load_state", [&] { return table.load_state(self, spec.load_state->c_str()); }) !=
-              MRTA_OK) {
-        const char* message = guarded("last_error", [&] { return table.last_error(self); });
-        load_failure = fmt::format(
-            "{}{}.load: {}", spec.load_where.empty() ? "" : spec.load_where + ": ", spec.name,
-            message != nullptr && *message != '\0' ? message : "load_state failed");
-      }
+      return call();
+    } catch (const std::exception& thrown) {
+      throw ScenarioError(fmt::format("{}: {} threw a C++ exception through the C ABI: {}", who,
+                                      what, thrown.what()));
     } catch (...) {
-      guarded("destroy", [&] {
-        table.destroy(self);
-        return 0;
-      });
-      throw;
+      throw ScenarioError(fmt::format(
+          "{}: {} threw a C++ exception (not a std::exception) through the C ABI", who, what));
     }
+  };
+  std::array<char, 1024> error{};
+  void* self = guarded("create", [&] {
+    return table.create(&host_detail::Simulation::host_table(), &params, &info, error.data(),
+                        error.size());
+  });
+  if (self == nullptr) {
+    error.back() = '\0';
+    throw ScenarioError(
+        fmt::format("{}: create failed: {}", who, error[0] != '\0' ? error.data() : "no message"));
+  }
+  std::string load_failure;
+  try {
+    if (spec.load_state && table.load_state != nullptr &&
+        guarded("load_state", [&] { return table.load_state(self, spec.load_state->c_str()); }) !=
+            MRTA_OK) {
+      const char* message = guarded("last_error", [&] { return table.last_error(self); });
+      load_failure = fmt::format(
+          "{}{}.load: {}", spec.load_where.empty() ? "" : spec.load_where + ": ", spec.name,
+          message != nullptr && *message != '\0' ? message : "load_state failed");
+    }
+  } catch (...) {
     guarded("destroy", [&] {
       table.destroy(self);
       return 0;
     });
-    if (!load_failure.empty()) {
-      throw ScenarioError(load_failure);
-    }
+    throw;
+  }
+  guarded("destroy", [&] {
+    table.destroy(self);
+    return 0;
+  });
+  if (!load_failure.empty()) {
+    throw ScenarioError(load_failure);
+  }
+}
+
+}  // namespace
+
+void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocator> allocators,
+                      ProbeCache* cache, bool in_process) {
+  struct Probe {
+    const PreparedAllocator* allocator;
+    mrta_run_info info;
+    std::string key;
+    bool contained;
   };
-  if (in_process || allocator.library->in_process()) {
-    probe();
-  } else {
-    call_in_child(probe, who, "create");
+  std::vector<Probe> probes;
+  for (const PreparedAllocator& allocator : allocators) {
+    // Replication 0's seed: the others differ only in it.
+    Probe probe{&allocator,
+                run_info(scenario, stream_seed_of(scenario.seed, allocator.spec.name)),
+                {},
+                !in_process && !allocator.library->in_process()};
+    if (cache != nullptr) {
+      probe.key = probe_key(allocator, probe.info);
+      if (cache->contains(probe.key) ||
+          std::any_of(probes.begin(), probes.end(),
+                      [&](const Probe& earlier) { return earlier.key == probe.key; })) {
+        continue;
+      }
+    }
+    probes.push_back(std::move(probe));
   }
-  if (cache != nullptr) {
-    cache->insert(std::move(key));
+  // The probes of plugin files, all in one child process (call_each_in_child).
+  std::vector<ChildCall> calls;
+  for (const Probe& probe : probes) {
+    if (probe.contained) {
+      calls.push_back({[&probe] { probe_once(*probe.allocator, probe.info); },
+                       probe_who(probe.allocator->spec), "create"});
+    }
   }
+  const ChildCallsOutcome outcome = call_each_in_child(calls);
+  // In the allocators' order, as one by one: the first refusal is the one
+  // reported, and an in-process allocator before it is probed first.
+  std::size_t call = 0;
+  bool alone = false;  // from a death in the shared child on: a child each
+  for (const Probe& probe : probes) {
+    if (!probe.contained) {
+      probe_once(*probe.allocator, probe.info);
+    } else if (!alone && call < outcome.returned) {
+      ++call;
+    } else if (!alone && outcome.thrown) {
+      throw ScenarioError(*outcome.thrown);
+    } else if (!alone && !outcome.death.empty()) {
+      throw ScenarioError(outcome.death);
+    } else {
+      // The shared child died in or after this call, and other plugins ran
+      // there before it: the call's own child says whether it is to blame.
+      alone = true;
+      call_in_child(calls[call].body, calls[call].who, calls[call].what);
+      ++call;
+    }
+    if (cache != nullptr) {
+      cache->insert(probe.key);
+    }
+  }
+}
+
+void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
+                     ProbeCache* cache, bool in_process) {
+  probe_allocators(scenario, {&allocator, 1}, cache, in_process);
 }
 
 }  // namespace mrta

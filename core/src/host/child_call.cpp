@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <csignal>
@@ -52,12 +53,35 @@ std::string signal_text(int signal) {
   return fmt::format("SIG{} ({})", abbreviation, text);
 }
 
-void call_in_child(const std::function<void()>& body, const std::string& who,
-                   const std::string& what) {
+namespace {
+
+// "<who>: <what> crashed: ..." or "<who>: the plugin called exit(N) during
+// <what>", from the wait status of a child that gave no verdict.
+std::string death_message(int status, const std::string& who, const std::string& what) {
+  if (WIFSIGNALED(status)) {
+    return fmt::format("{}: {} crashed: {} (to debug it: --in-process)", who, what,
+                       signal_text(WTERMSIG(status)));
+  }
+  return fmt::format("{}: the plugin called exit({}) during {}", who,
+                     WIFEXITED(status) ? WEXITSTATUS(status) : -1, what);
+}
+
+}  // namespace
+
+ChildCallsOutcome call_each_in_child(std::span<const ChildCall> calls) {
+  ChildCallsOutcome outcome;
+  if (calls.empty()) {
+    return outcome;
+  }
+  const auto cannot = [&](const char* step, int code) {
+    outcome.died = true;
+    outcome.death = fmt::format("{}: cannot check {}: {}: {}", calls.front().who,
+                                calls.front().what, step, std::strerror(code));
+    return outcome;
+  };
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) {
-    throw ScenarioError(
-        fmt::format("{}: cannot check {}: pipe: {}", who, what, std::strerror(errno)));
+    return cannot("pipe", errno);
   }
   // Buffered output must not be written twice, by the parent and by a child
   // whose plugin calls exit().
@@ -67,8 +91,7 @@ void call_in_child(const std::function<void()>& body, const std::string& who,
     const int code = errno;
     ::close(fds[0]);
     ::close(fds[1]);
-    throw ScenarioError(
-        fmt::format("{}: cannot check {}: fork: {}", who, what, std::strerror(code)));
+    return cannot("fork", code);
   }
   if (child == 0) {
     ::close(fds[0]);
@@ -77,19 +100,29 @@ void call_in_child(const std::function<void()>& body, const std::string& who,
     for (const int signal : {SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT}) {
       std::signal(signal, SIG_DFL);
     }
-    std::string verdict(1, kReturned);
-    try {
-      body();
-    } catch (const std::exception& error) {
-      verdict = std::string(1, kThrew) + error.what();
-    } catch (...) {
-      verdict = std::string(1, kThrew) + who + ": " + what + " failed";
+    // One byte per call that returned, sent at once: what a later call
+    // does to the process cannot take back an earlier one's verdict.
+    for (const ChildCall& call : calls) {
+      std::string verdict;
+      try {
+        call.body();
+        verdict = std::string(1, kReturned);
+      } catch (const std::exception& error) {
+        verdict = std::string(1, kThrew) + error.what();
+      } catch (...) {
+        verdict = std::string(1, kThrew) + call.who + ": " + call.what + " failed";
+      }
+      if (!write_all(fds[1], verdict.data(), verdict.size())) {
+        ::_exit(1);
+      }
+      if (verdict[0] == kThrew) {
+        ::_exit(0);
+      }
     }
-    const bool sent = write_all(fds[1], verdict.data(), verdict.size());
-    ::_exit(sent ? 0 : 1);
+    ::_exit(0);
   }
   ::close(fds[1]);
-  std::string verdict;
+  std::string verdicts;
   char buffer[4096];
   for (;;) {
     const ::ssize_t n = ::read(fds[0], buffer, sizeof buffer);
@@ -99,25 +132,46 @@ void call_in_child(const std::function<void()>& body, const std::string& who,
     if (n <= 0) {
       break;
     }
-    verdict.append(buffer, static_cast<std::size_t>(n));
+    verdicts.append(buffer, static_cast<std::size_t>(n));
   }
   ::close(fds[0]);
   int status = 0;
   while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
   }
-  if (!verdict.empty() && verdict[0] == kReturned && WIFEXITED(status) &&
-      WEXITSTATUS(status) == 0) {
-    return;
+  const std::size_t returned =
+      std::min(verdicts.find_first_not_of(kReturned), verdicts.size());
+  if (returned < verdicts.size() && verdicts[returned] == kThrew && returned < calls.size()) {
+    outcome.returned = returned;
+    outcome.thrown = verdicts.substr(returned + 1);
+    return outcome;
   }
-  if (!verdict.empty() && verdict[0] == kThrew) {
-    throw ScenarioError(verdict.substr(1));
+  const bool exited_cleanly = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (returned >= calls.size() && exited_cleanly) {
+    outcome.returned = calls.size();
+    return outcome;
   }
-  if (WIFSIGNALED(status)) {
-    throw ScenarioError(fmt::format("{}: {} crashed: {} (to debug it: --in-process)", who, what,
-                                    signal_text(WTERMSIG(status))));
+  outcome.died = true;
+  if (returned < calls.size()) {
+    outcome.returned = returned;
   }
-  throw ScenarioError(fmt::format("{}: the plugin called exit({}) during {}", who,
-                                  WIFEXITED(status) ? WEXITSTATUS(status) : -1, what));
+  // Anything else ran in that child before the call, or after it, may
+  // have killed it: only a lone call's death is surely its own.
+  if (outcome.returned == 0 && (returned == 0 || calls.size() == 1)) {
+    outcome.death = death_message(status, calls.front().who, calls.front().what);
+  }
+  return outcome;
+}
+
+void call_in_child(const std::function<void()>& body, const std::string& who,
+                   const std::string& what) {
+  const ChildCall call{body, who, what};
+  const ChildCallsOutcome outcome = call_each_in_child({&call, 1});
+  if (outcome.thrown) {
+    throw ScenarioError(*outcome.thrown);
+  }
+  if (outcome.died) {
+    throw ScenarioError(outcome.death);
+  }
 }
 
 }  // namespace mrta

@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -87,6 +88,13 @@ using ProbeCache = std::set<std::string>;
 // its table's file:line:col, or the `load` key's).
 void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
                      ProbeCache* cache = nullptr, bool in_process = false);
+
+// probe_allocator for each of `allocators`, in order, with what it throws
+// for the first refused; those in child processes all in one child
+// (call_each_in_child), each allocator in a child of its own only from one
+// whose death there may be another's doing.
+void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocator> allocators,
+                      ProbeCache* cache = nullptr, bool in_process = false);
 
 // The name of a status code of mrta/policy.h ("MRTA_E_NO_FIT"), or its
 // number for one the header does not define.
