@@ -3,8 +3,13 @@
 // of mrta::aggregate), and the fields a sweep's tables share with them.
 #include <fmt/format.h>
 
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <concepts>
 #include <cstdint>
 #include <iterator>
+#include <system_error>
 
 #include "numbers.hpp"
 #include "output.hpp"
@@ -20,17 +25,40 @@ struct CycleColumn {
   void (*append)(std::string& out, const CycleRecord&);  // the field, after a comma
 };
 
+// The per-cycle rows are most of a run's output (800 rows of 21 numbers
+// for the baseline): std::to_chars writes a field without parsing a format
+// string, a few times faster than fmt::format_to, and gives the same text
+// for integers and for "{:.6f}" of a finite double (correctly rounded in
+// both, ties to even).
+void append_integer(std::string& out, std::integral auto value) {
+  std::array<char, 24> text;
+  text[0] = ',';
+  const auto end = std::to_chars(text.data() + 1, text.data() + text.size(), value).ptr;
+  out.append(text.data(), end);
+}
+
 template <auto Member>
 void count(std::string& out, const CycleRecord& c) {
-  fmt::format_to(std::back_inserter(out), ",{}", c.*Member);
+  append_integer(out, c.*Member);
 }
 template <auto Member, std::size_t I>
 void count_of(std::string& out, const CycleRecord& c) {
-  fmt::format_to(std::back_inserter(out), ",{}", (c.*Member)[I]);
+  append_integer(out, (c.*Member)[I]);
 }
 template <auto Member>
 void share(std::string& out, const CycleRecord& c) {
-  fmt::format_to(std::back_inserter(out), ",{:.6f}", c.*Member);  // as number()
+  const double value = c.*Member;
+  std::array<char, 48> text;
+  text[0] = ',';
+  const auto [end, error] =
+      std::to_chars(text.data() + 1, text.data() + text.size(), value, std::chars_format::fixed, 6);
+  if (error == std::errc{} && std::isfinite(value)) {
+    out.append(text.data(), end);
+  } else {
+    // Not a share of a robot's capacity (a huge or non-finite value): as
+    // number() prints it.
+    fmt::format_to(std::back_inserter(out), ",{:.6f}", value);
+  }
 }
 
 const CycleColumn kCycleColumns[] = {
@@ -69,6 +97,8 @@ std::string cycles_header() {
 void append_cycle_rows(std::string& out, const std::string& prefix, const std::string& scenario,
                        std::uint64_t seed, const AllocatorResult& r) {
   const std::string start = fmt::format("{}{},{},{}", prefix, scenario, seed, csv_field(r.name));
+  // About 90 bytes a row after `start`: one allocation, not a doubling.
+  out.reserve(out.size() + r.cycles.size() * (start.size() + 128));
   for (const CycleRecord& c : r.cycles) {
     out += start;
     for (const CycleColumn& column : kCycleColumns) {

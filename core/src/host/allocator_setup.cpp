@@ -213,10 +213,10 @@ namespace {
 // business refusing one seed and accepting another.
 std::string probe_key(const PreparedAllocator& allocator, const mrta_run_info& info) {
   const AllocatorSpec& spec = allocator.spec;
-  std::string key = fmt::format("{}\n{} {} {} {} {} {}\n{}\n", allocator.library->path().string(),
-                                info.n_robots, info.n_areas, info.cycles, info.warmup, info.laxity,
-                                info.transfer_at_deadline,
-                                spec.load_state ? spec.load_state->string() : std::string());
+  std::string key =
+      fmt::format("{}\n{} {} {} {} {} {}\n{}\n", allocator.library->path().string(), info.n_robots,
+                  info.n_areas, info.cycles, info.warmup, info.laxity, info.transfer_at_deadline,
+                  spec.load_state ? spec.load_state->string() : std::string());
   for (const Param& p : spec.params) {
     key += fmt::format("{} {} {} {} {} {:a} {} {}\n", p.key.size(), p.key, static_cast<int>(p.type),
                        p.as_bool, p.as_int, p.as_double, p.as_string.size(), p.as_string);

@@ -138,8 +138,7 @@ ChildCallsOutcome call_each_in_child(std::span<const ChildCall> calls) {
   int status = 0;
   while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
   }
-  const std::size_t returned =
-      std::min(verdicts.find_first_not_of(kReturned), verdicts.size());
+  const std::size_t returned = std::min(verdicts.find_first_not_of(kReturned), verdicts.size());
   if (returned < verdicts.size() && verdicts[returned] == kThrew && returned < calls.size()) {
     outcome.returned = returned;
     outcome.thrown = verdicts.substr(returned + 1);

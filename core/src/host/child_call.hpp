@@ -46,9 +46,7 @@ struct ChildCallsOutcome {
   // Empty when other calls ran before it, whose doing it may be (a thread
   // left running, memory broken): check the call in a child of its own.
   std::string death;
-  [[nodiscard]] bool all_returned(std::size_t n) const {
-    return returned == n && !thrown && !died;
-  }
+  [[nodiscard]] bool all_returned(std::size_t n) const { return returned == n && !thrown && !died; }
 };
 
 // Runs the calls in order in one forked child, which stops at the first
