@@ -2,14 +2,19 @@
 // process itself, bit for bit; a plugin that crashes, aborts or exits fails
 // its own run with a message naming the signal, allocator, cycle and robot.
 #include <doctest/doctest.h>
+#include <unistd.h>
 
+#include <csignal>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <new>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "child_call.hpp"
 #include "isolation.hpp"
 #include "output.hpp"
 #include "plugin.hpp"
@@ -292,4 +297,67 @@ TEST_CASE("contained runs from several threads at once, some crashing, all come 
       check_same(expected, result);
     }
   }
+}
+
+TEST_CASE("call_each_in_child runs the calls in one child and says how far they got") {
+  const auto returns = [] {};
+  const auto throws = [] { throw std::runtime_error("no such thing"); };
+  const auto crashes = [] { std::raise(SIGABRT); };
+  // _exit: the status of exit(3) without the test program's destructors in the child.
+  const auto exits = [] { ::_exit(3); };
+  const auto outcome = [](std::vector<std::function<void()>> bodies) {
+    std::vector<ChildCall> calls;
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      calls.push_back({bodies[i], "p" + std::to_string(i), "create"});
+    }
+    return call_each_in_child(calls);
+  };
+  SUBCASE("all return") {
+    const ChildCallsOutcome all = outcome({returns, returns, returns});
+    CHECK(all.all_returned(3));
+    CHECK(all.returned == 3);
+  }
+  SUBCASE("the first that throws stops the child, its message comes back") {
+    const ChildCallsOutcome thrown = outcome({returns, throws, returns});
+    CHECK(thrown.returned == 1);
+    CHECK(thrown.thrown == "no such thing");
+    CHECK_FALSE(thrown.died);
+  }
+  SUBCASE("a death of the first call is its own") {
+    const ChildCallsOutcome crashed = outcome({crashes, returns});
+    CHECK(crashed.died);
+    CHECK(crashed.returned == 0);
+    CHECK(crashed.death == "p0: create crashed: SIGABRT (aborted) (to debug it: --in-process)");
+    const ChildCallsOutcome exited = outcome({exits});
+    CHECK(exited.died);
+    CHECK(exited.death == "p0: the plugin called exit(3) during create");
+  }
+  SUBCASE("a death after other calls is not blamed on anyone yet") {
+    const ChildCallsOutcome crashed = outcome({returns, returns, crashes, returns});
+    CHECK(crashed.died);
+    CHECK(crashed.returned == 2);
+    CHECK(crashed.death.empty());
+  }
+}
+
+TEST_CASE("probes in one child blame a crash on its own allocator, after a check of its own") {
+  const std::string crash =
+      "[crash]\nplugin = \"" + fixture("crash") + "\"\nhow = \"create_segv\"\n";
+  const auto refusal = [](const Scenario& scenario) -> std::string {
+    std::vector<PreparedAllocator> prepared;
+    for (const AllocatorSpec& spec : scenario.allocators) {
+      prepared.push_back(prepare_allocator(spec));
+    }
+    try {
+      probe_allocators(scenario, prepared);
+    } catch (const ScenarioError& error) {
+      return error.what();
+    }
+    return "accepted";
+  };
+  const std::string expected =
+      "crash: create crashed: SIGSEGV (segmentation fault) (to debug it: --in-process)";
+  CHECK(refusal(small_scenario(R"(["crash", "local"])", crash)).ends_with(expected));
+  CHECK(refusal(small_scenario(R"(["local", "auction", "crash"])", crash)).ends_with(expected));
+  CHECK(refusal(small_scenario(R"(["local", "auction"])")) == "accepted");
 }
