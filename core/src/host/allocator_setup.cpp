@@ -329,13 +329,15 @@ void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocato
       probe_once(*probe.allocator, probe.info);
     } else if (!alone && call < outcome.returned) {
       ++call;
-    } else if (!alone && outcome.thrown) {
+    } else if (!alone && outcome.thrown && call == 0) {
       throw ScenarioError(*outcome.thrown);
-    } else if (!alone && !outcome.death.empty()) {
+    } else if (!alone && !outcome.thrown && !outcome.death.empty()) {
       throw ScenarioError(outcome.death);
     } else {
-      // The shared child died in or after this call, and other plugins ran
-      // there before it: the call's own child says whether it is to blame.
+      // The shared child died in or after this call, or the call threw,
+      // and other plugins ran there before it (a refusal may be their
+      // doing: a global they changed, memory they broke): the call's own
+      // child says whether it is to blame.
       alone = true;
       call_in_child(calls[call].body, calls[call].who, calls[call].what);
       ++call;
