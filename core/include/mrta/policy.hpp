@@ -231,28 +231,13 @@ class Config {
 // One turn: a robot's decision round, its answer to an offer, or an area
 // coordinator's round. Thin, allocation-light wrappers over mrta_host.
 // Valid only during the call that gave it: a copy kept for later holds a
-// dead handle, and the host fails the run on its first service call
-// (now() and robot(), once read, are answered by the Turn itself).
+// dead handle, and the host fails the run on its first use.
 class Turn {
  public:
   Turn(const mrta_host* host, mrta_turn* turn) : host_(host), turn_(turn) {}
 
-  // The time and the turn's robot are read from the host once: neither
-  // changes during the call, and the fit and bid helpers ask at every task.
-  [[nodiscard]] std::int64_t now() const {
-    if (!now_known_) {
-      now_ = host_->now(turn_);
-      now_known_ = true;
-    }
-    return now_;
-  }
-  [[nodiscard]] int robot() const {
-    if (!robot_known_) {
-      robot_ = host_->turn_robot(turn_);
-      robot_known_ = true;
-    }
-    return robot_;
-  }
+  [[nodiscard]] std::int64_t now() const { return host_->now(turn_); }
+  [[nodiscard]] int robot() const { return host_->turn_robot(turn_); }
   [[nodiscard]] int area() const { return host_->turn_area(turn_); }
 
   // The turn's robot, or in a coordinator turn any robot of the area.
@@ -433,10 +418,6 @@ class Turn {
   const mrta_host* host_;
   mrta_turn* turn_;
   mrta_status last_status_ = MRTA_OK;
-  mutable std::int64_t now_ = 0;
-  mutable int robot_ = 0;
-  mutable bool now_known_ = false;
-  mutable bool robot_known_ = false;
 };
 
 namespace detail {
