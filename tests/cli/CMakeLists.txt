@@ -59,7 +59,7 @@ if(TARGET mrtasim_fixtures)
   add_test(NAME cli.stale_turn
            COMMAND ${cli_driver} stale_turn $<TARGET_FILE:mrtasim_fixture_stale_turn>)
   # Plugins that crash, abort or exit (tests/fixtures/crash.c).
-  foreach(case IN ITEMS run_crash run_in_process probe_crash)
+  foreach(case IN ITEMS run_crash run_in_process probe_crash probe_static_state)
     add_test(NAME cli.${case} COMMAND ${cli_driver} ${case} $<TARGET_FILE:mrtasim_fixture_crash>)
   endforeach()
   add_test(NAME cli.sweep.crashed_run

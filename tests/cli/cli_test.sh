@@ -585,6 +585,31 @@ case $case_name in
     done
     ;;
 
+  probe_static_state)
+    # Two allocators of one library share its static state: the second's
+    # create crashes unless the first's ran before it in the same process.
+    # The probe gives each library's second allocator a child of its own,
+    # so the crash is found before anything runs, as in separate children.
+    plugin=$1
+    cat >"$work/state.toml" <<EOF
+cycles = 12
+warmup = 0
+robots = 3
+allocators = ["warm", "cold"]
+[warm]
+plugin = "$plugin"
+how = "create_warm"
+[cold]
+plugin = "$plugin"
+how = "create_cold"
+EOF
+    run 2 "$tool" check "$work/state.toml"
+    has err "cold: create crashed: SIGSEGV (segmentation fault)"
+    run 2 "$tool" run "$work/state.toml" --out "$work/state"
+    has err "cold: create crashed: SIGSEGV (segmentation fault)"
+    [[ ! -e $work/state ]] || fail "a refused run wrote $work/state"
+    ;;
+
   determinism_save)
     # check --determinism writes nothing: an allocator's `save` file stays
     # as it was.

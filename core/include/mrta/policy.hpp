@@ -284,11 +284,13 @@ class Turn {
       return load;
     }
     for (const mrta_task& task : running(robot_of_turn)) {
-      if (task.priority >= 1 && task.priority <= 3) {
-        const auto i = static_cast<std::size_t>(task.priority - 1);
-        load.cpu[i] += task.cpu;
-        load.mem[i] += task.mem;
+      if (task.priority < 1 || task.priority > 3) {
+        throw std::invalid_argument("running_load: task priority " + std::to_string(task.priority) +
+                                    " is not 1, 2 or 3");
       }
+      const auto i = static_cast<std::size_t>(task.priority - 1);
+      load.cpu[i] += task.cpu;
+      load.mem[i] += task.mem;
     }
     return load;
   }
@@ -340,24 +342,28 @@ class Turn {
   // has grown, an offer allocates nothing (docs/performance.md). The span
   // views the buffer: valid until the buffer is next filled or changed.
   std::span<const mrta_answer> offer(const mrta_task& task, std::vector<mrta_answer>& buffer) {
-    if (buffer.size() < 16) {
-      buffer.resize(16);
+    // A host that cannot repeat the answers (before offer_answers) gives
+    // only as many as the first buffer holds: 64, as this wrapper always
+    // asked of it, whatever the buffer has grown to.
+    const bool repeats = host_->struct_size >= offsetof(mrta_host, offer_answers) + sizeof(void*);
+    const std::size_t first = repeats ? std::max<std::size_t>(buffer.size(), 16) : 64;
+    if (buffer.size() < first) {
+      buffer.resize(first);
     }
-    const std::int64_t count = host_->offer(turn_, task.id, buffer.data(), buffer.size());
+    const std::int64_t count = host_->offer(turn_, task.id, buffer.data(), first);
     if (count < 0) {
       last_status_ = static_cast<mrta_status>(count);
       return {};
     }
     last_status_ = MRTA_OK;
     auto n = static_cast<std::size_t>(count);
-    if (n > buffer.size()) {
-      // More robots answered than the buffer held: read them all, from a
-      // host that can repeat them (an older host gave only the first ones).
-      const std::size_t held = buffer.size();
+    if (n > first) {
+      // More robots answered than the buffer held: read them all.
+      if (!repeats) {
+        return {buffer.data(), first};
+      }
       buffer.resize(n);
-      n = host_->struct_size >= offsetof(mrta_host, offer_answers) + sizeof(void*)
-              ? std::min(n, host_->offer_answers(turn_, buffer.data(), buffer.size()))
-              : held;
+      n = std::min(n, host_->offer_answers(turn_, buffer.data(), buffer.size()));
     }
     return {buffer.data(), n};
   }

@@ -311,10 +311,20 @@ void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocato
     }
     probes.push_back(std::move(probe));
   }
-  // The probes of plugin files, all in one child process (call_each_in_child).
+  // The probes of plugin files share one child process
+  // (call_each_in_child), with at most one allocator of each library in
+  // it: two allocators of one library share its static state, so a later
+  // one could pass there only thanks to what an earlier one's create did.
+  // The others of a library are probed in a child each.
   std::vector<ChildCall> calls;
-  for (const Probe& probe : probes) {
-    if (probe.contained) {
+  std::vector<const PluginLibrary*> shared_libraries;
+  std::vector<bool> shared(probes.size(), false);
+  for (std::size_t i = 0; i < probes.size(); ++i) {
+    const Probe& probe = probes[i];
+    if (probe.contained && std::find(shared_libraries.begin(), shared_libraries.end(),
+                                     probe.allocator->library.get()) == shared_libraries.end()) {
+      shared_libraries.push_back(probe.allocator->library.get());
+      shared[i] = true;
       calls.push_back({[&probe] { probe_once(*probe.allocator, probe.info); },
                        probe_who(probe.allocator->spec), "create"});
     }
@@ -324,9 +334,13 @@ void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocato
   // reported, and an in-process allocator before it is probed first.
   std::size_t call = 0;
   bool alone = false;  // from a death in the shared child on: a child each
-  for (const Probe& probe : probes) {
+  for (std::size_t i = 0; i < probes.size(); ++i) {
+    const Probe& probe = probes[i];
     if (!probe.contained) {
       probe_once(*probe.allocator, probe.info);
+    } else if (!shared[i]) {
+      call_in_child([&probe] { probe_once(*probe.allocator, probe.info); },
+                    probe_who(probe.allocator->spec), "create");
     } else if (!alone && call < outcome.returned) {
       ++call;
     } else if (!alone && outcome.thrown && call == 0) {

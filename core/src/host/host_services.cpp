@@ -100,7 +100,12 @@ mrta_status Simulation::running_load(const TurnState* t, int robot, double* cpu,
   // a plugin's own loop over that list (mrta::bid::load_of).
   for (const TaskId id : world_.robot(robot).running) {
     const Task& task = world_.task(id);
-    const auto i = static_cast<std::size_t>(task.priority - 1);  // 1..3 (model 2, trace checks)
+    if (task.priority < 1 || task.priority > 3) [[unlikely]] {
+      // Never: traces are checked (model 2); but no index out of bounds.
+      fatal(fmt::format("running_load: task {} has priority {}", task.id, task.priority));
+      return MRTA_ERROR;
+    }
+    const auto i = static_cast<std::size_t>(task.priority - 1);
     cpu[i] += task.cpu;
     mem[i] += task.mem;
   }

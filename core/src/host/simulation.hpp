@@ -89,10 +89,11 @@ using ProbeCache = std::set<std::string>;
 void probe_allocator(const Scenario& scenario, const PreparedAllocator& allocator,
                      ProbeCache* cache = nullptr, bool in_process = false);
 
-// probe_allocator for each of `allocators`, in order, with what it throws
-// for the first refused; those in child processes all in one child
-// (call_each_in_child), each allocator in a child of its own only from one
-// whose death there may be another's doing.
+// probe_allocator for each of `allocators`, with what it throws for the
+// first refused in their order; those in child processes share one child
+// (call_each_in_child, at most one allocator of each library there; the
+// others a child each), and an allocator that dies or refuses there after
+// others ran is probed again in a child of its own, whose verdict counts.
 void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocator> allocators,
                       ProbeCache* cache = nullptr, bool in_process = false);
 
