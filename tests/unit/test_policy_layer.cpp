@@ -2,11 +2,15 @@
 #include <doctest/doctest.h>
 #include <mrta/policy.hpp>
 
+#include <algorithm>
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "plugin.hpp"
 #include "support.hpp"
@@ -259,4 +263,41 @@ TEST_CASE("policy.hpp: running_load is the per-priority sum over running(), bit 
   CHECK(LoadProbe::compared > 500);
   CHECK(LoadProbe::with_several_priorities > 100);
   CHECK(LoadProbe::differed == 0);
+}
+
+namespace {
+
+// A host from before offer_answers (its struct_size ends before it): offer
+// writes at most `cap` answers and returns how many there are.
+std::size_t g_old_host_answers = 0;
+std::int64_t old_host_offer(mrta_turn* /*turn*/, std::uint64_t /*task*/, mrta_answer* buf,
+                            std::size_t cap) {
+  for (std::size_t i = 0; i < g_old_host_answers && i < cap; ++i) {
+    buf[i] = mrta_answer{};
+    buf[i].robot = static_cast<std::int32_t>(i);
+    buf[i].kind = MRTA_ANSWER_BID;
+  }
+  return static_cast<std::int64_t>(g_old_host_answers);
+}
+
+}  // namespace
+
+TEST_CASE("policy.hpp: an older host without offer_answers gives its first 64 answers, always") {
+  mrta_host host{};
+  host.abi_version = MRTA_ABI_VERSION;
+  host.struct_size = offsetof(mrta_host, offer_answers);
+  host.offer = old_host_offer;
+  mrta::Turn turn(&host, nullptr);
+  const mrta_task task{};
+  std::vector<mrta_answer> buffer;
+  for (const std::size_t answers : {40, 100, 40, 10}) {
+    CAPTURE(answers);
+    g_old_host_answers = answers;
+    const std::size_t expected = std::min<std::size_t>(answers, 64);
+    CHECK(turn.offer(task).size() == expected);
+    // The kept buffer has grown or not: the same answers either way.
+    const std::span<const mrta_answer> kept = turn.offer(task, buffer);
+    REQUIRE(kept.size() == expected);
+    CHECK(kept.back().robot == static_cast<std::int32_t>(expected - 1));
+  }
 }
