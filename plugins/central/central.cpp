@@ -68,18 +68,26 @@ class Central {
   }
 
  private:
-  // The resources of the area's robots, states_[i] for robots[i], and what
+  // The resources of the area's robots, rooms_[i] for robots[i], and what
   // runs on them. Nothing but this turn's own placements changes them during
-  // the turn: an assign changes its robot's (its state is read again after
-  // it, and its task runs there too), an enqueue none (only queue sizes,
-  // which this allocator does not look at), an eviction its robot's
+  // the turn: an assign adds its task to its robot's running resources (the
+  // host's own sum, done here too), an enqueue changes none (only queue
+  // sizes, which this allocator does not look at), an eviction its robot's
   // (everything is read again then, with the pool).
   void read_states(const mrta::Turn& turn, std::span<const int> robots) {
-    states_.resize(robots.size());
+    rooms_.resize(robots.size());
     fit_tied_.resize(robots.size());
     lowest_running_.assign(robots.size(), LowestRunning{});
     for (std::size_t i = 0; i < robots.size(); ++i) {
-      states_[i] = turn.state(robots[i]);
+      const mrta_robot_state s = turn.state(robots[i]);
+      Room& room = rooms_[i];
+      room.cpu_running = s.cpu_running;
+      room.mem_running = s.mem_running;
+      room.cpu_reserved = s.cpu_reserved;
+      room.mem_reserved = s.mem_reserved;
+      room.cpu_capacity = s.cpu_capacity;
+      room.mem_capacity = s.mem_capacity;
+      room.update();
     }
   }
 
@@ -109,7 +117,13 @@ class Central {
     if (const int index = most_free_fitting(turn, task); index >= 0) {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
-      states_[static_cast<std::size_t>(index)] = turn.state(robot);
+      // The host's start adds the task to cpu_running and mem_running: the
+      // same additions here give the state it would report, bit for bit,
+      // without asking.
+      Room& room = rooms_[static_cast<std::size_t>(index)];
+      room.cpu_running += task.cpu;
+      room.mem_running += task.mem;
+      room.update();
       // It runs there now, beside what ran before (no eviction).
       LowestRunning& lowest = lowest_running_[static_cast<std::size_t>(index)];
       if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
@@ -134,37 +148,33 @@ class Central {
   // area's robots); -1 when none fits. Whether a robot fits, and whether it
   // is the freest, change from task to task as good as at random: the
   // robots are compared with selects, not branches, which were mostly
-  // mispredicted. The ties are the fitting robots as free as the freest, in
-  // index order (a second pass, which computes the same values again).
+  // mispredicted. One pass: the ties are the fitting robots as free as the
+  // freest so far, in index order, started again at a strictly freer one
+  // (so they end as the fitting robots as free as the freest).
   int most_free_fitting(const mrta::Turn& turn, const mrta_task& task) {
-    const std::size_t n = states_.size();
+    const std::size_t n = rooms_.size();
     bool any = false;
     double best_free = 0;
+    std::size_t count = 0;
+    int* const tied = fit_tied_.data();
     for (std::size_t i = 0; i < n; ++i) {
-      const bool fit = fits(states_[i], task);
-      const double free = free_of(states_[i]);
-      const bool better = fit & (!any | (free > best_free));
-      best_free = better ? free : best_free;
+      const Room& room = rooms_[i];
+      // The model's fit test (mrta::Turn::fits), both sides evaluated:
+      // (running + reserved) + need <= capacity, the same sums.
+      const bool fit = (room.cpu_used + task.cpu <= room.cpu_capacity) &
+                       (room.mem_used + task.mem <= room.mem_capacity);
+      const bool better = fit & (!any | (room.free > best_free));
+      const bool tie = fit & any & (room.free == best_free);
+      count = better ? 0 : count;
+      tied[count] = static_cast<int>(i);
+      count += (better | tie) ? 1 : 0;
+      best_free = better ? room.free : best_free;
       any = any | fit;
     }
-    if (!any) {
+    if (count == 0) {
       return -1;
     }
-    std::size_t count = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      fit_tied_[count] = static_cast<int>(i);
-      count += (fits(states_[i], task) & (free_of(states_[i]) == best_free)) ? 1 : 0;
-    }
-    return count == 1 ? fit_tied_[0] : fit_tied_[turn.random_below(count)];
-  }
-
-  // mrta::Turn::fits with both sides evaluated (no branch between them).
-  static bool fits(const mrta_robot_state& s, const mrta_task& task) {
-    return (s.cpu_running + s.cpu_reserved + task.cpu <= s.cpu_capacity) &
-           (s.mem_running + s.mem_reserved + task.mem <= s.mem_capacity);
-  }
-  static double free_of(const mrta_robot_state& s) {
-    return mrta::Turn::free_cpu(s) + mrta::Turn::free_mem(s);
+    return count == 1 ? tied[0] : tied[turn.random_below(count)];
   }
 
   // The robot where preemption frees the least CPU + memory (its index);
@@ -212,9 +222,23 @@ class Central {
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
   int area_ = 0;                            // of this turn
   // Buffers kept from turn to turn, so that a turn allocates nothing.
-  std::vector<int> robots_;               // the area's robots
-  std::vector<mrta_task> pool_;           // the area pool
-  std::vector<mrta_robot_state> states_;  // of robots_, this turn
+  std::vector<int> robots_;      // the area's robots
+  std::vector<mrta_task> pool_;  // the area pool
+  // A robot's state as this turn knows it, with what the choice reads
+  // computed once per change rather than once per task.
+  struct Room {
+    double cpu_running = 0, mem_running = 0, cpu_reserved = 0, mem_reserved = 0;
+    double cpu_capacity = 0, mem_capacity = 0;
+    double cpu_used = 0, mem_used = 0;  // running + reserved (the fit test's left sums)
+    double free = 0;                    // free CPU + free memory (mrta::Turn::free_cpu, free_mem)
+    void update() {
+      cpu_used = cpu_running + cpu_reserved;
+      mem_used = mem_running + mem_reserved;
+      free =
+          (cpu_capacity - cpu_running - cpu_reserved) + (mem_capacity - mem_running - mem_reserved);
+    }
+  };
+  std::vector<Room> rooms_;  // of robots_, this turn
   struct LowestRunning {
     bool known = false;  // read since the robot last changed
     bool any = false;    // anything runs there
