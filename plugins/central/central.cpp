@@ -78,6 +78,7 @@ class Central {
     rooms_.resize(robots.size());
     fit_tied_.resize(robots.size());
     lowest_running_.assign(robots.size(), LowestRunning{});
+    surplus_.clear();
     for (std::size_t i = 0; i < robots.size(); ++i) {
       const mrta_robot_state s = turn.state(robots[i]);
       Room& room = rooms_[i];
@@ -114,6 +115,10 @@ class Central {
 
   // Places the task; true when it evicted tasks (which rejoin the pool).
   bool place(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
+    if (surely_surplus(task)) {
+      queue_surplus(turn, robots, task);
+      return false;
+    }
     if (const int index = most_free_fitting(turn, task); index >= 0) {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
@@ -137,11 +142,50 @@ class Central {
       check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
       return true;
     }
+    remember_surplus(task);
+    queue_surplus(turn, robots, task);
+    return false;
+  }
+
+  // The surplus goes to the area's robots in round robin (model 10).
+  void queue_surplus(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
     std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(area_));
     const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
     ++pointer;
     check(turn.enqueue(task, robot), "enqueue", task, robot);
+  }
+
+  // Whether a task needs at least the CPU and the memory of a task found
+  // surplus earlier in this reading of the pool: then it is surplus too,
+  // and the coordinator need not look at the robots again (most of the
+  // pool is such tasks, decided again every cycle until their deadline).
+  // Exact, because everything the verdict rests on only gets worse for
+  // the later task until the pool is read again:
+  //   - no robot fits it: the robots' used resources only grow (an assign
+  //     without preemption), and a rounded sum grows with its terms;
+  //   - eviction cannot make it fit: the pool is in priority order, so the
+  //     later task's priority number is at least as large, its eviction
+  //     candidates are a prefix of the earlier task's, in the same order
+  //     (tasks started since have no larger priority number than it, so
+  //     none of them is a candidate), and the rounded running totals left
+  //     after each victim are as large or larger.
+  // Neither path draws from the random stream for a surplus task, so the
+  // stream is consumed the same. An eviction makes the pool be read again,
+  // and read_states forgets these tasks.
+  bool surely_surplus(const mrta_task& task) const {
+    for (const Need& need : surplus_) {
+      if ((task.cpu >= need.cpu) & (task.mem >= need.mem)) {
+        return true;
+      }
+    }
     return false;
+  }
+  void remember_surplus(const mrta_task& task) {
+    // A few of the smallest needs found surplus are enough: the tasks come
+    // from a few types.
+    if (surplus_.size() < kSurplusKept) {
+      surplus_.push_back({task.cpu, task.mem});
+    }
   }
 
   // The fitting robot with the most free CPU + memory (its index in the
@@ -245,9 +289,14 @@ class Central {
     int priority = 0;    // the lowest priority running (the largest number)
   };
   std::vector<LowestRunning> lowest_running_;  // of robots_, this turn
-  std::vector<mrta_task> running_;             // buffer of may_evict_for
-  std::vector<int> tied_;                      // indices of the robots tied for the best choice
-  std::vector<int> fit_tied_;                  // most_free_fitting's ties, one per robot
+  struct Need {
+    double cpu, mem;
+  };
+  static constexpr std::size_t kSurplusKept = 8;
+  std::vector<Need> surplus_;       // needs of tasks found surplus (surely_surplus)
+  std::vector<mrta_task> running_;  // buffer of may_evict_for
+  std::vector<int> tied_;           // indices of the robots tied for the best choice
+  std::vector<int> fit_tied_;       // most_free_fitting's ties, one per robot
 };
 
 }  // namespace
