@@ -43,6 +43,10 @@ class Central {
       return;  // an area without robots has an empty pool
     }
     area_ = turn.area();
+    // The round-robin pointer's robot, kept as an index for the turn: one
+    // division per turn instead of one per surplus task.
+    next_surplus_ =
+        static_cast<std::size_t>(round_robin_.at(static_cast<std::size_t>(area_)) % robots.size());
     // The pool is read once and placed in order: a placement only takes its
     // own task out of the pool (run, queued as postponed, or failed) and
     // leaves the others and their order as they were. Only an eviction puts
@@ -149,9 +153,9 @@ class Central {
 
   // The surplus goes to the area's robots in round robin (model 10).
   void queue_surplus(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
-    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(area_));
-    const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
-    ++pointer;
+    const int robot = robots[next_surplus_];
+    ++round_robin_[static_cast<std::size_t>(area_)];
+    next_surplus_ = next_surplus_ + 1 == robots.size() ? 0 : next_surplus_ + 1;
     check(turn.enqueue(task, robot), "enqueue", task, robot);
   }
 
@@ -173,12 +177,13 @@ class Central {
   // stream is consumed the same. An eviction makes the pool be read again,
   // and read_states forgets these tasks.
   bool surely_surplus(const mrta_task& task) const {
+    // Without early exit: whether a need is met is as good as random, and
+    // the list is short.
+    bool surplus = false;
     for (const Need& need : surplus_) {
-      if ((task.cpu >= need.cpu) & (task.mem >= need.mem)) {
-        return true;
-      }
+      surplus = surplus | ((task.cpu >= need.cpu) & (task.mem >= need.mem));
     }
-    return false;
+    return surplus;
   }
   void remember_surplus(const mrta_task& task) {
     // A few of the smallest needs found surplus are enough: the tasks come
@@ -265,6 +270,7 @@ class Central {
 
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
   int area_ = 0;                            // of this turn
+  std::size_t next_surplus_ = 0;            // round_robin_[area_] % robots (this turn's robots)
   // Buffers kept from turn to turn, so that a turn allocates nothing.
   std::vector<int> robots_;      // the area's robots
   std::vector<mrta_task> pool_;  // the area pool
