@@ -384,9 +384,14 @@ void Simulation::area_pool(int area, std::vector<const Task*>& tasks) {
   }
   // Each robot's queue is in queue order already, so the pool is a merge of
   // sorted runs, pairwise (log of the runs passes): cheaper than sorting it,
-  // and the order is the same, since no two tasks compare equal.
+  // and the order is the same, since no two tasks compare equal. Which run
+  // the next task comes from is as good as random: the merge chooses with
+  // selects, not branches (std::merge's were mostly mispredicted), and
+  // compares the three keys without short circuits.
   const auto before = [](const Task* x, const Task* y) {
-    return std::tie(x->priority, x->deadline, x->id) < std::tie(y->priority, y->deadline, y->id);
+    const bool by_deadline =
+        (x->deadline < y->deadline) | ((x->deadline == y->deadline) & (x->id < y->id));
+    return (x->priority < y->priority) | ((x->priority == y->priority) & by_deadline);
   };
   std::vector<const Task*>& merged = pool_merge_scratch_;
   std::vector<std::size_t>& merged_ends = pool_merge_ends_;
@@ -394,12 +399,27 @@ void Simulation::area_pool(int area, std::vector<const Task*>& tasks) {
     merged.resize(tasks.size());
     merged_ends.clear();
     std::size_t begin = 0;
+    const Task* const* const from = tasks.data();
+    const Task** out = merged.data() + begin;
     for (std::size_t i = 0; i < ends.size(); i += 2) {
       const std::size_t middle = ends[i];
       const std::size_t end = i + 1 < ends.size() ? ends[i + 1] : middle;
-      const auto at = [&](std::size_t k) { return tasks.begin() + static_cast<std::ptrdiff_t>(k); };
-      std::merge(at(begin), at(middle), at(middle), at(end),
-                 merged.begin() + static_cast<std::ptrdiff_t>(begin), before);
+      std::size_t left = begin;
+      std::size_t right = middle;
+      while ((left < middle) & (right < end)) {
+        const Task* l = from[left];
+        const Task* r = from[right];
+        const bool take_right = before(r, l);
+        *out++ = take_right ? r : l;
+        right += take_right ? 1 : 0;
+        left += take_right ? 0 : 1;
+      }
+      while (left < middle) {
+        *out++ = from[left++];
+      }
+      while (right < end) {
+        *out++ = from[right++];
+      }
       merged_ends.push_back(end);
       begin = end;
     }
