@@ -17,6 +17,7 @@
 // The robots themselves do nothing: the coordinator decided every task.
 #include <mrta/policy.hpp>
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -214,10 +215,14 @@ class Central {
                        (room.mem_used + task.mem <= room.mem_capacity);
       const bool better = fit & (!any | (room.free > best_free));
       const bool tie = fit & any & (room.free == best_free);
-      count = better ? 0 : count;
+      // The selects as masks: the compiler turned the conditional
+      // assignments back into branches.
+      const std::uint64_t keep = static_cast<std::uint64_t>(better) - 1;  // all ones unless better
+      count &= keep;
       tied[count] = static_cast<int>(i);
-      count += (better | tie) ? 1 : 0;
-      best_free = better ? room.free : best_free;
+      count += static_cast<std::size_t>(better | tie);
+      best_free = std::bit_cast<double>((std::bit_cast<std::uint64_t>(best_free) & keep) |
+                                        (std::bit_cast<std::uint64_t>(room.free) & ~keep));
       any = any | fit;
     }
     if (count == 0) {
