@@ -235,6 +235,11 @@ class Central {
   // -1 when eviction cannot make room anywhere.
   int cheapest_eviction(const mrta::Turn& turn, std::span<const int> robots,
                         const mrta_task& task) {
+    if (task.priority >= kLowPriority) {
+      // Nothing runs at a strictly lower priority than low (model 2, the
+      // ABI's 1..3): no robot's running tasks need be read to know it.
+      return -1;
+    }
     tied_.clear();
     double best_cost = 0;
     for (std::size_t i = 0; i < robots.size(); ++i) {
@@ -273,6 +278,7 @@ class Central {
     }
   }
 
+  static constexpr int kLowPriority = 3;    // mrta_task::priority: 1 high .. 3 low
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
   int area_ = 0;                            // of this turn
   std::size_t next_surplus_ = 0;            // round_robin_[area_] % robots (this turn's robots)
