@@ -187,8 +187,8 @@ class Central {
     return surplus;
   }
   void remember_surplus(const mrta_task& task) {
-    // A few of the smallest needs found surplus are enough: the tasks come
-    // from a few types.
+    // The first few needs found surplus are enough: the tasks come from a
+    // few types, and a later surplus task usually meets one of them.
     if (surplus_.size() < kSurplusKept) {
       surplus_.push_back({task.cpu, task.mem});
     }
