@@ -17,6 +17,7 @@
 // The robots themselves do nothing: the coordinator decided every task.
 #include <mrta/policy.hpp>
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -43,6 +44,10 @@ class Central {
       return;  // an area without robots has an empty pool
     }
     area_ = turn.area();
+    // The round-robin pointer's robot, kept as an index for the turn: one
+    // division per turn instead of one per surplus task.
+    next_surplus_ =
+        static_cast<std::size_t>(round_robin_.at(static_cast<std::size_t>(area_)) % robots.size());
     // The pool is read once and placed in order: a placement only takes its
     // own task out of the pool (run, queued as postponed, or failed) and
     // leaves the others and their order as they were. Only an eviction puts
@@ -68,18 +73,27 @@ class Central {
   }
 
  private:
-  // The resources of the area's robots, states_[i] for robots[i], and what
+  // The resources of the area's robots, rooms_[i] for robots[i], and what
   // runs on them. Nothing but this turn's own placements changes them during
-  // the turn: an assign changes its robot's (its state is read again after
-  // it, and its task runs there too), an enqueue none (only queue sizes,
-  // which this allocator does not look at), an eviction its robot's
+  // the turn: an assign adds its task to its robot's running resources (the
+  // host's own sum, done here too), an enqueue changes none (only queue
+  // sizes, which this allocator does not look at), an eviction its robot's
   // (everything is read again then, with the pool).
   void read_states(const mrta::Turn& turn, std::span<const int> robots) {
-    states_.resize(robots.size());
+    rooms_.resize(robots.size());
     fit_tied_.resize(robots.size());
     lowest_running_.assign(robots.size(), LowestRunning{});
+    surplus_.clear();
     for (std::size_t i = 0; i < robots.size(); ++i) {
-      states_[i] = turn.state(robots[i]);
+      const mrta_robot_state s = turn.state(robots[i]);
+      Room& room = rooms_[i];
+      room.cpu_running = s.cpu_running;
+      room.mem_running = s.mem_running;
+      room.cpu_reserved = s.cpu_reserved;
+      room.mem_reserved = s.mem_reserved;
+      room.cpu_capacity = s.cpu_capacity;
+      room.mem_capacity = s.mem_capacity;
+      room.update();
     }
   }
 
@@ -106,10 +120,20 @@ class Central {
 
   // Places the task; true when it evicted tasks (which rejoin the pool).
   bool place(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
+    if (surely_surplus(task)) {
+      queue_surplus(turn, robots, task);
+      return false;
+    }
     if (const int index = most_free_fitting(turn, task); index >= 0) {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
-      states_[static_cast<std::size_t>(index)] = turn.state(robot);
+      // The host's start adds the task to cpu_running and mem_running: the
+      // same additions here give the state it would report, bit for bit,
+      // without asking.
+      Room& room = rooms_[static_cast<std::size_t>(index)];
+      room.cpu_running += task.cpu;
+      room.mem_running += task.mem;
+      room.update();
       // It runs there now, beside what ran before (no eviction).
       LowestRunning& lowest = lowest_running_[static_cast<std::size_t>(index)];
       if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
@@ -123,54 +147,99 @@ class Central {
       check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
       return true;
     }
-    std::uint64_t& pointer = round_robin_.at(static_cast<std::size_t>(area_));
-    const int robot = robots[static_cast<std::size_t>(pointer % robots.size())];
-    ++pointer;
-    check(turn.enqueue(task, robot), "enqueue", task, robot);
+    remember_surplus(task);
+    queue_surplus(turn, robots, task);
     return false;
+  }
+
+  // The surplus goes to the area's robots in round robin (model 10).
+  void queue_surplus(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
+    const int robot = robots[next_surplus_];
+    ++round_robin_[static_cast<std::size_t>(area_)];
+    next_surplus_ = next_surplus_ + 1 == robots.size() ? 0 : next_surplus_ + 1;
+    check(turn.enqueue(task, robot), "enqueue", task, robot);
+  }
+
+  // Whether a task needs at least the CPU and the memory of a task found
+  // surplus earlier in this reading of the pool: then it is surplus too,
+  // and the coordinator need not look at the robots again (most of the
+  // pool is such tasks, decided again every cycle until their deadline).
+  // Exact, because everything the verdict rests on only gets worse for
+  // the later task until the pool is read again:
+  //   - no robot fits it: the robots' used resources only grow (an assign
+  //     without preemption), and a rounded sum grows with its terms;
+  //   - eviction cannot make it fit: the pool is in priority order, so the
+  //     later task's priority number is at least as large, its eviction
+  //     candidates are a prefix of the earlier task's, in the same order
+  //     (tasks started since have no larger priority number than it, so
+  //     none of them is a candidate), and the rounded running totals left
+  //     after each victim are as large or larger.
+  // Neither path draws from the random stream for a surplus task, so the
+  // stream is consumed the same. An eviction makes the pool be read again,
+  // and read_states forgets these tasks.
+  bool surely_surplus(const mrta_task& task) const {
+    // Without early exit: whether a need is met is as good as random, and
+    // the list is short.
+    bool surplus = false;
+    for (const Need& need : surplus_) {
+      surplus = surplus | ((task.cpu >= need.cpu) & (task.mem >= need.mem));
+    }
+    return surplus;
+  }
+  void remember_surplus(const mrta_task& task) {
+    // The first few needs found surplus are enough: the tasks come from a
+    // few types, and a later surplus task usually meets one of them.
+    if (surplus_.size() < kSurplusKept) {
+      surplus_.push_back({task.cpu, task.mem});
+    }
   }
 
   // The fitting robot with the most free CPU + memory (its index in the
   // area's robots); -1 when none fits. Whether a robot fits, and whether it
   // is the freest, change from task to task as good as at random: the
   // robots are compared with selects, not branches, which were mostly
-  // mispredicted. The ties are the fitting robots as free as the freest, in
-  // index order (a second pass, which computes the same values again).
+  // mispredicted. One pass: the ties are the fitting robots as free as the
+  // freest so far, in index order, started again at a strictly freer one
+  // (so they end as the fitting robots as free as the freest).
   int most_free_fitting(const mrta::Turn& turn, const mrta_task& task) {
-    const std::size_t n = states_.size();
+    const std::size_t n = rooms_.size();
     bool any = false;
     double best_free = 0;
+    std::size_t count = 0;
+    int* const tied = fit_tied_.data();
     for (std::size_t i = 0; i < n; ++i) {
-      const bool fit = fits(states_[i], task);
-      const double free = free_of(states_[i]);
-      const bool better = fit & (!any | (free > best_free));
-      best_free = better ? free : best_free;
+      const Room& room = rooms_[i];
+      // The model's fit test (mrta::Turn::fits), both sides evaluated:
+      // (running + reserved) + need <= capacity, the same sums.
+      const bool fit = (room.cpu_used + task.cpu <= room.cpu_capacity) &
+                       (room.mem_used + task.mem <= room.mem_capacity);
+      const bool better = fit & (!any | (room.free > best_free));
+      const bool tie = fit & any & (room.free == best_free);
+      // The selects as masks: the compiler turned the conditional
+      // assignments back into branches.
+      const std::uint64_t keep = static_cast<std::uint64_t>(better) - 1;  // all ones unless better
+      count &= keep;
+      tied[count] = static_cast<int>(i);
+      count += static_cast<std::size_t>(better | tie);
+      best_free = std::bit_cast<double>((std::bit_cast<std::uint64_t>(best_free) & keep) |
+                                        (std::bit_cast<std::uint64_t>(room.free) & ~keep));
       any = any | fit;
     }
-    if (!any) {
+    if (count == 0) {
       return -1;
     }
-    std::size_t count = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      fit_tied_[count] = static_cast<int>(i);
-      count += (fits(states_[i], task) & (free_of(states_[i]) == best_free)) ? 1 : 0;
-    }
-    return count == 1 ? fit_tied_[0] : fit_tied_[turn.random_below(count)];
-  }
-
-  // mrta::Turn::fits with both sides evaluated (no branch between them).
-  static bool fits(const mrta_robot_state& s, const mrta_task& task) {
-    return (s.cpu_running + s.cpu_reserved + task.cpu <= s.cpu_capacity) &
-           (s.mem_running + s.mem_reserved + task.mem <= s.mem_capacity);
-  }
-  static double free_of(const mrta_robot_state& s) {
-    return mrta::Turn::free_cpu(s) + mrta::Turn::free_mem(s);
+    return count == 1 ? tied[0] : tied[turn.random_below(count)];
   }
 
   // The robot where preemption frees the least CPU + memory (its index);
   // -1 when eviction cannot make room anywhere.
   int cheapest_eviction(const mrta::Turn& turn, std::span<const int> robots,
                         const mrta_task& task) {
+    if (task.priority >= kLowPriority) {
+      // Nothing runs at a strictly lower priority than low (model 2, the
+      // ABI's 1..3): no robot's running tasks need be read to know it.
+      return -1;
+    }
     tied_.clear();
     double best_cost = 0;
     for (std::size_t i = 0; i < robots.size(); ++i) {
@@ -209,21 +278,42 @@ class Central {
     }
   }
 
+  static constexpr int kLowPriority = 3;    // mrta_task::priority: 1 high .. 3 low
   std::vector<std::uint64_t> round_robin_;  // per area, across cycles
   int area_ = 0;                            // of this turn
+  std::size_t next_surplus_ = 0;            // round_robin_[area_] % robots (this turn's robots)
   // Buffers kept from turn to turn, so that a turn allocates nothing.
-  std::vector<int> robots_;               // the area's robots
-  std::vector<mrta_task> pool_;           // the area pool
-  std::vector<mrta_robot_state> states_;  // of robots_, this turn
+  std::vector<int> robots_;      // the area's robots
+  std::vector<mrta_task> pool_;  // the area pool
+  // A robot's state as this turn knows it, with what the choice reads
+  // computed once per change rather than once per task.
+  struct Room {
+    double cpu_running = 0, mem_running = 0, cpu_reserved = 0, mem_reserved = 0;
+    double cpu_capacity = 0, mem_capacity = 0;
+    double cpu_used = 0, mem_used = 0;  // running + reserved (the fit test's left sums)
+    double free = 0;                    // free CPU + free memory (mrta::Turn::free_cpu, free_mem)
+    void update() {
+      cpu_used = cpu_running + cpu_reserved;
+      mem_used = mem_running + mem_reserved;
+      free =
+          (cpu_capacity - cpu_running - cpu_reserved) + (mem_capacity - mem_running - mem_reserved);
+    }
+  };
+  std::vector<Room> rooms_;  // of robots_, this turn
   struct LowestRunning {
     bool known = false;  // read since the robot last changed
     bool any = false;    // anything runs there
     int priority = 0;    // the lowest priority running (the largest number)
   };
   std::vector<LowestRunning> lowest_running_;  // of robots_, this turn
-  std::vector<mrta_task> running_;             // buffer of may_evict_for
-  std::vector<int> tied_;                      // indices of the robots tied for the best choice
-  std::vector<int> fit_tied_;                  // most_free_fitting's ties, one per robot
+  struct Need {
+    double cpu, mem;
+  };
+  static constexpr std::size_t kSurplusKept = 8;
+  std::vector<Need> surplus_;       // needs of tasks found surplus (surely_surplus)
+  std::vector<mrta_task> running_;  // buffer of may_evict_for
+  std::vector<int> tied_;           // indices of the robots tied for the best choice
+  std::vector<int> fit_tied_;       // most_free_fitting's ties, one per robot
 };
 
 }  // namespace
