@@ -149,21 +149,106 @@ inline constexpr mrta::Parameter kValidBidsParam =
                           "branch, even <= -2) or \"above_sentinel\" (only bids above -2)")
         .one_of(kValidBidsChoices);
 
+// Copies a task field by field, each load as wide as its field (see
+// run_every_fitting_task). `from` and `to` are distinct.
+inline void copy_task(const mrta_task& from, mrta_task& to) {
+  to.id = from.id;
+  to.cpu = from.cpu;
+  to.mem = from.mem;
+  to.priority = from.priority;
+  to.execution_time = from.execution_time;
+  to.arrival = from.arrival;
+  to.deadline = from.deadline;
+  to.postponements = from.postponements;
+  to.transferred = from.transferred;
+  to.robot = from.robot;
+  to.reserved_ = from.reserved_;
+}
+static_assert(sizeof(mrta_task) == 64, "copy_task copies every field of mrta_task");
+
+// A robot turn's view of its own robot's resources, read from the host
+// when first needed and again only after the turn ran a task. Within a
+// robot turn only a run on its robot (with the evictions it makes) changes
+// that robot's running or reserved resources (model 5.1, 5.4): a refused
+// run changes nothing, a postponement (5.2) moves no resources, and an
+// award reserves on the receiver, never on the awarding robot (5.3). So
+// these are the numbers the host would give at every read, without the
+// calls. (The queued and undecided counts of `state()` may be stale: the
+// auctions do not use them.)
+class OwnRobot {
+ public:
+  explicit OwnRobot(const mrta::Turn& turn) : turn_(turn) {}
+
+  [[nodiscard]] const mrta_robot_state& state() {
+    if (!state_known_) {
+      state_ = turn_.state();
+      state_known_ = true;
+    }
+    return state_;
+  }
+  [[nodiscard]] const mrta::Turn::RunningLoad& running_load() {
+    if (!load_known_) {
+      load_ = turn_.running_load();
+      load_known_ = true;
+    }
+    return load_;
+  }
+  // The model's fit test (section 2) on the robot's current resources.
+  [[nodiscard]] bool fits(const mrta_task& task) { return mrta::Turn::fits(state(), task); }
+  // The turn asked the host to run a task here: read everything again.
+  void ran() {
+    state_known_ = false;
+    load_known_ = false;
+  }
+
+ private:
+  const mrta::Turn& turn_;
+  mrta_robot_state state_{};
+  mrta::Turn::RunningLoad load_;
+  bool state_known_ = false;
+  bool load_known_ = false;
+};
+
 // Step 1 of both auctions (model 6.2, 6.3): run every queued task that fits,
 // in queue order. `buffer` is the allocator's own, kept from turn to turn.
 // Returns the tasks still pending, in queue order, compacted in `buffer`:
 // what pending() would read again, since a run without preemption evicts
-// nothing and decides only its own task.
+// nothing and decides only its own task. `self` is read again only after
+// a run (see OwnRobot).
 inline std::span<const mrta_task> run_every_fitting_task(mrta::Turn& turn,
-                                                         std::vector<mrta_task>& buffer) {
+                                                         std::vector<mrta_task>& buffer,
+                                                         OwnRobot& self) {
   const std::span<const mrta_task> pending = turn.pending(buffer);
   std::size_t kept = 0;
-  for (const mrta_task& task : pending) {
-    if (!turn.fits(task) || turn.run(task) != MRTA_OK) {
-      buffer[kept++] = task;
+  // A kept task is moved down only past a task that ran: until then it is
+  // in place already. (The host has just written the buffer field by
+  // field; a whole-task copy reads it back in wider pieces, which stalls.)
+  const auto keep = [&](std::size_t i) {
+    if (kept != i) {
+      copy_task(pending[i], buffer[kept]);
+    }
+    ++kept;
+  };
+  for (std::size_t i = 0; i < pending.size(); ++i) {
+    const mrta_task& task = pending[i];
+    if (!self.fits(task)) {
+      keep(i);
+      continue;
+    }
+    const mrta_status status = turn.run(task);
+    self.ran();
+    if (status != MRTA_OK) {
+      keep(i);
     }
   }
   return {buffer.data(), kept};
+}
+
+// The same for an allocator that keeps no view of its robot.
+inline std::span<const mrta_task> run_every_fitting_task(mrta::Turn& turn,
+                                                         std::vector<mrta_task>& buffer) {
+  OwnRobot self(turn);
+  return run_every_fitting_task(turn, buffer, self);
 }
 
 [[nodiscard]] inline Validity parse_validity(const std::string& text) {

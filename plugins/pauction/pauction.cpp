@@ -45,8 +45,11 @@ class PAuction {
         transfer_at_deadline_(config.run().transfer_at_deadline != 0) {}
 
   void robot_turn(mrta::Turn& turn) {
+    // The auctioneer's own resources and running load, read from the host
+    // again only after it ran a task (mrta::bid::OwnRobot).
+    mrta::bid::OwnRobot self(turn);
     // 1. Run every queued task that fits, in queue order.
-    std::span<const mrta_task> pending = mrta::bid::run_every_fitting_task(turn, pending_);
+    std::span<const mrta_task> pending = mrta::bid::run_every_fitting_task(turn, pending_, self);
     // 2. Auction the rest in queue order, each task at most once per turn.
     // An auction decides its task and leaves the others pending and in
     // order, unless the auctioneer evicted its own running tasks to win it:
@@ -58,13 +61,16 @@ class PAuction {
     bool read_again = false;
     std::size_t next = 0;
     while (next < pending.size()) {
-      const mrta_task task = pending[next++];
+      // By reference: the buffer is read again only after the auction.
+      // (A copy read back in wide pieces what the host had just written
+      // field by field: a store-forwarding stall per task.)
+      const mrta_task& task = pending[next++];
       if (read_again &&
           std::find(auctioned_.begin(), auctioned_.end(), task.id) != auctioned_.end()) {
         continue;
       }
       auctioned_.push_back(task.id);
-      if (hold_auction(turn, task)) {
+      if (hold_auction(turn, self, task)) {
         read_again = true;
         pending = turn.pending(pending_);
         next = 0;
@@ -74,17 +80,18 @@ class PAuction {
 
   // A bidder values the task with all three branches of the bid function.
   mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int /*from*/) {
-    return mrta::bid::to_answer(own_bid(turn, task));
+    mrta::bid::OwnRobot self(turn);
+    return mrta::bid::to_answer(own_bid(self, task));
   }
 
  private:
   // The running tasks' load is asked for only when a preemptive branch
   // needs it.
-  mrta::bid::Bid own_bid(const mrta::Turn& turn, const mrta_task& task) {
-    const mrta_robot_state self = turn.state();
+  static mrta::bid::Bid own_bid(mrta::bid::OwnRobot& self, const mrta_task& task) {
+    const mrta_robot_state& state = self.state();
     return mrta::bid::evaluate_with(
-        mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self),
-        [&] { return mrta::bid::load_of(turn.running_load()); }, mrta::bid::need_of(task),
+        mrta::Turn::free_cpu(state), mrta::Turn::free_mem(state),
+        [&] { return mrta::bid::load_of(self.running_load()); }, mrta::bid::need_of(task),
         /*preemptive=*/true);
   }
 
@@ -94,8 +101,8 @@ class PAuction {
 
   // Holds the auction of `task`; true when the auctioneer won it through a
   // preemptive branch, so that its own running tasks may have been evicted.
-  bool hold_auction(mrta::Turn& turn, const mrta_task& task) {
-    const mrta::bid::Bid mine = own_bid(turn, task);
+  bool hold_auction(mrta::Turn& turn, mrta::bid::OwnRobot& self, const mrta_task& task) {
+    const mrta::bid::Bid mine = own_bid(self, task);
     std::size_t count = 0;
     if (may_offer(turn, task)) {
       count = turn.offer(task, answers_).size();
@@ -117,6 +124,7 @@ class PAuction {
       const bool preemptive = (winner->flags & MRTA_ANSWER_PREEMPTIVE) != 0;
       if (winner->robot == turn.robot()) {
         status = turn.run(task, preemptive);  // an own win: a local run
+        self.ran();
         evicted_own = preemptive;
       } else {
         status = turn.award(task, winner->robot, preemptive);

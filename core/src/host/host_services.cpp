@@ -58,6 +58,21 @@ void Simulation::bad_turn_handle() {
 
 static_assert(sizeof(mrta_robot_state) == 64, "robot_state writes every field");
 
+// Field by field, each load as wide as the field: the plugin wrote the
+// answer in its own pieces just before, and a whole-struct copy read it
+// back in wider ones (a store-forwarding stall per answer, see write_c).
+void Simulation::copy_answers(const std::vector<mrta_answer>& answers, mrta_answer* buf,
+                              std::size_t cap) {
+  for (std::size_t i = 0; i < answers.size() && i < cap && buf != nullptr; ++i) {
+    buf[i].robot = answers[i].robot;
+    buf[i].kind = answers[i].kind;
+    buf[i].value = answers[i].value;
+    buf[i].flags = answers[i].flags;
+    buf[i].reserved_ = answers[i].reserved_;
+  }
+}
+static_assert(sizeof(mrta_answer) == 24, "copy_answers copies every field");
+
 mrta_status Simulation::robot_state(const TurnState* t, int robot, mrta_robot_state* out) {
   if (out == nullptr || !may_see(t, robot)) {
     return refuse(t, "robot_state", MRTA_E_BAD_ARGUMENT);
@@ -94,16 +109,10 @@ mrta_status Simulation::running_load(const TurnState* t, int robot, double* cpu,
   if (cpu == nullptr || mem == nullptr || !may_see(t, robot)) {
     return refuse(t, "running_load", MRTA_E_BAD_ARGUMENT);
   }
-  std::fill_n(cpu, 3, 0.0);
-  std::fill_n(mem, 3, 0.0);
   // In start order, as `running` lists them: the same sums, bit for bit, as
-  // a plugin's own loop over that list (mrta::bid::load_of).
-  for (const TaskId id : world_.robot(robot).running) {
-    const Task& task = world_.task(id);
-    const auto i = static_cast<std::size_t>(task.priority - 1);  // 1..3 (model 2, trace checks)
-    cpu[i] += task.cpu;
-    mem[i] += task.mem;
-  }
+  // a plugin's own loop over that list (mrta::bid::load_of). The world
+  // keeps them until the list changes.
+  world_.running_load(robot, cpu, mem);
   return MRTA_OK;
 }
 
@@ -193,7 +202,8 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
   offer.task = id;
   offer.answers = std::move(spare_answers_);  // its capacity, from the last offer
   offer.answers.clear();
-  const mrta_task info = to_c(task);
+  mrta_task info;
+  write_c(task, &info);
   if (table_.answer == nullptr) {
     ++diagnostics_.offers_without_answer;
   } else {
@@ -202,15 +212,18 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
     // inside an answer takes a fresh one.
     std::vector<int> receivers = std::exchange(receivers_, {});
     world_.robots_in_range(from, receivers);
+    AnswerTurns answer_turns(*this);
     for (const int receiver : receivers) {
-      const TurnScope answer_turn(*this, 1, TurnState::Kind::Answer, receiver,
-                                  world_.robot(receiver).area);
-      mrta_answer answer{};
-      const PositionScope at(options_.position, RunPosition::Phase::Answer, now(), receiver,
-                             world_.robot(receiver).area, from);
-      const mrta_status status = invoke("answer", [&] {
-        return table_.answer(self_, answer_turn.handle(), &info, from, &answer);
-      });
+      const int area = world_.robot(receiver).area;
+      mrta_turn* const handle = answer_turns.open(receiver, area);
+      // The plugin writes its answer where the offer keeps it: no copy.
+      // (The list is this call's own: an offer made from inside an answer
+      // fills another one.)
+      mrta_answer* const answer = &offer.answers.emplace_back();
+      const PositionScope at(options_.position, RunPosition::Phase::Answer, now(), receiver, area,
+                             from);
+      const mrta_status status =
+          invoke("answer", [&] { return table_.answer(self_, handle, &info, from, answer); });
       if (failed()) {
         return MRTA_ERROR;
       }
@@ -219,15 +232,12 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
                           plugin_error()));
         return MRTA_ERROR;
       }
-      answer.robot = receiver;
+      answer->robot = receiver;
       metrics_.messages(1);
-      offer.answers.push_back(answer);
     }
     receivers_ = std::move(receivers);
   }
-  for (std::size_t i = 0; i < offer.answers.size() && i < cap && buf != nullptr; ++i) {
-    buf[i] = offer.answers[i];
-  }
+  copy_answers(offer.answers, buf, cap);
   const auto count = static_cast<std::int64_t>(offer.answers.size());
   open_offer_ = std::move(offer);
   return count;
@@ -237,11 +247,8 @@ std::size_t Simulation::offer_answers(const TurnState* t, mrta_answer* buf, std:
   if (t->kind != TurnState::Kind::Robot || !open_offer_) {
     return 0;
   }
-  const auto& answers = open_offer_->answers;
-  for (std::size_t i = 0; i < answers.size() && i < cap && buf != nullptr; ++i) {
-    buf[i] = answers[i];
-  }
-  return answers.size();
+  copy_answers(open_offer_->answers, buf, cap);
+  return open_offer_->answers.size();
 }
 
 mrta_status Simulation::award(const TurnState* t, TaskId id, int receiver, std::uint32_t flags) {

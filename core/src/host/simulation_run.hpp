@@ -175,6 +175,8 @@ class Simulation final : public WorldObserver {
   std::int64_t offer(const TurnState* t, TaskId id, mrta_answer* buf, std::size_t cap);
 
   std::size_t offer_answers(const TurnState* t, mrta_answer* buf, std::size_t cap) const;
+  static void copy_answers(const std::vector<mrta_answer>& answers, mrta_answer* buf,
+                           std::size_t cap);
 
   mrta_status award(const TurnState* t, TaskId id, int receiver, std::uint32_t flags);
 
@@ -257,6 +259,49 @@ class Simulation final : public WorldObserver {
     }
 
    private:
+    TurnState& slot_;
+    TurnState saved_;
+  };
+
+  // The answer turns of one offer, opened one after another in slot 1: the
+  // slot is saved once and given back when the offer's loop ends (or
+  // throws), and each receiver's turn is written field by field. (A
+  // TurnScope per receiver saved and restored the whole slot each time,
+  // and read it back in wider pieces than it had just been written: a
+  // store-forwarding stall per answer.) Every receiver still gets a fresh
+  // handle, so an answer's handle is dead once the next answer opens, and
+  // all of them once the offer returns.
+  class AnswerTurns {
+   public:
+    explicit AnswerTurns(Simulation& simulation)
+        : simulation_(simulation), slot_(simulation.turns_[1]) {
+      saved_.handle = slot_.handle;
+      saved_.kind = slot_.kind;
+      saved_.robot = slot_.robot;
+      saved_.area = slot_.area;
+    }
+    AnswerTurns(const AnswerTurns&) = delete;
+    AnswerTurns& operator=(const AnswerTurns&) = delete;
+    ~AnswerTurns() {
+      slot_.handle = saved_.handle;
+      slot_.kind = saved_.kind;
+      slot_.robot = saved_.robot;
+      slot_.area = saved_.area;
+    }
+
+    // The turn of `robot` answering, in place of the previous answer's.
+    [[nodiscard]] mrta_turn* open(int robot, int area) {
+      const std::uint64_t generation =
+          simulation_.serial_ | (++simulation_.turn_count_ & kCounterMask);
+      slot_.handle = static_cast<std::uintptr_t>((generation << 1U) | 1U);
+      slot_.kind = TurnState::Kind::Answer;
+      slot_.robot = robot;
+      slot_.area = area;
+      return reinterpret_cast<mrta_turn*>(slot_.handle);  // NOLINT(performance-no-int-to-ptr)
+    }
+
+   private:
+    Simulation& simulation_;
     TurnState& slot_;
     TurnState saved_;
   };

@@ -199,6 +199,37 @@ bool World::fits(const Task& task, int id) const {
          r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity;
 }
 
+void World::running_load(int id, double* cpu, double* mem) const {
+  const Robot& r = robot(id);
+  if (!r.load_known) {
+    // Summed in registers, in start order, as a plugin's loop over the
+    // running list would: the same additions in the same order.
+    double c0 = 0, c1 = 0, c2 = 0, m0 = 0, m1 = 0, m2 = 0;
+    for (const TaskId task_id : r.running) {
+      const Task& t = task(task_id);
+      // Priorities are 1..3 (model 2, trace checks).
+      if (t.priority == 1) {
+        c0 += t.cpu;
+        m0 += t.mem;
+      } else if (t.priority == 2) {
+        c1 += t.cpu;
+        m1 += t.mem;
+      } else {
+        c2 += t.cpu;
+        m2 += t.mem;
+      }
+    }
+    r.load_cpu = {c0, c1, c2};
+    r.load_mem = {m0, m1, m2};
+    r.load_known = true;
+  }
+  // Element by element: a std::copy of three doubles became a memmove call.
+  for (std::size_t i = 0; i < 3; ++i) {
+    cpu[i] = r.load_cpu[i];
+    mem[i] = r.load_mem[i];
+  }
+}
+
 void World::refresh_undecided(Robot& robot) const {
   // Before any decision of cycle now(), no queued task has decided_at ==
   // now(): all are undecided.
@@ -319,6 +350,13 @@ void World::start(Task& task, int robot_id) {
   robot.mem_running += task.mem;
   robot.running.push_back(task.id);
   robot.running_priority.push_back(task.priority);
+  if (robot.load_known) {
+    // Last in start order: a fresh sum would add it last too, so adding it
+    // to the kept sums gives the same bits.
+    const std::size_t i = task.priority == 1 ? 0 : task.priority == 2 ? 1 : 2;  // as running_load
+    robot.load_cpu[i] += task.cpu;
+    robot.load_mem[i] += task.mem;
+  }
   set_state(task, TaskState::Running);
   task.robot = robot_id;
   task.started = now();
@@ -404,8 +442,23 @@ bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* v
 void World::remove_running(Robot& robot, TaskId id) {
   const std::size_t index = index_of(robot.running, id);
   erase_at(robot.running, index);
-  robot.running_priority.erase(robot.running_priority.begin() +
-                               static_cast<std::ptrdiff_t>(index));
+  robot.running_priority.erase(robot.running_priority.begin() + static_cast<std::ptrdiff_t>(index));
+  robot.load_known = false;
+}
+
+bool World::evict_for(const Task& task, int robot_id) {
+  // Taken out of the member for the loop: an observer of an eviction that
+  // places a task itself (re-entering here) gets a list of its own.
+  std::vector<TaskId> victims = std::move(eviction_victims_);
+  double freed = 0;
+  const bool possible = plan_eviction(task, robot_id, &victims, freed);
+  if (possible) {
+    for (const TaskId victim : victims) {
+      evict(victim);
+    }
+  }
+  eviction_victims_ = std::move(victims);
+  return possible;
 }
 
 void World::evict(TaskId id) {
@@ -438,12 +491,8 @@ mrta_status World::run(TaskId id, int robot_id, bool preempt) {
     if (!preempt) {
       return MRTA_E_NO_FIT;
     }
-    const EvictionPlan plan = eviction_plan(task, robot_id);
-    if (!plan.possible) {
+    if (!evict_for(task, robot_id)) {
       return MRTA_E_NO_FIT;
-    }
-    for (const TaskId victim : plan.victims) {
-      evict(victim);
     }
   }
   remove_queued(mutable_robot(task.robot), task);
@@ -519,12 +568,8 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
     if (!preempt) {
       return MRTA_E_NO_FIT;
     }
-    const EvictionPlan plan = eviction_plan(task, receiver);
-    if (!plan.possible) {
+    if (!evict_for(task, receiver)) {
       return MRTA_E_NO_FIT;
-    }
-    for (const TaskId victim : plan.victims) {
-      evict(victim);
     }
   }
   const int sender = task.robot;

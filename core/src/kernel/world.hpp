@@ -9,6 +9,7 @@
 
 #include <mrta/policy.h>
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -56,6 +57,14 @@ struct Robot {
   // The priority of running[i], kept beside it: an eviction plan learns
   // whether there is anything to evict without a lookup of every task.
   std::vector<int> running_priority;
+  // The running tasks' CPU and memory per priority (index 0 = priority 1),
+  // summed in start order when asked (World::running_load), then kept: a
+  // start adds its task last, as a fresh sum would; a removal drops them.
+  // The same sums, bit for bit, as a fresh loop over the list.
+  // (Mutable: a cache the world fills on a const read.)
+  mutable std::array<double, 3> load_cpu{};
+  mutable std::array<double, 3> load_mem{};
+  mutable bool load_known = false;
   // Queued tasks not yet decided at cycle undecided_at (World::undecided):
   // kept as the queue changes, so reading it costs no scan of the queue.
   std::size_t undecided = 0;
@@ -123,6 +132,12 @@ class World {
   }
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
+  // The CPU and memory of `robot`'s running tasks per priority (index 0 =
+  // priority 1), summed in start order: the bid function's active load
+  // (model 6.2). An auction asks it of every bidder for every offer it
+  // cannot fit freely, so it is summed again only after the running list
+  // changed (the sums of an unchanged list are the same, bit for bit).
+  void running_load(int robot, double* cpu, double* mem) const;
   // An undecided queued task of `robot` this cycle. (Inline: the host asks
   // for every task of every turn, and every placement.)
   [[nodiscard]] bool is_pending(TaskId id, int robot) const {
@@ -226,6 +241,12 @@ class World {
   // Scratch of plan_eviction, kept from call to call (a World belongs to
   // one thread).
   mutable std::vector<EvictionCandidate> eviction_candidates_;
+  // Evicts what a preemptive placement of `task` on `robot` needs (5.4);
+  // false when eviction cannot make it fit. REQUIRES: it does not fit.
+  bool evict_for(const Task& task, int robot);
+  // The victims' list of evict_for, kept from call to call so that an
+  // eviction allocates nothing.
+  std::vector<TaskId> eviction_victims_;
   void complete(TaskId id);
   void land(TaskId id);
   void fail(Task& task);
