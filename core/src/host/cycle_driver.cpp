@@ -308,8 +308,20 @@ void Simulation::arrive(Time t) {
   if (options_.cancel != nullptr && options_.cancel->cancelled()) {
     throw RunCancelled(fmt::format("allocator '{}': cancelled at cycle {}", name(), t));
   }
-  for (const Arrival& arrival : arrivals_at(static_cast<std::size_t>(t))) {
-    world_.arrive(arrival);
+  // The arrivals go to robots at random: their robots, and the last task of
+  // each queue (where an insertion starts comparing), are asked for from
+  // memory some arrivals ahead (a large fleet's do not fit the caches).
+  constexpr std::size_t kRobotAhead = 16;
+  constexpr std::size_t kQueueAhead = 8;
+  const std::vector<Arrival>& arrivals = arrivals_at(static_cast<std::size_t>(t));
+  for (std::size_t i = 0; i < arrivals.size(); ++i) {
+    if (i + kRobotAhead < arrivals.size()) {
+      world_.prefetch_robot(arrivals[i + kRobotAhead].robot);
+    }
+    if (i + kQueueAhead < arrivals.size()) {
+      world_.prefetch_queue_back(arrivals[i + kQueueAhead].robot);
+    }
+    world_.arrive(arrivals[i]);
   }
 }
 
@@ -339,7 +351,19 @@ void Simulation::decide(std::size_t index) {
       timed_call("coordinator_turn", [&] { return table_.coordinator_turn(self_, turn.handle()); });
     }
   }
-  for (const int robot : order_at(index)) {
+  // The robots decide in a random order (the trace's): the next ones, and
+  // then their queued tasks, are asked for from memory a few turns ahead.
+  constexpr std::size_t kRobotAhead = 4;
+  constexpr std::size_t kQueueAhead = 2;
+  const std::vector<int>& order = order_at(index);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i + kRobotAhead < order.size()) {
+      world_.prefetch_robot(order[i + kRobotAhead]);
+    }
+    if (i + kQueueAhead < order.size()) {
+      world_.prefetch_queue(order[i + kQueueAhead]);
+    }
+    const int robot = order[i];
     const TurnScope turn(*this, 0, TurnState::Kind::Robot, robot, world_.robot(robot).area);
     const PositionScope at(options_.position, RunPosition::Phase::RobotTurn, now(), robot,
                            world_.robot(robot).area);

@@ -131,6 +131,41 @@ class World {
     return r.undecided_at == now() ? r.undecided : r.queue.size();
   }
 
+  // Cache hints, with no effect on the state: a large fleet's robots, queues
+  // and task slots do not fit the caches, and the robots take their turns
+  // (and receive arrivals) in a random order, so each first touch of a robot
+  // would otherwise wait for memory. The cycle driver knows which robots
+  // come next and asks for them a few steps ahead.
+  void prefetch_robot(int id) const {
+    const auto* p = reinterpret_cast<const char*>(&robots_[static_cast<std::size_t>(id)]);
+    for (std::size_t offset = 0; offset < sizeof(Robot); offset += 64) {
+      __builtin_prefetch(p + offset);
+    }
+  }
+  // The task slots of the robot's queue (and the queue itself): what its
+  // turn reads first. Best after prefetch_robot(id) had time to land.
+  void prefetch_queue(int id) const {
+    const Robot& r = robots_[static_cast<std::size_t>(id)];
+    for (const TaskId task : r.queue) {
+      const std::uint32_t slot = find_slot(task);
+      if (slot != kNoSlot) {
+        const auto* p = reinterpret_cast<const char*>(&slots_[slot]);
+        __builtin_prefetch(p);
+        __builtin_prefetch(p + sizeof(Task) - 1);
+      }
+    }
+  }
+  // The last task of the robot's queue: an arrival is compared with it first.
+  void prefetch_queue_back(int id) const {
+    const Robot& r = robots_[static_cast<std::size_t>(id)];
+    if (!r.queue.empty()) {
+      const std::uint32_t slot = find_slot(r.queue.back());
+      if (slot != kNoSlot) {
+        __builtin_prefetch(&slots_[slot]);
+      }
+    }
+  }
+
   [[nodiscard]] bool fits(const Task& task, int robot) const;
   // The CPU and memory of `robot`'s running tasks per priority (index 0 =
   // priority 1), summed in start order: the bid function's active load
