@@ -608,6 +608,23 @@ EOF
     run 2 "$tool" run "$work/state.toml" --out "$work/state"
     has err "cold: create crashed: SIGSEGV (segmentation fault)"
     [[ ! -e $work/state ]] || fail "a refused run wrote $work/state"
+    # The same file named another way is the same library.
+    dir=$(dirname "$plugin")
+    alias="$dir/../$(basename "$dir")/$(basename "$plugin")"
+    cat >"$work/alias.toml" <<EOF
+cycles = 12
+warmup = 0
+robots = 3
+allocators = ["warm", "cold"]
+[warm]
+plugin = "$plugin"
+how = "create_warm"
+[cold]
+plugin = "$alias"
+how = "create_cold"
+EOF
+    run 2 "$tool" check "$work/alias.toml"
+    has err "cold: create crashed: SIGSEGV (segmentation fault)"
     ;;
 
   determinism_save)

@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -119,6 +120,21 @@ std::string with_laxity(int laxity, bool at_deadline = true) {
 }
 
 }  // namespace
+
+TEST_CASE("world: an arrival of a priority outside 1..3 is refused and takes no slot") {
+  Bench b(kOneArea);
+  const TaskId a = b.arrive(0, test::task(0, 10, 10, 2));
+  b.at(0, kArrive, [&] {
+    for (const int priority : {0, 4, -1}) {
+      CAPTURE(priority);
+      CHECK_THROWS_AS(b.world->arrive(test::task(0, 10, 10, priority)), std::invalid_argument);
+    }
+    CHECK(b.world->tasks_alive() == 1);
+    CHECK(b.world->counts().arrived == 1);
+    b.world->check_invariants();
+  });
+  CHECK(b.robot(0).queue == std::vector<TaskId>{a});
+}
 
 // ---------------------------------------------------------------- fit (2) --
 

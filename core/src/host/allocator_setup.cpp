@@ -9,6 +9,8 @@
 #include <exception>
 #include <filesystem>
 #include <span>
+#include <string>
+#include <system_error>
 #include <vector>
 
 #include "child_call.hpp"
@@ -315,15 +317,25 @@ void probe_allocators(const Scenario& scenario, std::span<const PreparedAllocato
   // (call_each_in_child), with at most one allocator of each library in
   // it: two allocators of one library share its static state, so a later
   // one could pass there only thanks to what an earlier one's create did.
-  // The others of a library are probed in a child each.
+  // The others of a library are probed in a child each. A library is
+  // known by its file, not by how the scenario spells its path: the
+  // dynamic loader maps one file once, however it is named.
   std::vector<ChildCall> calls;
-  std::vector<const PluginLibrary*> shared_libraries;
+  std::vector<std::string> shared_files;
   std::vector<bool> shared(probes.size(), false);
   for (std::size_t i = 0; i < probes.size(); ++i) {
     const Probe& probe = probes[i];
-    if (probe.contained && std::find(shared_libraries.begin(), shared_libraries.end(),
-                                     probe.allocator->library.get()) == shared_libraries.end()) {
-      shared_libraries.push_back(probe.allocator->library.get());
+    if (!probe.contained) {
+      continue;
+    }
+    std::error_code error;
+    const std::filesystem::path& path = probe.allocator->library->path();
+    std::filesystem::path file = std::filesystem::canonical(path, error);
+    if (error) {
+      file = path;  // gone since it was loaded: its own name, then
+    }
+    if (std::find(shared_files.begin(), shared_files.end(), file.string()) == shared_files.end()) {
+      shared_files.push_back(file.string());
       shared[i] = true;
       calls.push_back({[&probe] { probe_once(*probe.allocator, probe.info); },
                        probe_who(probe.allocator->spec), "create"});

@@ -273,6 +273,13 @@ void World::remove_queued(Robot& robot, const Task& removed) {
 }
 
 TaskId World::arrive(const Arrival& arrival) {
+  // Priorities are 1..3 (model 2; traces are checked when read): the
+  // per-priority sums of the eviction plan and of running_load index by
+  // it. Checked before a slot is taken, so a refusal leaves no trace.
+  if (arrival.priority < 1 || arrival.priority > 3) [[unlikely]] {
+    throw std::invalid_argument(
+        fmt::format("an arrival of priority {}: priorities are 1, 2 or 3", arrival.priority));
+  }
   std::uint32_t slot = 0;
   if (free_slots_.empty()) {
     slot = static_cast<std::uint32_t>(slots_.size());
