@@ -591,18 +591,22 @@ case $case_name in
     # The probe gives each library's second allocator a child of its own,
     # so the crash is found before anything runs, as in separate children.
     plugin=$1
-    cat >"$work/state.toml" <<EOF
+    # warm_cold_scenario WARM_PLUGIN COLD_PLUGIN FILE
+    warm_cold_scenario() {
+      cat >"$3" <<EOF
 cycles = 12
 warmup = 0
 robots = 3
 allocators = ["warm", "cold"]
 [warm]
-plugin = "$plugin"
+plugin = "$1"
 how = "create_warm"
 [cold]
-plugin = "$plugin"
+plugin = "$2"
 how = "create_cold"
 EOF
+    }
+    warm_cold_scenario "$plugin" "$plugin" "$work/state.toml"
     run 2 "$tool" check "$work/state.toml"
     has err "cold: create crashed: SIGSEGV (segmentation fault)"
     run 2 "$tool" run "$work/state.toml" --out "$work/state"
@@ -610,19 +614,8 @@ EOF
     [[ ! -e $work/state ]] || fail "a refused run wrote $work/state"
     # The same file named another way is the same library.
     dir=$(dirname "$plugin")
-    alias="$dir/../$(basename "$dir")/$(basename "$plugin")"
-    cat >"$work/alias.toml" <<EOF
-cycles = 12
-warmup = 0
-robots = 3
-allocators = ["warm", "cold"]
-[warm]
-plugin = "$plugin"
-how = "create_warm"
-[cold]
-plugin = "$alias"
-how = "create_cold"
-EOF
+    warm_cold_scenario "$plugin" "$dir/../$(basename "$dir")/$(basename "$plugin")" \
+      "$work/alias.toml"
     run 2 "$tool" check "$work/alias.toml"
     has err "cold: create crashed: SIGSEGV (segmentation fault)"
     ;;
