@@ -24,9 +24,12 @@ class BasicReplay {
   using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
   using Vector = Eigen::Matrix<T, Eigen::Dynamic, 1>;
 
+  // The rings are left unwritten: only the first size() transitions are ever
+  // read, and each is written by push() first. Zeroing them would touch every
+  // page of a buffer that a short run (or `mrtasim check`) never fills.
   BasicReplay(int state_size, int capacity)
-      : states_(Matrix::Zero(checked(state_size), checked(capacity))),
-        next_(Matrix::Zero(state_size, capacity)),
+      : states_(checked(state_size), checked(capacity)),
+        next_(state_size, capacity),
         actions_(static_cast<std::size_t>(capacity), 0),
         rewards_(Vector::Zero(capacity)) {}
 
