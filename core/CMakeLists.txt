@@ -31,6 +31,7 @@ set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/cancellation.cpp src/base/
 set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp src/scenario/scenario_rules.cpp
     src/scenario/scenario_check.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
+    src/kernel/faults.cpp
     src/kernel/trace.cpp)
 set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/host_services.cpp
     src/host/cycle_driver.cpp src/host/allocator_setup.cpp src/host/diagnostics.cpp

@@ -15,7 +15,8 @@ from . import _core
 from ._core import (Answer, Event, Result, RobotState, RunInfo, Scenario, Task, Turn, OK,
                     E_NO_FIT, E_NOT_PENDING, E_OUT_OF_RANGE, E_NOT_ALLOWED, E_ALREADY_MOVED,
                     E_BAD_ARGUMENT, E_NO_OFFER, E_AT_DEADLINE, EVENT_STARTED, EVENT_COMPLETED,
-                    EVENT_FAILED, EVENT_PREEMPTED, EVENT_TRANSFERRED, EVENT_POSTPONED)
+                    EVENT_FAILED, EVENT_PREEMPTED, EVENT_TRANSFERRED, EVENT_POSTPONED,
+                    EVENT_LOST, EVENT_RETURNED)
 from .allocator import Allocator
 from .errors import (BadInputError, CancelledError, Error, InternalError,
                      IOFailureError, PluginFailureError)
@@ -30,7 +31,7 @@ __all__ = ["Scenario", "Result", "run", "sweep", "plugins", "search_path",
            "OK", "E_NO_FIT", "E_NOT_PENDING", "E_OUT_OF_RANGE", "E_NOT_ALLOWED",
            "E_ALREADY_MOVED", "E_BAD_ARGUMENT", "E_NO_OFFER", "E_AT_DEADLINE",
            "EVENT_STARTED", "EVENT_COMPLETED", "EVENT_FAILED", "EVENT_PREEMPTED",
-           "EVENT_TRANSFERRED", "EVENT_POSTPONED"]
+           "EVENT_TRANSFERRED", "EVENT_POSTPONED", "EVENT_LOST", "EVENT_RETURNED"]
 
 
 def run(scenario, allocators=None, replications=None, jobs=0, progress=False,

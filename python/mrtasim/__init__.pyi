@@ -16,7 +16,8 @@ from ._core import (OK as OK, E_NO_FIT as E_NO_FIT, E_NOT_PENDING as E_NOT_PENDI
                     E_NO_OFFER as E_NO_OFFER, E_AT_DEADLINE as E_AT_DEADLINE,
                     EVENT_STARTED as EVENT_STARTED, EVENT_COMPLETED as EVENT_COMPLETED,
                     EVENT_FAILED as EVENT_FAILED, EVENT_PREEMPTED as EVENT_PREEMPTED,
-                    EVENT_TRANSFERRED as EVENT_TRANSFERRED, EVENT_POSTPONED as EVENT_POSTPONED)
+                    EVENT_TRANSFERRED as EVENT_TRANSFERRED, EVENT_POSTPONED as EVENT_POSTPONED,
+                    EVENT_LOST as EVENT_LOST, EVENT_RETURNED as EVENT_RETURNED)
 from .allocator import Allocator as Allocator
 from .errors import BadInputError as BadInputError
 from .errors import CancelledError as CancelledError

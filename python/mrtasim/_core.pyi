@@ -186,6 +186,8 @@ EVENT_FAILED: int
 EVENT_PREEMPTED: int
 EVENT_TRANSFERRED: int
 EVENT_POSTPONED: int
+EVENT_LOST: int
+EVENT_RETURNED: int
 
 
 def plugins() -> list[dict[str, Any]]: ...

@@ -308,14 +308,14 @@ struct Result {
   mrta::ExperimentResult result;
 };
 
-py::dtype cycle_dtype() {
+py::dtype cycle_dtype(std::uint32_t extensions) {
   // The layout of mrta::CycleRecord, field by field, so that cycles() is a
   // view of the records without a copy.
   using R = mrta::CycleRecord;
   // Every field below, 8 bytes each, and nothing else: a new member of
   // CycleRecord must be added here too (a test compares the rows with
   // cycles.csv).
-  static_assert(sizeof(R) == std::size_t{21} * 8 && std::is_standard_layout_v<R>,
+  static_assert(sizeof(R) == std::size_t{26} * 8 && std::is_standard_layout_v<R>,
                 "CycleRecord changed: update the NumPy dtype of Result.cycles");
   py::list names;
   py::list formats;
@@ -346,6 +346,17 @@ py::dtype cycle_dtype() {
   field("preemptions", "<u8", offsetof(R, preemptions));
   field("messages", "<u8", offsetof(R, messages));
   field("invalid_actions", "<u8", offsetof(R, invalid_actions));
+  // The extensions' columns, as cycles.csv has them: only when the
+  // scenario turns the extension on.
+  if ((extensions & mrta::kExtensionFaults) != 0) {
+    field("robots_up", "<u8", offsetof(R, robots_up));
+    field("lost", "<u8", offsetof(R, lost));
+    field("returned", "<u8", offsetof(R, returned));
+  }
+  if ((extensions & mrta::kExtensionMessages) != 0) {
+    field("messages_delivered", "<u8", offsetof(R, messages_delivered));
+    field("messages_late", "<u8", offsetof(R, messages_late));
+  }
   py::dict spec;
   spec["names"] = names;
   spec["formats"] = formats;
@@ -672,8 +683,8 @@ PYBIND11_MODULE(_core, m) {
             }
             const std::vector<mrta::CycleRecord>& cycles = r->result.runs[replication][a]->cycles;
             // A view of the records, kept alive by the result: no copy.
-            py::array view(cycle_dtype(), {cycles.size()}, {sizeof(mrta::CycleRecord)},
-                           cycles.data(), py::cast(r));
+            py::array view(cycle_dtype(mrta::active_extensions(r->scenario)), {cycles.size()},
+                           {sizeof(mrta::CycleRecord)}, cycles.data(), py::cast(r));
             py::detail::array_proxy(view.ptr())->flags &=
                 ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
             return view;

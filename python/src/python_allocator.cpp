@@ -600,6 +600,8 @@ void bind_allocator_types(py::module_& m) {
   m.attr("EVENT_PREEMPTED") = MRTA_EVENT_PREEMPTED;
   m.attr("EVENT_TRANSFERRED") = MRTA_EVENT_TRANSFERRED;
   m.attr("EVENT_POSTPONED") = MRTA_EVENT_POSTPONED;
+  m.attr("EVENT_LOST") = MRTA_EVENT_LOST;
+  m.attr("EVENT_RETURNED") = MRTA_EVENT_RETURNED;
 }
 
 }  // namespace mrtasim_python

@@ -112,6 +112,10 @@ typedef struct mrta_answer {
 #define MRTA_EVENT_PREEMPTED 4   /* evicted; back in the queue */
 #define MRTA_EVENT_TRANSFERRED 5 /* awarded; reserved on `robot` */
 #define MRTA_EVENT_POSTPONED 6
+/* Appended kinds (a plugin ignores a kind it does not know; more may be
+ * appended): */
+#define MRTA_EVENT_LOST 7     /* failed because its robot failed (robot = that robot) */
+#define MRTA_EVENT_RETURNED 8 /* a robot failure sent it back to its origin's queue */
 
 typedef struct mrta_event {
   int32_t kind;

@@ -34,6 +34,16 @@ struct CycleRecord {
   std::uint64_t preemptions = 0;
   std::uint64_t messages = 0;
   std::uint64_t invalid_actions = 0;  // refused requests of the allocator
+  // Robot failures (shown when the scenario has [faults]): robots up after
+  // the decide phase, tasks lost with a failed robot (also in `failed`),
+  // tasks a failure returned to their origin robot.
+  std::uint64_t robots_up = 0;
+  std::uint64_t lost = 0;
+  std::uint64_t returned = 0;
+  // Lossy messages (shown with [messages]): of `messages` sent, those that
+  // arrived (late ones included) and those that arrived late.
+  std::uint64_t messages_delivered = 0;
+  std::uint64_t messages_late = 0;
 
   bool operator==(const CycleRecord&) const = default;
 };
@@ -47,6 +57,11 @@ struct Summary {
   double cpu_payload = 0, cpu_overhead = 0, mem_payload = 0, mem_overhead = 0;
   std::uint64_t transfers_succeeded = 0, transfers_failed = 0, own_wins = 0, preemptions = 0,
                 messages = 0, invalid_actions = 0;
+  // Robot failures and lossy messages (window; see CycleRecord):
+  // availability is the mean share of robots up, in %.
+  std::uint64_t lost = 0, returned = 0;
+  double availability = 100;
+  std::uint64_t messages_delivered = 0, messages_late = 0;
   // Wall clock per allocator call (robot or coordinator turn), microseconds:
   // only when the run was timed, the one output that is not deterministic.
   bool timed = false;
@@ -105,8 +120,17 @@ struct MetricInfo {
   const char* name;  // e.g. "completed_window"
   bool integer;      // a count (printed without decimals)
   bool timing;       // wall clock: absent when the run was not timed
+  // The extension (mrta::Extension bits, mrta/scenario.hpp) the metric
+  // belongs to; 0 for the published metrics. A result file shows it only
+  // for a scenario that turns the extension on (shown_metrics).
+  std::uint32_t extension = 0;
 };
+// Every metric, the extensions' included.
 MRTA_API const std::vector<MetricInfo>& summary_metrics();
+// The indices into summary_metrics() of the metrics a result file of a
+// scenario with these extensions (active_extensions) shows, in order: with
+// none, exactly the published metrics.
+MRTA_API const std::vector<std::size_t>& shown_metrics(std::uint32_t extensions);
 // The summary's values in summary_metrics() order.
 MRTA_API std::vector<double> metric_values(const Summary& summary);
 // The index of a metric in summary_metrics(); nullopt for an unknown name.

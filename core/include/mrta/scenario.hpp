@@ -57,6 +57,44 @@ struct AllocatorSpec {
 
 inline constexpr int kUnboundedRange = -1;
 
+// Robot failures and repairs (`[faults]`, docs/model.md "Robot failures").
+// Off unless some robot has a mean time between failures.
+struct FaultSpec {
+  enum class Times { Exponential, Fixed };
+  // What happens to a failed robot's running tasks and incoming transfers.
+  enum class Running { Fail, Return };
+  // What happens to its queue (and to tasks arriving while it is down).
+  enum class Queue { Held, Lost };
+  // Per robot (robots.count entries, or empty: off): mean cycles up
+  // between failures; 0 for a robot that never fails.
+  std::vector<double> mtbf;
+  // Per robot: mean cycles down until the repair (> 0).
+  std::vector<double> mttr;
+  Times time_to_failure = Times::Exponential;
+  Times time_to_repair = Times::Exponential;
+  Running running = Running::Fail;
+  Queue queue = Queue::Held;
+
+  [[nodiscard]] bool enabled() const {
+    for (const double m : mtbf) {
+      if (m > 0) {
+        return true;
+      }
+    }
+    return false;
+  }
+};
+
+// Lossy and late messages (`[messages]`, docs/model.md "Lossy messages").
+// Off when both probabilities are 0.
+struct MessageSpec {
+  double loss = 0;               // each message is lost with this probability
+  double delay_probability = 0;  // else late by `delay` cycles with this one
+  int delay = 1;
+
+  [[nodiscard]] bool enabled() const { return loss > 0 || delay_probability > 0; }
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -86,6 +124,10 @@ struct Scenario {
   int laxity = 5;
 
   std::optional<std::filesystem::path> trace_file;
+
+  FaultSpec faults;
+  MessageSpec messages;
+
   std::vector<AllocatorSpec> allocators;
   // Tables of allocators that are not listed in `allocators` (e.g. after
   // `--allocators local`): not run, but checked like the listed ones, so a
@@ -116,6 +158,20 @@ MRTA_API Scenario load_scenario(const std::filesystem::path& file,
 // A relative trace or state file is then relative to the working directory.
 MRTA_API Scenario parse_scenario(std::string_view text, std::string_view source_name,
                                  const ScenarioOptions& options = {});
+
+// The optional parts of the model a scenario turns on, as bits: the result
+// files show the metrics of an extension only when it is on, so that a
+// scenario without any keeps the published files byte for byte.
+enum Extension : std::uint32_t {
+  kExtensionFaults = 1U,
+  kExtensionMessages = 2U,
+};
+MRTA_API std::uint32_t active_extensions(const Scenario& scenario);
+// Their names, as a sweep's sweep.toml lists them.
+inline constexpr std::pair<std::uint32_t, std::string_view> kExtensionNames[] = {
+    {kExtensionFaults, "faults"},
+    {kExtensionMessages, "messages"},
+};
 
 // A seed written in decimal: digits only (no sign, no blanks), at most
 // 2^64 - 1. TOML integers are signed 64-bit, so seeds from 2^63 up are

@@ -99,6 +99,8 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
     sw::PointSetup setup;
     try {
       setup.scenario = load_scenario(d.scenario_file, scenario_options);
+      // The tables show every extension some point turns on.
+      m.extensions |= active_extensions(setup.scenario);
       std::vector<std::string> names;
       for (const AllocatorSpec& spec : setup.scenario.allocators) {
         names.push_back(spec.name);

@@ -141,6 +141,15 @@ std::string manifest_toml(const Manifest& m) {
   }
   root.insert("keys", std::move(keys));
   root.insert("where", m.where);
+  if (m.extensions != 0) {
+    toml::array extensions;
+    for (const auto& [bit, name] : kExtensionNames) {
+      if ((m.extensions & bit) != 0) {
+        extensions.push_back(std::string(name));
+      }
+    }
+    root.insert("extensions", std::move(extensions));
+  }
   toml::array points;
   for (const Manifest::PointEntry& p : m.points) {
     toml::table entry;
@@ -187,6 +196,17 @@ Manifest read_manifest(const std::filesystem::path& file) {
   m.replications = static_cast<std::size_t>(manifest_integer(file, root, "replications", 1));
   m.keys = manifest_strings(file, root, "keys");
   m.where = manifest_string(file, root, "where");
+  if (root.get("extensions") != nullptr) {
+    for (const std::string& name : manifest_strings(file, root, "extensions")) {
+      const auto* known = std::find_if(std::begin(kExtensionNames), std::end(kExtensionNames),
+                                       [&](const auto& entry) { return entry.second == name; });
+      if (known == std::end(kExtensionNames)) {
+        bad_manifest(file, root.get("extensions"), "extensions",
+                     fmt::format("unknown extension '{}'", name));
+      }
+      m.extensions |= known->first;
+    }
+  }
   const toml::node* points = root.get("points");
   if (points == nullptr || !points->is_array_of_tables()) {
     bad_manifest(file, points, "points", "expected an array of tables");
@@ -475,6 +495,7 @@ std::string describe_point(const Manifest& manifest, std::size_t point) {
 
 Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) {
   const auto& metrics = summary_metrics();
+  const std::vector<std::size_t>& shown = shown_metrics(manifest.extensions);
   const std::string scenario = csv_field(manifest.scenario);
   const std::string version = csv_field(manifest.version);
   std::string key_header;
@@ -483,9 +504,7 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
   }
   Tables tables;
   tables.runs_csv = "scenario,point" + key_header + ",replication,seed,mrtasim_version,allocator";
-  for (const MetricInfo& metric : metrics) {
-    tables.runs_csv += fmt::format(",{}", metric.name);
-  }
+  tables.runs_csv += metric_header(shown);
   tables.runs_csv += "\n";
   tables.aggregate_csv =
       "scenario,point" + key_header + ",allocator,metric,n,mean,sd,ci95_low,ci95_high\n";
@@ -523,14 +542,14 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
         }
         tables.runs_csv += fmt::format("{},{},{},{},{},{}", scenario, point_fields, r, record.seed,
                                        version, csv_field(o.allocator));
-        tables.runs_csv += metric_fields(o.values, o.timed);
+        tables.runs_csv += metric_fields(o.values, o.timed, shown);
         tables.runs_csv += "\n";
         row[a] = &values.emplace_back(RunValues{o.timed, o.values});
       }
     }
     const Aggregates aggregates = aggregate(manifest.allocators, runs);
     for (const Aggregates::Pair& pair : aggregates.pairs) {
-      for (std::size_t k = 0; k < metrics.size(); ++k) {
+      for (const std::size_t k : shown) {
         tables.paired_csv += fmt::format("{},{},{},{},{},{}\n", scenario, point_fields,
                                          csv_field(manifest.allocators[pair.a]),
                                          csv_field(manifest.allocators[pair.b]), metrics[k].name,
@@ -538,7 +557,7 @@ Tables build_tables(const std::filesystem::path& dir, const Manifest& manifest) 
       }
     }
     for (std::size_t a = 0; a < n_allocators; ++a) {
-      for (std::size_t k = 0; k < metrics.size(); ++k) {
+      for (const std::size_t k : shown) {
         tables.aggregate_csv += fmt::format("{},{},{},{},{}\n", scenario, point_fields,
                                             csv_field(manifest.allocators[a]), metrics[k].name,
                                             estimate_fields(aggregates.estimates[a][k]));

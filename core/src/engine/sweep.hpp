@@ -32,6 +32,9 @@ struct Manifest {
   std::size_t replications = 1;
   std::vector<std::string> keys;  // the varied keys, in --vary order
   std::string where;              // the --where text, "" for none
+  // The extensions some point turns on (mrta::Extension bits): the tables
+  // show their metrics. Written only when not 0.
+  std::uint32_t extensions = 0;
   struct PointEntry {
     std::string id;                    // point_id of its assignments
     std::vector<std::string> display;  // one per key

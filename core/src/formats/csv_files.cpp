@@ -85,23 +85,49 @@ const CycleColumn kCycleColumns[] = {
     {"invalid_actions", count<&CycleRecord::invalid_actions>},
 };
 
-std::string cycles_header() {
+// The per-cycle columns of the extensions (docs/scenarios.md), after the
+// published ones, each only when the scenario turns its extension on.
+struct ExtensionColumn {
+  CycleColumn column;
+  std::uint32_t extension;
+};
+const ExtensionColumn kExtensionColumns[] = {
+    {{"robots_up", count<&CycleRecord::robots_up>}, kExtensionFaults},
+    {{"lost", count<&CycleRecord::lost>}, kExtensionFaults},
+    {{"returned", count<&CycleRecord::returned>}, kExtensionFaults},
+    {{"messages_delivered", count<&CycleRecord::messages_delivered>}, kExtensionMessages},
+    {{"messages_late", count<&CycleRecord::messages_late>}, kExtensionMessages},
+};
+
+// The columns of cycles.csv for a scenario with these extensions.
+std::vector<CycleColumn> cycle_columns(std::uint32_t extensions) {
+  std::vector<CycleColumn> columns(std::begin(kCycleColumns), std::end(kCycleColumns));
+  for (const ExtensionColumn& extra : kExtensionColumns) {
+    if ((extra.extension & extensions) != 0) {
+      columns.push_back(extra.column);
+    }
+  }
+  return columns;
+}
+
+std::string cycles_header(const std::vector<CycleColumn>& columns) {
   std::string out = "scenario,seed,allocator";
-  for (const CycleColumn& column : kCycleColumns) {
+  for (const CycleColumn& column : columns) {
     out += fmt::format(",{}", column.name);
   }
   return out + "\n";
 }
 
 // `prefix` (e.g. "3,") goes before every row.
-void append_cycle_rows(std::string& out, const std::string& prefix, const std::string& scenario,
-                       std::uint64_t seed, const AllocatorResult& r) {
+void append_cycle_rows(std::string& out, const std::vector<CycleColumn>& columns,
+                       const std::string& prefix, const std::string& scenario, std::uint64_t seed,
+                       const AllocatorResult& r) {
   const std::string start = fmt::format("{}{},{},{}", prefix, scenario, seed, csv_field(r.name));
   // About 90 bytes a row after `start`: one allocation, not a doubling.
   out.reserve(out.size() + r.cycles.size() * (start.size() + 128));
   for (const CycleRecord& c : r.cycles) {
     out += start;
-    for (const CycleColumn& column : kCycleColumns) {
+    for (const CycleColumn& column : columns) {
       column.append(out, c);
     }
     out += '\n';
@@ -110,14 +136,23 @@ void append_cycle_rows(std::string& out, const std::string& prefix, const std::s
 
 }  // namespace
 
-std::string metric_fields(const std::vector<double>& values, bool timed) {
+std::string metric_fields(const std::vector<double>& values, bool timed,
+                          const std::vector<std::size_t>& shown) {
   const auto& metrics = summary_metrics();
   std::string out;
-  for (std::size_t k = 0; k < metrics.size(); ++k) {
+  for (const std::size_t k : shown) {
     out += ",";
     if (!metrics[k].timing || timed) {
       out += metric_text(k, values[k]);
     }
+  }
+  return out;
+}
+
+std::string metric_header(const std::vector<std::size_t>& shown) {
+  std::string out;
+  for (const std::size_t k : shown) {
+    out += fmt::format(",{}", summary_metrics()[k].name);
   }
   return out;
 }
@@ -141,22 +176,24 @@ std::string paired_fields(const std::optional<PairedDifference>& p) {
 }
 
 std::string cycles_csv(const RunReport& report) {
-  std::string out = cycles_header();
+  const std::vector<CycleColumn> columns = cycle_columns(active_extensions(*report.scenario));
+  std::string out = cycles_header(columns);
   const std::string scenario = csv_field(report.scenario->name);
   for (const AllocatorResult* r : report.results) {
-    append_cycle_rows(out, "", scenario, report.seed, *r);
+    append_cycle_rows(out, columns, "", scenario, report.seed, *r);
   }
   return out;
 }
 
 std::string cycles_all_csv(const Replications& reps) {
-  std::string out = "replication," + cycles_header();
+  const std::vector<CycleColumn> columns = cycle_columns(active_extensions(*reps.scenario));
+  std::string out = "replication," + cycles_header(columns);
   const std::string scenario = csv_field(reps.scenario->name);
   for (std::size_t r = 0; r < reps.results.size(); ++r) {
     const std::string prefix = fmt::format("{},", r);
     for (const auto& result : reps.results[r]) {
       if (result) {
-        append_cycle_rows(out, prefix, scenario, reps.seeds[r], *result);
+        append_cycle_rows(out, columns, prefix, scenario, reps.seeds[r], *result);
       }
     }
   }
@@ -164,10 +201,9 @@ std::string cycles_all_csv(const Replications& reps) {
 }
 
 std::string runs_csv(const Replications& reps) {
+  const std::vector<std::size_t>& shown = shown_metrics(active_extensions(*reps.scenario));
   std::string out = "scenario,seed,replication,mrtasim_version,allocator";
-  for (const MetricInfo& metric : summary_metrics()) {
-    out += fmt::format(",{}", metric.name);
-  }
+  out += metric_header(shown);
   out += "\n";
   const std::string scenario = csv_field(reps.scenario->name);
   const std::string version = csv_field(kVersion);
@@ -178,7 +214,7 @@ std::string runs_csv(const Replications& reps) {
       }
       out += fmt::format("{},{},{},{},{}", scenario, reps.seeds[r], r, version,
                          csv_field(result->name));
-      out += metric_fields(metric_values(result->summary), result->summary.timed);
+      out += metric_fields(metric_values(result->summary), result->summary.timed, shown);
       out += "\n";
     }
   }
@@ -187,11 +223,12 @@ std::string runs_csv(const Replications& reps) {
 
 std::string aggregate_csv(const Replications& reps) {
   const auto& metrics = summary_metrics();
+  const std::vector<std::size_t>& shown = shown_metrics(active_extensions(*reps.scenario));
   const Aggregates aggregates = aggregate(reps);
   std::string out = "scenario,allocator,metric,n,mean,sd,ci95_low,ci95_high\n";
   const std::string scenario = csv_field(reps.scenario->name);
   for (std::size_t a = 0; a < reps.allocators.size(); ++a) {
-    for (std::size_t k = 0; k < metrics.size(); ++k) {
+    for (const std::size_t k : shown) {
       out += fmt::format("{},{},{},{}\n", scenario, csv_field(reps.allocators[a]), metrics[k].name,
                          estimate_fields(aggregates.estimates[a][k]));
     }
@@ -201,13 +238,14 @@ std::string aggregate_csv(const Replications& reps) {
 
 std::string paired_csv(const Replications& reps) {
   const auto& metrics = summary_metrics();
+  const std::vector<std::size_t>& shown = shown_metrics(active_extensions(*reps.scenario));
   const Aggregates aggregates = aggregate(reps);
   std::string out =
       "scenario,allocator_a,allocator_b,metric,n,mean_diff,sd_diff,ci95_low,ci95_high,"
       "welch_ci95_low,welch_ci95_high\n";
   const std::string scenario = csv_field(reps.scenario->name);
   for (const Aggregates::Pair& pair : aggregates.pairs) {
-    for (std::size_t k = 0; k < metrics.size(); ++k) {
+    for (const std::size_t k : shown) {
       out += fmt::format("{},{},{},{},{}\n", scenario, csv_field(reps.allocators[pair.a]),
                          csv_field(reps.allocators[pair.b]), metrics[k].name,
                          paired_fields(pair.differences[k]));

@@ -54,7 +54,10 @@ Aggregates aggregate(const Replications& replications);
 
 // The metric columns of a runs.csv row, each preceded by a comma: counts
 // without decimals, the rest with 6; the timing ones empty when not `timed`.
-std::string metric_fields(const std::vector<double>& values, bool timed);
+std::string metric_fields(const std::vector<double>& values, bool timed,
+                          const std::vector<std::size_t>& shown);
+// ",name,name,...": the header of those fields.
+std::string metric_header(const std::vector<std::size_t>& shown);
 // "n,mean,sd,ci95_low,ci95_high" of an estimate, "0,,,," when there is none
 // (no run had the metric): the statistics columns of aggregate.csv.
 std::string estimate_fields(const std::optional<Estimate>& estimate);

@@ -114,13 +114,29 @@ std::string paired_json_value(const std::optional<PairedDifference>& p) {
       stat_number(p->welch_ci95_low), stat_number(p->welch_ci95_high));
 }
 
-std::string aggregate_json(const Aggregates& aggregates) {
+// The window entries of the extensions a scenario turns on, after the
+// published ones.
+std::vector<JsonEntry> window_entries(std::uint32_t extensions) {
+  std::vector<JsonEntry> entries = window_layout();
+  if ((extensions & kExtensionFaults) != 0) {
+    entries.push_back(
+        {"faults", {{"lost", "lost"}, {"returned", "returned"}, {"availability", "availability"}}});
+  }
+  if ((extensions & kExtensionMessages) != 0) {
+    entries.push_back(
+        {"message_delivery", {{"delivered", "messages_delivered"}, {"late", "messages_late"}}});
+  }
+  return entries;
+}
+
+std::string aggregate_json(const Aggregates& aggregates, const std::vector<std::size_t>& shown) {
   const auto& metrics = summary_metrics();
   std::string out = "  \"aggregate\": {";
   for (std::size_t a = 0; a < aggregates.allocators.size(); ++a) {
     out += fmt::format("{}\n    {}: {{", a == 0 ? "" : ",", json_string(aggregates.allocators[a]));
-    for (std::size_t k = 0; k < metrics.size(); ++k) {
-      out += fmt::format("{}\n      {}: {}", k == 0 ? "" : ",", json_string(metrics[k].name),
+    for (std::size_t i = 0; i < shown.size(); ++i) {
+      const std::size_t k = shown[i];
+      out += fmt::format("{}\n      {}: {}", i == 0 ? "" : ",", json_string(metrics[k].name),
                          estimate_json(aggregates.estimates[a][k]));
     }
     out += "\n    }";
@@ -130,7 +146,7 @@ std::string aggregate_json(const Aggregates& aggregates) {
 
 // Nested by allocator a, then b: the pairs come a-major, so each a's pairs
 // are consecutive.
-std::string paired_json(const Aggregates& aggregates) {
+std::string paired_json(const Aggregates& aggregates, const std::vector<std::size_t>& shown) {
   const auto& metrics = summary_metrics();
   std::string out = "  \"paired\": {";
   const auto& names = aggregates.allocators;
@@ -141,8 +157,9 @@ std::string paired_json(const Aggregates& aggregates) {
       out += fmt::format("{}\n    {}: {{", i == 0 ? "" : "\n    },", json_string(names[pair.a]));
     }
     out += fmt::format("{}\n      {}: {{", first_of_a ? "" : ",", json_string(names[pair.b]));
-    for (std::size_t k = 0; k < metrics.size(); ++k) {
-      out += fmt::format("{}\n        {}: {}", k == 0 ? "" : ",", json_string(metrics[k].name),
+    for (std::size_t j = 0; j < shown.size(); ++j) {
+      const std::size_t k = shown[j];
+      out += fmt::format("{}\n        {}: {}", j == 0 ? "" : ",", json_string(metrics[k].name),
                          paired_json_value(pair.differences[k]));
     }
     out += "\n      }";
@@ -155,6 +172,7 @@ std::string paired_json(const Aggregates& aggregates) {
 std::string summary_json(const RunReport& report, const Replications* replications) {
   const Scenario& s = *report.scenario;
   const bool replicated = replications != nullptr && replications->results.size() > 1;
+  const std::uint32_t extensions = active_extensions(s);
   std::string out = "{\n";
   // First, so a reader can tell the layout before reading anything else.
   out += fmt::format("  \"format_version\": {},\n", kSummaryFormatVersion);
@@ -184,7 +202,7 @@ std::string summary_json(const RunReport& report, const Replications* replicatio
       out += fmt::format("      {},\n", json_entry(entry, values));
     }
     out += "      \"window\": {\n";
-    const auto& window = window_layout();
+    const std::vector<JsonEntry> window = window_entries(extensions);
     for (std::size_t i = 0; i < window.size(); ++i) {
       out += fmt::format("        {}{}\n", json_entry(window[i], values),
                          i + 1 < window.size() ? "," : "");
@@ -203,9 +221,10 @@ std::string summary_json(const RunReport& report, const Replications* replicatio
   if (replicated) {
     const Aggregates aggregates = aggregate(*replications);
     out += ",\n";
-    out += aggregate_json(aggregates);
+    const std::vector<std::size_t>& shown = shown_metrics(extensions);
+    out += aggregate_json(aggregates, shown);
     out += ",\n";
-    out += paired_json(aggregates);
+    out += paired_json(aggregates, shown);
   }
   if (!report.errors.empty()) {
     out += ",\n  \"errors\": {";

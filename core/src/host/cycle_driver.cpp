@@ -47,6 +47,14 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
   // as when they were an observer of their own before it): one virtual call
   // per event instead of two.
   world_.add_observer(this);
+  if (scenario.faults.enabled()) {
+    faults_.emplace(scenario.faults, seed);
+    world_.set_failure_policy({scenario.faults.running == FaultSpec::Running::Return,
+                               scenario.faults.queue == FaultSpec::Queue::Held});
+  }
+  if (scenario.messages.enabled()) {
+    message_random_.emplace(derive_seed(seed, "messages"));
+  }
 }
 
 Simulation::~Simulation() {
@@ -113,7 +121,41 @@ void Simulation::on_complete(const Task& task) {
 
 void Simulation::on_fail(const Task& task) {
   metrics_.on_fail(task);
-  report("fail", MRTA_EVENT_FAILED, task);
+  if (task.lost) [[unlikely]] {
+    report("lost", MRTA_EVENT_LOST, task);
+  } else {
+    report("fail", MRTA_EVENT_FAILED, task);
+  }
+}
+
+void Simulation::on_return(const Task& task, int from) {
+  metrics_.on_return(task, from);
+  if (options_.event_log != nullptr) {
+    options_.event_log->push_back(fmt::format("t={} return task={} from={} robot={} prio={}",
+                                              world_.now(), task.id, from, task.robot,
+                                              task.priority));
+  }
+  notify(MRTA_EVENT_RETURNED, task);
+}
+
+Simulation::Delivery Simulation::send_message() {
+  if (!message_random_) {
+    metrics_.messages(1);
+    return Delivery::OnTime;
+  }
+  // One draw a message: lost with p, else late with q, else on time.
+  const double u = message_random_->unit();
+  const MessageSpec& spec = scenario_.messages;
+  if (u < spec.loss) {
+    metrics_.messages(1, 0, 0);
+    return Delivery::Lost;
+  }
+  if (u < spec.loss + spec.delay_probability) {
+    metrics_.messages(1, 1, 1);
+    return Delivery::Late;
+  }
+  metrics_.messages(1, 1, 0);
+  return Delivery::OnTime;
 }
 
 void Simulation::on_postpone(const Task& task) {
@@ -273,6 +315,15 @@ void Simulation::schedule_cycle(Time t) {
         },
         this, cycle);
   }
+  if (faults_ && faults_->due(t)) {
+    // After the moves event of the cycle (scheduled first, same phase).
+    kernel_.schedule(
+        t, kMove,
+        [](void* self, std::uint64_t c) {
+          static_cast<Simulation*>(self)->apply_faults(static_cast<Time>(c));
+        },
+        this, cycle);
+  }
   kernel_.schedule(
       t, kArrive,
       [](void* self, std::uint64_t c) {
@@ -297,6 +348,21 @@ void Simulation::move_robots(std::size_t index) {
   const auto& areas = moves_at(index);
   for (std::size_t r = 0; r < areas.size(); ++r) {
     world_.move(static_cast<int>(r), areas[r]);
+  }
+}
+
+void Simulation::apply_faults(Time t) {
+  while (faults_->due(t)) {
+    const FaultClock::Transition change = faults_->take(t);
+    if (options_.event_log != nullptr) {
+      options_.event_log->push_back(fmt::format(
+          "t={} {} robot={}", t, change.fails ? "robot_fail" : "robot_repair", change.robot));
+    }
+    if (change.fails) {
+      world_.fail_robot(change.robot);
+    } else {
+      world_.repair_robot(change.robot);
+    }
   }
 }
 
@@ -364,6 +430,9 @@ void Simulation::decide(std::size_t index) {
       world_.prefetch_queue(order[i + kQueueAhead]);
     }
     const int robot = order[i];
+    if (!world_.is_up(robot)) [[unlikely]] {
+      continue;  // a failed robot takes no turn; its held queue is postponed below
+    }
     const TurnScope turn(*this, 0, TurnState::Kind::Robot, robot, world_.robot(robot).area);
     const PositionScope at(options_.position, RunPosition::Phase::RobotTurn, now(), robot,
                            world_.robot(robot).area);

@@ -196,8 +196,10 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
     return refuse(t, "offer", MRTA_E_AT_DEADLINE);
   }
   close_offer_as_failed(open_offer_ ? open_offer_->task : id);
-  // One broadcast message, then one answer message per robot in range.
-  metrics_.messages(1);
+  // One broadcast message, then one answer message per robot in range. A
+  // lost or late broadcast reaches nobody in time: the auction is decided
+  // within this turn (docs/model.md "Lossy messages").
+  const bool broadcast = send_message() == Delivery::OnTime;
   OpenOffer offer;
   offer.task = id;
   offer.answers = std::move(spare_answers_);  // its capacity, from the last offer
@@ -206,7 +208,7 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
   write_c(task, &info);
   if (table_.answer == nullptr) {
     ++diagnostics_.offers_without_answer;
-  } else {
+  } else if (broadcast) {
     const int from = t->robot;
     // The receivers' list is kept from offer to offer; an offer made from
     // inside an answer takes a fresh one.
@@ -233,7 +235,10 @@ std::int64_t Simulation::offer(const TurnState* t, TaskId id, mrta_answer* buf, 
         return MRTA_ERROR;
       }
       answer->robot = receiver;
-      metrics_.messages(1);
+      if (send_message() != Delivery::OnTime) [[unlikely]] {
+        // Answered, but the answer is lost or comes after the award.
+        offer.answers.pop_back();
+      }
     }
     receivers_ = std::move(receivers);
   }
@@ -263,7 +268,29 @@ mrta_status Simulation::award(const TurnState* t, TaskId id, int receiver, std::
                    [&](const mrta_answer& a) { return a.robot == receiver; })) {
     return refuse(t, "award", MRTA_E_OUT_OF_RANGE);
   }
-  const mrta_status status = world_.reserve(id, receiver, (flags & MRTA_PREEMPT) != 0);
+  const bool preempt = (flags & MRTA_PREEMPT) != 0;
+  if (message_random_) [[unlikely]] {
+    // The award is checked as the world would check it, then sent: a lost
+    // one never reaches the receiver, which reserves nothing; the task stays
+    // with the auctioneer, postponed, and the transfer failed. A late one
+    // lands `delay` cycles later, its reservation held meanwhile.
+    if (const mrta_status status = world_.can_reserve(id, receiver, preempt); status != MRTA_OK) {
+      return refuse(t, "award", status);
+    }
+    const Delivery delivery = send_message();
+    if (delivery == Delivery::Lost) {
+      close_offer_as_failed(id);
+      return world_.postpone(id);
+    }
+    const mrta_status status = world_.reserve(
+        id, receiver, preempt, delivery == Delivery::Late ? scenario_.messages.delay : 0);
+    if (status != MRTA_OK) {
+      return refuse(t, "award", status);
+    }
+    close_open_offer();
+    return MRTA_OK;
+  }
+  const mrta_status status = world_.reserve(id, receiver, preempt);
   if (status != MRTA_OK) {
     return refuse(t, "award", status);
   }
@@ -350,7 +377,7 @@ mrta_status Simulation::check_placement(const TurnState* t, TaskId id, int robot
   if (!is_pending_in_turn(t, id)) {
     return MRTA_E_NOT_PENDING;
   }
-  if (!robot_exists(robot) || world_.robot(robot).area != t->area) {
+  if (!robot_exists(robot) || world_.robot(robot).area != t->area || !world_.is_up(robot)) {
     return MRTA_E_OUT_OF_RANGE;
   }
   return MRTA_OK;
@@ -365,7 +392,8 @@ bool Simulation::may_see(const TurnState* t, int robot) const {
     return false;
   }
   if (t->kind == TurnState::Kind::Coordinator) {
-    return world_.robot(robot).area == t->area;
+    // A failed robot is in no area (docs/model.md "Robot failures").
+    return world_.robot(robot).area == t->area && world_.is_up(robot);
   }
   return robot == t->robot;
 }
@@ -439,7 +467,7 @@ bool Simulation::is_pending_in_turn(const TurnState* t, TaskId id) const {
   if (t->kind == TurnState::Kind::Coordinator) {
     const Task* task = world_.find_task(id);
     return task != nullptr && world_.robot(task->robot).area == t->area &&
-           world_.undecided_queued(*task);
+           world_.is_up(task->robot) && world_.undecided_queued(*task);
   }
   return world_.is_pending(id, t->robot);
 }

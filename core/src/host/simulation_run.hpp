@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "faults.hpp"
 #include "kernel.hpp"
 #include "metrics.hpp"
 #include "random.hpp"
@@ -210,8 +211,13 @@ class Simulation final : public WorldObserver {
   void on_postpone(const Task& task) override;
   void on_preempt(const Task& task) override;
   void on_transfer(const Task& task, int from) override;
+  void on_return(const Task& task, int from) override;
 
  private:
+  // One message of an auction (docs/model.md "Lossy messages"), counted.
+  enum class Delivery { OnTime, Late, Lost };
+  Delivery send_message();
+
   struct OpenOffer {
     TaskId task = 0;
     std::vector<mrta_answer> answers;
@@ -391,6 +397,9 @@ class Simulation final : public WorldObserver {
 
   void move_robots(std::size_t index);
 
+  // The failures and repairs due at `t`, after the area moves.
+  void apply_faults(Time t);
+
   void arrive(Time t);
 
   void decide(std::size_t index);
@@ -447,6 +456,10 @@ class Simulation final : public WorldObserver {
   std::vector<std::size_t> pool_run_ends_, pool_merge_ends_;
   std::vector<const Task*> pool_merge_scratch_;
   Diagnostics diagnostics_;
+  // Robot failures and lossy messages, when the scenario has them: their
+  // own streams, never the environment's or the allocator's.
+  std::optional<FaultClock> faults_;
+  std::optional<Random> message_random_;
 };
 
 }  // namespace mrta::host_detail

@@ -23,6 +23,7 @@ void Metrics::sample(const World& world) {
   current_.queued = counts.queued;
   current_.reserved = counts.reserved;
   current_.running = counts.running;
+  current_.robots_up = static_cast<std::uint64_t>(world.robots_up());
   records_.push_back(current_);
   const Time next = current_.cycle + 1;
   current_ = CycleRecord{};
@@ -38,6 +39,7 @@ Summary Metrics::summarise(const World& world, Time warmup, std::uint64_t decisi
   s.failed = counts.failed;
   s.pending_at_end = counts.queued + counts.reserved + counts.running;
   std::size_t window = 0;
+  double up = 0;  // robot-cycles up in the window
   for (const CycleRecord& r : records_) {
     if (r.cycle < warmup) {
       continue;
@@ -57,9 +59,15 @@ Summary Metrics::summarise(const World& world, Time warmup, std::uint64_t decisi
     s.preemptions += r.preemptions;
     s.messages += r.messages;
     s.invalid_actions += r.invalid_actions;
+    s.lost += r.lost;
+    s.returned += r.returned;
+    up += static_cast<double>(r.robots_up);
+    s.messages_delivered += r.messages_delivered;
+    s.messages_late += r.messages_late;
   }
   if (window > 0) {
     const auto n = static_cast<double>(window);
+    s.availability = 100.0 * up / (n * world.robot_count());
     s.cpu_payload /= n;
     s.cpu_overhead /= n;
     s.mem_payload /= n;

@@ -19,13 +19,25 @@ class Metrics final : public WorldObserver {
   explicit Metrics(Time cycles) { records_.reserve(static_cast<std::size_t>(cycles)); }
   void on_arrival(const Task& /*task*/) override { ++current_.arrived; }
   void on_complete(const Task& task) override { ++current_.completed[index(task)]; }
-  void on_fail(const Task& task) override { ++current_.failed[index(task)]; }
+  void on_fail(const Task& task) override {
+    ++current_.failed[index(task)];
+    if (task.lost) {
+      ++current_.lost;
+    }
+  }
   void on_preempt(const Task& /*task*/) override { ++current_.preemptions; }
   void on_transfer(const Task& /*task*/, int /*from*/) override { ++current_.transfers_succeeded; }
+  void on_return(const Task& /*task*/, int /*from*/) override { ++current_.returned; }
 
   void transfer_failed() { ++current_.transfers_failed; }
   void own_win() { ++current_.own_wins; }
-  void messages(std::uint64_t count) { current_.messages += count; }
+  // Messages sent; `delivered` of them arrived (`late` of those late).
+  void messages(std::uint64_t count) { messages(count, count, 0); }
+  void messages(std::uint64_t sent, std::uint64_t delivered, std::uint64_t late) {
+    current_.messages += sent;
+    current_.messages_delivered += delivered;
+    current_.messages_late += late;
+  }
   void invalid_action() { ++current_.invalid_actions; }
 
   // Records the cycle: loads and queue sizes from the world. What happens

@@ -166,8 +166,9 @@ std::vector<int> World::robots_in_range(int id) const {
 void World::robots_in_range(int id, std::vector<int>& out) const {
   out.clear();
   if (range_hops_ == kUnboundedRange) {
+    // A failed robot is in no area list, so only this case looks at `up`.
     for (int other = 0; other < robot_count(); ++other) {
-      if (other != id) {
+      if (other != id && robots_[static_cast<std::size_t>(other)].up) {
         out.push_back(other);
       }
     }
@@ -303,13 +304,21 @@ TaskId World::arrive(const Arrival& arrival) {
   task.arrival = now();
   task.deadline = now() + laxity_;
   task.robot = arrival.robot;
+  task.origin = arrival.robot;
   window_.push_back(slot);
   ++next_id_;
   ++counts_.arrived;
   ++counts_.queued;
-  insert_queued(mutable_robot(arrival.robot), task);
+  Robot& robot = mutable_robot(arrival.robot);
+  insert_queued(robot, task);
   notify([&](WorldObserver& o) { o.on_arrival(task); });
-  return task.id;
+  const TaskId id = task.id;
+  if (!robot.up && !failure_policy_.hold_queue) [[unlikely]] {
+    // A failed robot whose queue is lost loses what arrives there too.
+    remove_queued(robot, task);
+    lose(task);
+  }
+  return id;
 }
 
 void World::retire(TaskId id) {
@@ -333,7 +342,18 @@ void World::move(int robot_id, int area) {
   if (robot.area == area) {
     return;
   }
-  // Out of the old area's list by a swap with its last robot, O(1) ...
+  if (!robot.up) [[unlikely]] {
+    robot.area = area;  // in no list until its repair
+    return;
+  }
+  leave_area(robot_id);
+  robot.area = area;
+  join_area(robot_id);
+}
+
+void World::leave_area(int robot_id) {
+  // Out of its area's list by a swap with the last robot there, O(1) ...
+  const Robot& robot = this->robot(robot_id);
   std::vector<int>& from = area_robots_[static_cast<std::size_t>(robot.area)];
   const std::size_t slot = area_slot_[static_cast<std::size_t>(robot_id)];
   if (slot + 1 != from.size()) {
@@ -342,14 +362,103 @@ void World::move(int robot_id, int area) {
     area_unsorted_[static_cast<std::size_t>(robot.area)] = 1;
   }
   from.pop_back();
-  // ... and at the end of the new one's, sorted again when next read.
-  std::vector<int>& to = area_robots_[static_cast<std::size_t>(area)];
+}
+
+void World::join_area(int robot_id) {
+  // ... and in at the end of its area's list, sorted again when next read.
+  const Robot& robot = this->robot(robot_id);
+  std::vector<int>& to = area_robots_[static_cast<std::size_t>(robot.area)];
   if (!to.empty() && to.back() > robot_id) {
-    area_unsorted_[static_cast<std::size_t>(area)] = 1;
+    area_unsorted_[static_cast<std::size_t>(robot.area)] = 1;
   }
   area_slot_[static_cast<std::size_t>(robot_id)] = to.size();
   to.push_back(robot_id);
-  robot.area = area;
+}
+
+void World::fail_robot(int robot_id) {
+  Robot& robot = mutable_robot(robot_id);
+  if (!robot.up) {
+    throw std::logic_error(fmt::format("robot {} fails while it is down", robot_id));
+  }
+  robot.up = false;
+  ++robots_down_;
+  leave_area(robot_id);
+  // Its running tasks, in start order: their completions are cancelled and
+  // their resources freed before any of them goes anywhere.
+  std::vector<TaskId> running = std::move(robot.running);
+  robot.running.clear();
+  robot.running_priority.clear();
+  robot.load_known = false;
+  for (const TaskId id : running) {
+    Task& task = mutable_task(id);
+    kernel_.cancel(task.completion);
+    task.completion = 0;
+    robot.cpu_running -= task.cpu;
+    robot.mem_running -= task.mem;
+  }
+  // The transfers reserved on it, in id order (the world keeps no list of
+  // them: a failure is rare, a scan of the tasks alive is cheap enough).
+  std::vector<TaskId> incoming;
+  for_each_alive([&](const Task& task) {
+    if (task.state == TaskState::Reserved && task.robot == robot_id) {
+      incoming.push_back(task.id);
+    }
+  });
+  for (const TaskId id : incoming) {
+    Task& task = mutable_task(id);
+    kernel_.cancel(task.completion);
+    task.completion = 0;
+    robot.cpu_reserved -= task.cpu;
+    robot.mem_reserved -= task.mem;
+  }
+  // Exact zeros: what is left of the sums is rounding of the removals.
+  robot.cpu_running = robot.mem_running = robot.cpu_reserved = robot.mem_reserved = 0;
+  for (const TaskId id : running) {
+    displace(mutable_task(id), robot_id);
+  }
+  for (const TaskId id : incoming) {
+    displace(mutable_task(id), robot_id);
+  }
+  if (!failure_policy_.hold_queue) {
+    // The queue is lost, front to back.
+    while (!robot.queue.empty()) {
+      Task& task = mutable_task(robot.queue.front());
+      remove_queued(robot, task);
+      lose(task);
+    }
+  }
+}
+
+void World::displace(Task& task, int failed_robot) {
+  // Back to the queue of the robot it arrived at, from scratch, with its
+  // original deadline (as an evicted task, model 5.4); unless the policy
+  // loses it, or that queue is a lost one (its robot is down and its queue
+  // is not held: the failed robot itself when the task never moved).
+  const Robot& origin = robot(task.origin);
+  if (!failure_policy_.return_running || (!origin.up && !failure_policy_.hold_queue)) {
+    lose(task);
+    return;
+  }
+  set_state(task, TaskState::Queued);
+  task.robot = task.origin;
+  task.started = -1;
+  task.decided_at = -1;
+  insert_queued(mutable_robot(task.origin), task);
+  notify([&](WorldObserver& o) { o.on_return(task, failed_robot); });
+  if (now() > task.deadline) {
+    remove_queued(mutable_robot(task.robot), task);
+    fail(task);
+  }
+}
+
+void World::repair_robot(int robot_id) {
+  Robot& robot = mutable_robot(robot_id);
+  if (robot.up) {
+    throw std::logic_error(fmt::format("robot {} is repaired while it is up", robot_id));
+  }
+  robot.up = true;
+  --robots_down_;
+  join_area(robot_id);
 }
 
 void World::start(Task& task, int robot_id) {
@@ -508,6 +617,11 @@ mrta_status World::run(TaskId id, int robot_id, bool preempt) {
   return MRTA_OK;
 }
 
+void World::lose(Task& task) {
+  task.lost = true;
+  fail(task);
+}
+
 void World::fail(Task& task) {
   set_state(task, TaskState::Failed);
   task.decided_at = now();
@@ -556,7 +670,30 @@ mrta_status World::enqueue(TaskId id, int robot_id) {
   return MRTA_OK;
 }
 
-mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
+mrta_status World::can_reserve(TaskId id, int receiver, bool preempt) const {
+  const std::uint32_t slot = find_slot(id);
+  if (slot == kNoSlot || slots_[slot].state != TaskState::Queued) {
+    return MRTA_E_NOT_PENDING;
+  }
+  const Task& task = slots_[slot];
+  if (task.transferred) {
+    return MRTA_E_ALREADY_MOVED;
+  }
+  if (now() >= task.deadline && !transfer_at_deadline_) {
+    return MRTA_E_AT_DEADLINE;
+  }
+  if (receiver < 0 || receiver >= robot_count() || receiver == task.robot || !robot(receiver).up ||
+      !in_range(task.robot, receiver)) {
+    return MRTA_E_OUT_OF_RANGE;
+  }
+  double freed = 0;
+  if (!fits(task, receiver) && (!preempt || !eviction_freed(task, receiver, freed))) {
+    return MRTA_E_NO_FIT;
+  }
+  return MRTA_OK;
+}
+
+mrta_status World::reserve(TaskId id, int receiver, bool preempt, int extra_delay) {
   Task* found = queued_task(id);
   if (found == nullptr) {
     return MRTA_E_NOT_PENDING;
@@ -568,7 +705,7 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   if (now() >= task.deadline && !transfer_at_deadline_) {
     return MRTA_E_AT_DEADLINE;
   }
-  if (receiver < 0 || receiver >= robot_count() || receiver == task.robot ||
+  if (receiver < 0 || receiver >= robot_count() || receiver == task.robot || !robot(receiver).up ||
       !in_range(task.robot, receiver)) {
     return MRTA_E_OUT_OF_RANGE;
   }
@@ -589,9 +726,10 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   task.robot = receiver;
   task.transferred = true;
   task.decided_at = now();
-  // It lands, and starts, at the next cycle (model 5.3).
-  kernel_.schedule(
-      now() + 1, kLand,
+  // It lands, and starts, at the next cycle (model 5.3), or later by a late
+  // award message.
+  task.completion = kernel_.schedule(
+      now() + 1 + extra_delay, kLand,
       [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->land(task_id); }, this,
       id);
   notify([&](WorldObserver& o) { o.on_transfer(task, sender); });
@@ -603,6 +741,7 @@ void World::land(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_reserved -= task.cpu;
   robot.mem_reserved -= task.mem;
+  task.completion = 0;
   start(task, task.robot);
 }
 
@@ -719,12 +858,34 @@ void World::check_invariants() const {
       default: break;
     }
   });
+  // Every robot that is up is in its area's list, once; a failed one in none.
+  std::vector<int> listed(robots_.size(), 0);
+  for (std::size_t a = 0; a < area_robots_.size(); ++a) {
+    for (const int r : area_robots_[a]) {
+      if (static_cast<int>(a) != robots_[static_cast<std::size_t>(r)].area) {
+        throw std::logic_error(
+            fmt::format("invariant broken at cycle {} on robot {}: listed in area {}, not its own",
+                        now(), r, a));
+      }
+      ++listed[static_cast<std::size_t>(r)];
+    }
+  }
+  int down = 0;
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     const Robot& robot = robots_[r];
     const auto fail_with = [&](std::string_view what) {
       throw std::logic_error(
           fmt::format("invariant broken at cycle {} on robot {}: {}", now(), r, what));
     };
+    if (listed[r] != (robot.up ? 1 : 0)) {
+      fail_with(robot.up ? "up but not in its area's list once" : "failed but in an area's list");
+    }
+    if (!robot.up) {
+      ++down;
+      if (!robot.running.empty() || cpu_res[r] != 0 || mem_res[r] != 0) {
+        fail_with("failed but running or receiving a task");
+      }
+    }
     if (robot.cpu_running + robot.cpu_reserved > robot.cpu_capacity + kEpsilon ||
         robot.mem_running + robot.mem_reserved > robot.mem_capacity + kEpsilon) {
       fail_with("above capacity");
@@ -766,6 +927,11 @@ void World::check_invariants() const {
                         [this](TaskId a, TaskId b) { return queue_before(task(a), task(b)); })) {
       fail_with("queue out of order");
     }
+  }
+  if (down != robots_down_) {
+    throw std::logic_error(
+        fmt::format("invariant broken at cycle {}: {} robots are down, the kept count says {}",
+                    now(), down, robots_down_));
   }
   const Counts c = counted();
   if (c.queued + c.reserved + c.running != tasks_alive()) {

@@ -35,12 +35,16 @@ struct Task {
   Time arrival = 0;
   Time deadline = 0;  // last cycle it may start
   int postponements = 0;
+  int robot = 0;   // holder: queue, reservation or running
+  int origin = 0;  // the robot it arrived at (a failed robot's task returns there)
   bool transferred = false;
-  int robot = 0;  // holder: queue, reservation or running
+  bool lost = false;  // failed because its robot failed (docs/model.md "Robot failures")
   TaskState state = TaskState::Queued;
   Time decided_at = -1;  // cycle of its last decision (one per cycle)
   Time started = -1;
   std::uint64_t start_order = 0;  // tie-break "most recently started"
+  // Running: its completion; reserved: its landing (a robot failure
+  // cancels either).
   EventId completion = 0;
 };
 
@@ -52,6 +56,9 @@ struct Robot {
   double cpu_reserved = 0;
   double mem_reserved = 0;
   int area = 0;
+  // False while the robot is failed: it takes no turn, receives no offer and
+  // is in no area's list (docs/model.md "Robot failures").
+  bool up = true;
   std::vector<TaskId> queue;    // sorted by (priority, deadline, arrival, id)
   std::vector<TaskId> running;  // in start order
   // The priority of running[i], kept beside it: an eviction plan learns
@@ -82,6 +89,8 @@ class WorldObserver {
   virtual void on_postpone(const Task& /*task*/) {}
   virtual void on_preempt(const Task& /*task*/) {}
   virtual void on_transfer(const Task& /*task*/, int /*from*/) {}
+  // A robot failure sent the task back to its origin robot's queue.
+  virtual void on_return(const Task& /*task*/, int /*from*/) {}
 };
 
 class World {
@@ -190,7 +199,25 @@ class World {
 
   // --- Environment -------------------------------------------------------
   TaskId arrive(const Arrival& arrival);
+  // A failed robot's area changes too (it rejoins the area it is assigned
+  // when it is repaired), but it is in no area's list until then.
   void move(int robot, int area);
+
+  // --- Robot failures (docs/model.md "Robot failures") --------------------
+  struct FailurePolicy {
+    bool return_running = false;  // running and incoming tasks go to their origin's queue
+    bool hold_queue = true;       // the queue waits for the repair (else it is lost)
+  };
+  void set_failure_policy(FailurePolicy policy) { failure_policy_ = policy; }
+  [[nodiscard]] bool is_up(int robot_id) const { return robot(robot_id).up; }
+  [[nodiscard]] int robots_up() const { return robot_count() - robots_down_; }
+  // The robot fails now: its running tasks and the transfers reserved on it
+  // fail or return to their origin, its queue is held or lost, and it leaves
+  // its area. REQUIRES: it is up.
+  void fail_robot(int robot_id);
+  // The robot is repaired now and rejoins the area it is assigned.
+  // REQUIRES: it is down.
+  void repair_robot(int robot_id);
 
   // --- Mechanics (model section 5) ----------------------------------------
   // Starts a queued task on `robot` now (5.1). With preempt, first evicts
@@ -203,7 +230,11 @@ class World {
   mrta_status enqueue(TaskId id, int robot);
   // Transfer award (5.3): the receiver reserves the task's resources now;
   // it starts there at the next cycle's land phase.
-  mrta_status reserve(TaskId id, int receiver, bool preempt);
+  // `extra_delay` cycles more in flight (a late award message, docs/model.md
+  // "Lossy messages"): it lands at now + 1 + extra_delay.
+  mrta_status reserve(TaskId id, int receiver, bool preempt, int extra_delay = 0);
+  // What reserve() would answer, changing nothing.
+  [[nodiscard]] mrta_status can_reserve(TaskId id, int receiver, bool preempt) const;
   // What MRTA_PREEMPT would evict on `robot` to fit `task` (5.4). Empty and
   // possible=true when it fits already.
   struct EvictionPlan {
@@ -285,6 +316,13 @@ class World {
   void complete(TaskId id);
   void land(TaskId id);
   void fail(Task& task);
+  // fail() of a task lost with its failed robot.
+  void lose(Task& task);
+  // What a robot failure does with one of its running or reserved tasks
+  // (already out of the robot's lists and sums).
+  void displace(Task& task, int failed_robot);
+  void leave_area(int robot_id);
+  void join_area(int robot_id);
   // Every change of a task's state goes through here, for counts_.
   void set_state(Task& task, TaskState state);
   // The counts from a scan of the tasks alive (check_invariants).
@@ -316,6 +354,8 @@ class World {
   int range_hops_ = 0;
   bool transfer_at_deadline_ = true;
   int laxity_ = 0;
+  FailurePolicy failure_policy_;
+  int robots_down_ = 0;
   // The area graph as adjacency lists (compressed: the neighbours of area a
   // are neighbours_[first_neighbour_[a] .. first_neighbour_[a + 1])).
   std::vector<int> first_neighbour_;

@@ -2,6 +2,7 @@
 // aggregate.csv, paired.csv, summary.json, the console tables and a sweep's
 // tables follow, and the values of a Summary in its order.
 #include <mrta/results.hpp>
+#include <mrta/scenario.hpp>
 
 #include <string_view>
 
@@ -31,6 +32,11 @@ const std::vector<MetricInfo>& summary_metrics() {
       {"preemptions", true, false},
       {"messages", true, false},
       {"invalid_actions", true, false},
+      {"lost", true, false, kExtensionFaults},
+      {"returned", true, false, kExtensionFaults},
+      {"availability", false, false, kExtensionFaults},
+      {"messages_delivered", true, false, kExtensionMessages},
+      {"messages_late", true, false, kExtensionMessages},
       {"decision_mean_us", false, true},
       {"decision_p99_us", false, true},
   };
@@ -63,8 +69,32 @@ std::vector<double> metric_values(const Summary& m) {
           d(m.preemptions),
           d(m.messages),
           d(m.invalid_actions),
+          d(m.lost),
+          d(m.returned),
+          m.availability,
+          d(m.messages_delivered),
+          d(m.messages_late),
           m.decision_mean_us,
           m.decision_p99_us};
+}
+
+const std::vector<std::size_t>& shown_metrics(std::uint32_t extensions) {
+  // One list per combination of the extensions, made once (the bits are
+  // few): every result file asks for it.
+  constexpr std::uint32_t kAll = kExtensionFaults | kExtensionMessages;
+  static const auto lists = [] {
+    std::vector<std::vector<std::size_t>> out(kAll + 1);
+    const auto& metrics = summary_metrics();
+    for (std::uint32_t bits = 0; bits <= kAll; ++bits) {
+      for (std::size_t k = 0; k < metrics.size(); ++k) {
+        if ((metrics[k].extension & ~bits) == 0) {
+          out[bits].push_back(k);
+        }
+      }
+    }
+    return out;
+  }();
+  return lists[extensions & kAll];
 }
 
 std::optional<std::size_t> metric_index(std::string_view name) {

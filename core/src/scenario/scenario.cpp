@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <initializer_list>
 #include <optional>
 #include <set>
 
@@ -311,6 +312,117 @@ void read_transfer(const Reader& reader, const toml::table& root, Scenario& scen
     }
   }
   scenario.transfer_at_deadline = reader.boolean(transfer, "transfer", "at_deadline", true);
+}
+
+// One value for every robot, or an array of robots.count values; each at
+// least `min` (above it when `exclusive`).
+std::vector<double> per_robot(const Reader& reader, const toml::table& table,
+                              std::string_view prefix, std::string_view key, std::size_t robots,
+                              double fallback, double min, bool exclusive) {
+  const toml::node* node = table.get(key);
+  const std::string name = Reader::join(prefix, key);
+  std::vector<double> out;
+  if (node == nullptr) {
+    out.assign(robots, fallback);
+    return out;
+  }
+  if (node->is_array()) {
+    out = numbers(reader, node, name);
+    if (out.size() != robots) {
+      reader.fail(node, name,
+                  fmt::format("has {} entries but robots.count is {}", out.size(), robots));
+    }
+  } else {
+    out.assign(robots, reader.number(node, name));
+  }
+  for (const double value : out) {
+    if (exclusive ? !(value > min) : !(value >= min)) {
+      reader.fail(node, name, fmt::format("{} must be {} {}", value, exclusive ? ">" : ">=", min));
+    }
+  }
+  return out;
+}
+
+// A string key that takes one of `choices`; the index of the one given.
+std::size_t choice(const Reader& reader, const toml::table& table, std::string_view prefix,
+                   std::string_view key, std::initializer_list<std::string_view> choices) {
+  const toml::node* node = table.get(key);
+  if (node == nullptr) {
+    return 0;
+  }
+  const std::string name = Reader::join(prefix, key);
+  const std::string value = reader.string(node, name);
+  std::size_t index = 0;
+  std::string listed;
+  for (const std::string_view c : choices) {
+    if (value == c) {
+      return index;
+    }
+    listed += fmt::format("{}\"{}\"",
+                          index == 0                    ? ""
+                          : index + 1 == choices.size() ? " or "
+                                                        : ", ",
+                          c);
+    ++index;
+  }
+  reader.fail(node, name, fmt::format("'{}' is not {}", printable(value), listed));
+}
+
+// [faults] (docs/scenarios.md): off unless `mtbf` is given and not all 0.
+void read_faults(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::table* table = reader.table_or_null(root, "faults");
+  if (table == nullptr) {
+    return;
+  }
+  reader.check_keys(*table, "faults",
+                    {"mtbf", "mttr", "time_to_failure", "time_to_repair", "running", "queue"});
+  const std::size_t robots = scenario.robots.size();
+  FaultSpec& faults = scenario.faults;
+  if (table->get("mtbf") != nullptr) {
+    faults.mtbf = per_robot(reader, *table, "faults", "mtbf", robots, 0, 0, false);
+  }
+  faults.mttr = per_robot(reader, *table, "faults", "mttr", robots, kDefaultMttr, 0, true);
+  using F = FaultSpec;
+  faults.time_to_failure =
+      choice(reader, *table, "faults", "time_to_failure", {"exponential", "fixed"}) == 0
+          ? F::Times::Exponential
+          : F::Times::Fixed;
+  faults.time_to_repair =
+      choice(reader, *table, "faults", "time_to_repair", {"exponential", "fixed"}) == 0
+          ? F::Times::Exponential
+          : F::Times::Fixed;
+  faults.running = choice(reader, *table, "faults", "running", {"fail", "return"}) == 0
+                       ? F::Running::Fail
+                       : F::Running::Return;
+  faults.queue = choice(reader, *table, "faults", "queue", {"held", "lost"}) == 0 ? F::Queue::Held
+                                                                                  : F::Queue::Lost;
+}
+
+// [messages] (docs/scenarios.md): off while both probabilities are 0.
+void read_messages(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::table* table = reader.table_or_null(root, "messages");
+  if (table == nullptr) {
+    return;
+  }
+  reader.check_keys(*table, "messages", {"loss", "delay_probability", "delay"});
+  MessageSpec& messages = scenario.messages;
+  for (const auto& [key, out] : {std::pair{"loss", &messages.loss},
+                                 std::pair{"delay_probability", &messages.delay_probability}}) {
+    if (const toml::node* node = table->get(key)) {
+      const std::string name = Reader::join("messages", key);
+      *out = reader.number(node, name);
+      if (!(*out >= 0 && *out <= 1)) {
+        reader.fail(node, name, fmt::format("{} is not a probability (0..1)", *out));
+      }
+    }
+  }
+  if (messages.loss + messages.delay_probability > 1) {
+    reader.fail(table->get("delay_probability"), "messages.delay_probability",
+                fmt::format("messages.loss + messages.delay_probability is {}, above 1",
+                            messages.loss + messages.delay_probability));
+  }
+  messages.delay =
+      static_cast<int>(reader.integer(*table, "messages", "delay", 1, kMessageDelayRange));
 }
 
 void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenario) {
@@ -759,6 +871,8 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   read_areas(reader, root, scenario);
   read_transfer(reader, root, scenario);
   read_tasks(reader, root, scenario);
+  read_faults(reader, root, scenario);
+  read_messages(reader, root, scenario);
   if (const toml::node* node = root.get("trace")) {
     scenario.trace_file = base / reader.string(node, "trace");
   }
@@ -796,10 +910,21 @@ std::optional<std::uint64_t> parse_seed(std::string_view text) {
   return value;
 }
 
+std::uint32_t active_extensions(const Scenario& scenario) {
+  std::uint32_t bits = 0;
+  if (scenario.faults.enabled()) {
+    bits |= kExtensionFaults;
+  }
+  if (scenario.messages.enabled()) {
+    bits |= kExtensionMessages;
+  }
+  return bits;
+}
+
 const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
-      "name",  "description", "seed",  "cycles", "warmup",     "robots",
-      "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
+      "name",     "description", "seed",  "cycles",     "warmup",       "robots", "areas",
+      "transfer", "tasks",       "trace", "allocators", "replications", "faults", "messages",
   };
   return keys;
 }

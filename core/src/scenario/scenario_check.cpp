@@ -58,6 +58,8 @@ class Checker {
     check_areas();
     check_transfer();
     check_tasks();
+    check_faults();
+    check_messages();
     check_allocators();
   }
 
@@ -104,6 +106,44 @@ class Checker {
            fmt::format("{} is out of range (must be {} for \"all\", or {}..{})", hops,
                        kUnboundedRange, kRangeHopsRange.min, kRangeHopsRange.max));
     }
+  }
+
+  void check_faults() const {
+    const FaultSpec& faults = scenario_.faults;
+    if (faults.mtbf.empty()) {
+      return;  // off
+    }
+    const std::size_t robots = scenario_.robots.size();
+    for (const auto& [key, values] :
+         {std::pair{"faults.mtbf", &faults.mtbf}, std::pair{"faults.mttr", &faults.mttr}}) {
+      if (values->size() != robots) {
+        fail(key, fmt::format("has {} entries but robots.count is {}", values->size(), robots));
+      }
+    }
+    for (std::size_t i = 0; i < robots; ++i) {
+      if (!std::isfinite(faults.mtbf[i]) || faults.mtbf[i] < 0) {
+        fail(fmt::format("faults.mtbf[{}]", i),
+             fmt::format("{} is out of range (must be a finite number >= 0)", faults.mtbf[i]));
+      }
+      positive(fmt::format("faults.mttr[{}]", i), faults.mttr[i]);
+    }
+  }
+
+  void check_messages() const {
+    const MessageSpec& messages = scenario_.messages;
+    for (const auto& [key, value] :
+         {std::pair{"messages.loss", messages.loss},
+          std::pair{"messages.delay_probability", messages.delay_probability}}) {
+      if (!(value >= 0 && value <= 1)) {
+        fail(key, fmt::format("{} is not a probability (0..1)", value));
+      }
+    }
+    if (messages.loss + messages.delay_probability > 1) {
+      fail("messages.delay_probability",
+           fmt::format("messages.loss + messages.delay_probability is {}, above 1",
+                       messages.loss + messages.delay_probability));
+    }
+    integer("messages.delay", messages.delay, kMessageDelayRange);
   }
 
   void check_tasks() const {

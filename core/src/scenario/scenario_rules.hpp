@@ -44,6 +44,9 @@ inline constexpr IntRange kRangeHopsRange{0, 1 << 20};  // or kUnboundedRange ("
 inline constexpr IntRange kPerCycleRange{0, 1 << 20};   // min_per_cycle and max_per_cycle
 inline constexpr IntRange kExecutionTimeRange{1, 1 << 20};
 inline constexpr IntRange kLaxityRange{0, 1 << 20};
+inline constexpr IntRange kMessageDelayRange{1, 1 << 20};
+// faults.mttr when not given: a repair takes 20 cycles on average.
+inline constexpr double kDefaultMttr = 20;
 // How far the area probabilities may sum from 1.
 inline constexpr double kProbabilitySumTolerance = 1e-6;
 

@@ -20,9 +20,15 @@ SWEEP_METRICS = (
     ("messages", "messages in the window"),
     ("preemptions", "preemptions in the window"),
 )
-# Drawn only when some point has a value (a sweep run with timing).
+# Drawn only when some point has a value (a sweep run with timing, or one
+# whose scenario turns on robot failures or lossy messages).
 SWEEP_OPTIONAL_METRICS = (
     ("decision_mean_us", "mean decision time (\u00b5s)"),
+    ("lost", "tasks lost with a failed robot in the window"),
+    ("returned", "tasks a failure returned to their origin in the window"),
+    ("availability", "robots up (% of the fleet)"),
+    ("messages_delivered", "messages delivered in the window"),
+    ("messages_late", "messages delivered late in the window"),
 )
 SWEEP_AGGREGATE_COLUMNS = ("scenario", "point", "allocator", "metric", "n", "mean", "sd",
                            "ci95_low", "ci95_high")
