@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the four published experiments (model section 9) with the
-# scenarios' replications, and draws their figures and index.html pages:
+# scenarios' replications, and the experiments beyond the published model,
+# and draws their figures and index.html pages:
 #   results/{baseline,range,scale,imbalance}/  (baseline also compares range)
+#   results/{failures,lossy}/                  (sweeps)
 # Usage: tools/reproduce.sh [OUT_DIR]   (default: results)
 # Needs the release build (tools/bootstrap.sh makes it) and python3-matplotlib.
 set -euo pipefail
@@ -20,4 +22,11 @@ done
 for experiment in range scale imbalance; do
   "$tool" report "$out/$experiment"
 done
+# Beyond the published model (issue 14): sweeps of the robot failures'
+# MTBF and of the message loss, drawn against the varied key.
+"$tool" sweep scenarios/failures.toml --vary faults.mtbf=25,50,100,200,400,800 \
+  --out "$out/failures"
+"$tool" report "$out/failures"
+"$tool" sweep scenarios/lossy.toml --vary messages.loss=0,0.05,0.1,0.2,0.3 --out "$out/lossy"
+"$tool" report "$out/lossy"
 echo "open $out/*/index.html"
