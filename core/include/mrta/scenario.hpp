@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -57,6 +58,43 @@ struct AllocatorSpec {
 
 inline constexpr int kUnboundedRange = -1;
 
+// The tasks of a workload file as the engine read them (core/src/kernel/
+// workload.hpp): opaque here.
+struct WorkloadTasks;
+
+// `[workload]`: tasks read from a CSV of real tasks instead of drawn
+// (docs/scenarios.md, "Workload files"; docs/model.md, "Tasks from a
+// workload file"). Off while `file` is unset.
+struct WorkloadSpec {
+  // Source values [low, high] (inclusive) that become `priority` (1..3).
+  struct PriorityRange {
+    double low = 0;
+    double high = 0;
+    int priority = 1;
+  };
+  std::optional<std::filesystem::path> file;
+  // The header names of the CSV columns; robot and type are optional.
+  std::string arrival_column = "arrival";
+  std::string cpu_column = "cpu";
+  std::string mem_column = "mem";
+  std::string duration_column = "duration";
+  std::string priority_column = "priority";
+  std::optional<std::string> robot_column;
+  std::optional<std::string> type_column;
+  double arrival_offset = 0;               // subtracted from every arrival first
+  double arrival_unit = 1;                 // source time units per cycle
+  double duration_unit = 1;                // source time units per cycle of execution
+  std::string duration_rounding = "ceil";  // "ceil", "round" or "floor"
+  double cpu_scale = 1;                    // capacity % per source CPU unit
+  double mem_scale = 1;
+  // Empty: the source priority must be 1, 2 or 3 as it is.
+  std::vector<PriorityRange> priorities;
+  std::string where;  // "file:line:col" of `workload.file`, for messages
+  // What the engine read from `file` (set before anything runs; a program
+  // need not set it: it is read again when it does not match the spec).
+  std::shared_ptr<const WorkloadTasks> tasks;
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -86,6 +124,7 @@ struct Scenario {
   int laxity = 5;
 
   std::optional<std::filesystem::path> trace_file;
+  WorkloadSpec workload;
   std::vector<AllocatorSpec> allocators;
   // Tables of allocators that are not listed in `allocators` (e.g. after
   // `--allocators local`): not run, but checked like the listed ones, so a

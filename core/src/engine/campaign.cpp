@@ -151,6 +151,14 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
       if (setup.scenario.trace_file) {
         setup.file_trace = read_trace(*setup.scenario.trace_file, setup.scenario);
       }
+      // Points that read the same workload the same way share its tasks.
+      for (const sw::PointSetup& earlier : c.setups) {
+        const auto& tasks = earlier.scenario.workload.tasks;
+        if (tasks && setup.scenario.workload.file && workload_matches(*tasks, setup.scenario)) {
+          setup.scenario.workload.tasks = tasks;
+        }
+      }
+      attach_workload(setup.scenario);
     } catch (const CampaignTooLarge& error) {
       throw ScenarioError(error.what());  // about the campaign, not the point
     } catch (const Error& error) {

@@ -64,7 +64,9 @@ Experiment::Experiment(const Scenario& scenario, const PluginRegistry& plugins,
     check_memory(x.scenario, run_plan(x.scenario, replications, jobs),
                  options.max_memory == 0 ? default_memory_limit() : options.max_memory,
                  options.replications_source);
-    // A trace file is read (and checked) once, before anything runs.
+    // A trace file is read (and checked) once, before anything runs; so is
+    // a workload file, which every run then shares.
+    attach_workload(x.scenario);
     if (x.scenario.trace_file) {
       x.file_trace = read_trace(*x.scenario.trace_file, x.scenario);
     }

@@ -28,6 +28,8 @@ constexpr double kCycleRowBytes = 140;
 constexpr double kRunRowBytes = 400;
 // The shortest trace line that holds an arrival ("arrival,0,0,,1,1,1,1,,").
 constexpr double kShortestArrivalLine = 22;
+// The shortest workload row that holds a task ("0,1,1,0,1").
+constexpr double kShortestWorkloadRow = 10;
 // A vector filled by push_back holds up to twice its elements.
 constexpr double kGrowth = 2;
 
@@ -55,6 +57,10 @@ Sizes sizes_of(const Scenario& scenario, const MemoryPlan& plan) {
   s.arrivals = s.cycles * (scenario.min_per_cycle + scenario.max_per_cycle) / 2.0L;
   if (scenario.trace_file) {
     s.file_arrivals = static_cast<Bytes>(plan.trace_file_bytes) / kShortestArrivalLine;
+    s.arrivals = s.file_arrivals;
+  }
+  if (scenario.workload.file) {
+    s.file_arrivals = static_cast<Bytes>(plan.trace_file_bytes) / kShortestWorkloadRow;
     s.arrivals = s.file_arrivals;
   }
   std::size_t longest = 0;
@@ -87,7 +93,7 @@ Bytes trace_bytes(const Scenario& scenario, const Sizes& s) {
 // running (preemption requeues it within its deadline). A file's execution
 // times are not known here: every arrival may be alive.
 Bytes alive_tasks(const Scenario& scenario, const Sizes& s) {
-  if (scenario.trace_file) {
+  if (scenario.trace_file || scenario.workload.file) {
     return s.arrivals;
   }
   const Bytes lifetime =
@@ -110,6 +116,10 @@ Bytes simulation_bytes(const Scenario& scenario, const Sizes& s) {
 
 Bytes estimate(const Scenario& scenario, const MemoryPlan& plan) {
   const Sizes s = sizes_of(scenario, plan);
+  // A workload's tasks (workload.hpp) are held once, beside the runs that
+  // draw from them a cycle at a time.
+  const Bytes workload =
+      scenario.workload.file ? s.file_arrivals * sizeof(WorkloadTask) * kGrowth : 0;
   const Bytes trace = trace_bytes(scenario, s);
   const Bytes simulation = simulation_bytes(scenario, s);
   const Bytes cycle_row = kCycleRowBytes + s.names;
@@ -121,7 +131,7 @@ Bytes estimate(const Scenario& scenario, const MemoryPlan& plan) {
       if (scenario.move_period > 0) {
         text += s.cycles / scenario.move_period * s.robots * 20;
       }
-      return trace + text * kGrowth;
+      return trace + workload + text * kGrowth;
     }
     case MemoryPlan::Command::Sweep: {
       const Bytes runs = static_cast<Bytes>(plan.points) * s.replications;
@@ -135,7 +145,8 @@ Bytes estimate(const Scenario& scenario, const MemoryPlan& plan) {
       const Bytes tables =
           runs * s.allocators * kRunRowBytes * kGrowth +
           static_cast<Bytes>(plan.points) * s.allocators * s.allocators * 24 * kRunRowBytes;
-      return held_traces + threads * per_thread + tables;
+      return held_traces + static_cast<Bytes>(plan.points) * workload + threads * per_thread +
+             tables;
     }
     case MemoryPlan::Command::Run: break;
   }
@@ -157,7 +168,8 @@ Bytes estimate(const Scenario& scenario, const MemoryPlan& plan) {
   if (plan.replications > 1) {
     text += runs * s.cycles * (cycle_row + 8);  // cycles_all.csv
   }
-  return slots + records + report + seeds + traces + threads * simulation + text * kGrowth;
+  return slots + records + report + seeds + traces + workload + threads * simulation +
+         text * kGrowth;
 }
 
 std::uint64_t saturate(Bytes bytes) {
@@ -275,10 +287,11 @@ MemoryPlan run_plan(const Scenario& scenario, std::int64_t replications, std::si
   plan.replications = static_cast<std::uint64_t>(replications);
   plan.allocators = scenario.allocators.size();
   plan.concurrent = jobs;
-  if (scenario.trace_file) {
+  if (scenario.trace_file || scenario.workload.file) {
     // A missing file is reported when it is read.
     std::error_code error;
-    const auto size = std::filesystem::file_size(*scenario.trace_file, error);
+    const auto size = std::filesystem::file_size(
+        scenario.trace_file ? *scenario.trace_file : *scenario.workload.file, error);
     plan.trace_file_bytes = error ? 0 : std::min<std::uint64_t>(size, kMaxTraceBytes);
   }
   return plan;

@@ -244,6 +244,9 @@ std::string point_fingerprint(const std::string& campaign, const PointSetup& set
   if (setup.scenario.trace_file) {
     inputs += fmt::format("trace {}\n", digest(*setup.scenario.trace_file));
   }
+  if (setup.scenario.workload.file) {
+    inputs += fmt::format("workload {}\n", digest(*setup.scenario.workload.file));
+  }
   for (const PreparedAllocator& allocator : setup.allocators) {
     inputs += fmt::format("plugin {} {}\n", allocator.spec.name, digest(allocator.library->path()));
     if (allocator.spec.load_state) {

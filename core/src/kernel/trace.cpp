@@ -40,7 +40,9 @@ Trace empty_trace(const Scenario& scenario) {
 TraceGenerator::TraceGenerator(const Scenario& scenario, std::uint64_t seed)
     : scenario_(&scenario),
       random_(derive_seed(seed, "environment")),
-      areas_(scenario.area_probabilities) {}
+      areas_(scenario.area_probabilities),
+      workload_(workload_for(scenario)),
+      workload_random_(derive_seed(seed, "workload")) {}
 
 void TraceGenerator::next(CycleTrace& out) {
   const Scenario& scenario = *scenario_;
@@ -53,8 +55,26 @@ void TraceGenerator::next(CycleTrace& out) {
       area = static_cast<int>(random_.weighted(areas_));
     }
   }
-  const int count = arrivals_at(scenario, t);
   out.arrivals.clear();
+  if (workload_) {
+    // The file's tasks of cycle t, in file order; the environment stream
+    // draws nothing for them.
+    const std::vector<WorkloadTask>& tasks = workload_->tasks;
+    for (; next_task_ < tasks.size() && tasks[next_task_].cycle <= t; ++next_task_) {
+      const WorkloadTask& task = tasks[next_task_];
+      Arrival arrival;
+      arrival.type = task.type;
+      arrival.cpu = task.cpu;
+      arrival.mem = task.mem;
+      arrival.priority = task.priority;
+      arrival.robot = task.robot >= 0
+                          ? task.robot
+                          : static_cast<int>(workload_random_.below(scenario.robots.size()));
+      arrival.execution_time = task.execution_time;
+      out.arrivals.push_back(arrival);
+    }
+  }
+  const int count = workload_ ? 0 : arrivals_at(scenario, t);
   out.arrivals.reserve(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) {
     const std::size_t type_index = random_.below(scenario.task_types.size());
@@ -85,15 +105,20 @@ bool draw_as_it_runs(const Scenario& scenario) {
   const double arrivals = cycles * (scenario.min_per_cycle + scenario.max_per_cycle) / 2.0;
   const double bytes = arrivals * sizeof(Arrival) +
                        cycles * static_cast<double>(scenario.robots.size()) * sizeof(int);
-  return !scenario.trace_file && bytes > kHeldTraceBytes;
+  // A workload's tasks are held once for every run: no run copies them.
+  return !scenario.trace_file && (scenario.workload.file || bytes > kHeldTraceBytes);
 }
 
 Trace generate_trace(const Scenario& scenario, std::uint64_t seed) {
   Trace trace = empty_trace(scenario);
-  for (const TaskType& type : scenario.task_types) {
-    trace.types.push_back(type.id);
-  }
   TraceGenerator generator(scenario, seed);
+  if (generator.workload() != nullptr) {
+    trace.types = generator.workload()->types;
+  } else {
+    for (const TaskType& type : scenario.task_types) {
+      trace.types.push_back(type.id);
+    }
+  }
   CycleTrace cycle;
   for (std::size_t t = 0; t < static_cast<std::size_t>(scenario.cycles); ++t) {
     generator.next(cycle);

@@ -7,11 +7,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "random.hpp"
 #include "scenario.hpp"
+#include "workload.hpp"
 
 namespace mrta {
 
@@ -62,12 +64,20 @@ class TraceGenerator {
   // Draws the next cycle into `out` (whose buffers are reused).
   void next(CycleTrace& out);
   [[nodiscard]] std::int64_t cycle() const { return cycle_; }
+  // The workload's tasks, null without `[workload]`.
+  [[nodiscard]] const WorkloadTasks* workload() const { return workload_.get(); }
 
  private:
   const Scenario* scenario_;
   Random random_;
   WeightTable areas_;
   std::int64_t cycle_ = 0;
+  // With `[workload]` the arrivals are the file's, and a task without a
+  // robot column is given one from its own stream (docs/model.md, "Tasks
+  // from a workload file").
+  std::shared_ptr<const WorkloadTasks> workload_;
+  Random workload_random_;
+  std::size_t next_task_ = 0;
 };
 
 // Draws the trace from the stream derive_seed(seed, "environment").

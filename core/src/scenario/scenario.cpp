@@ -12,6 +12,7 @@
 
 #include "input_file.hpp"
 #include "scenario_rules.hpp"
+#include "workload_keys.hpp"
 
 namespace mrta {
 namespace {
@@ -762,6 +763,7 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   if (const toml::node* node = root.get("trace")) {
     scenario.trace_file = base / reader.string(node, "trace");
   }
+  read_workload_keys(root, source, base, scenario);
   read_allocators(reader, root, scenario, options, base);
   const auto at = [&](std::string_view section, std::string_view key) -> const toml::node* {
     const toml::node* node = root.get(section);
@@ -798,8 +800,8 @@ std::optional<std::uint64_t> parse_seed(std::string_view text) {
 
 const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
-      "name",  "description", "seed",  "cycles", "warmup",     "robots",
-      "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
+      "name",     "description", "seed",  "cycles",     "warmup",       "robots",   "areas",
+      "transfer", "tasks",       "trace", "allocators", "replications", "workload",
   };
   return keys;
 }

@@ -12,6 +12,7 @@
 
 #include "scenario.hpp"
 #include "scenario_rules.hpp"
+#include "workload_keys.hpp"
 
 namespace mrta {
 namespace {
@@ -58,6 +59,9 @@ class Checker {
     check_areas();
     check_transfer();
     check_tasks();
+    if (const WorkloadProblem problem = workload_problem(scenario_); !problem.key.empty()) {
+      fail(problem.key, problem.what);
+    }
     check_allocators();
   }
 
