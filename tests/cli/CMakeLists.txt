@@ -6,7 +6,8 @@ set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 foreach(case IN ITEMS help version usage_errors check_baseline allocator_names input_files
                       set_invalid trace_roundtrip determinism plugins replications
                       jobs_invariance replications_bad seeds names unlisted_tables exit_codes
-                      param_limits state_keys isolation_identical memory determinism_save)
+                      param_limits state_keys isolation_identical memory determinism_save
+                      workload_run)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.
@@ -29,6 +30,10 @@ if(MRTASIM_MPI)
   set_tests_properties(cli.sweep.mpi PROPERTIES
                        ENVIRONMENT "MRTASIM_REQUIRE_MPI=1;MRTASIM_MPIRUN=${MRTASIM_MPIEXEC}")
 endif()
+
+# Needs python3; skipped (77) without it.
+add_test(NAME cli.workload_sample COMMAND ${cli_driver} workload_sample)
+set_tests_properties(cli.workload_sample PROPERTIES SKIP_RETURN_CODE 77)
 
 # Needs python3-matplotlib; skipped (77) without it.
 add_test(NAME cli.report COMMAND ${cli_driver} report)

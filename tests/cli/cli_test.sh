@@ -1061,6 +1061,52 @@ PY
     has err "nowhere"
     ;;
 
+  workload_sample)
+    # The shipped sample scenarios/realtasks.csv is what the converter makes
+    # of the synthetic stand-in table (seed 1): regenerated here and compared
+    # byte for byte, so the sample, the converter and the generator agree.
+    python=$(command -v python3) || exit 77
+    "$python" "$root/tools/workload/synthetic_task_events.py" --seed 1 >"$work/task_events.csv" ||
+      fail "the synthetic task_events generator failed"
+    run 0 "$python" "$root/tools/workload/google_task_events.py" "$work/task_events.csv"
+    cp "$work/out" "$work/converted.csv"
+    has err "3189 tasks; left out: 7 outside the window, 305 failed, killed or lost"
+    cmp "$work/converted.csv" "$root/scenarios/realtasks.csv" ||
+      fail "the converted sample differs from scenarios/realtasks.csv"
+    # The same from a gzip-compressed part file, as the real trace ships.
+    gzip -c "$work/task_events.csv" >"$work/part-00000-of-00500.csv.gz"
+    run 0 "$python" "$root/tools/workload/google_task_events.py" "$work/part-00000-of-00500.csv.gz"
+    cmp "$work/out" "$root/scenarios/realtasks.csv" || fail "the .gz input converts differently"
+    ;;
+
+  workload_run)
+    # scenarios/realtasks.toml runs end to end, a few cycles, all five
+    # allocators: every allocator sees exactly the file's tasks of those
+    # cycles (arrival_us below 30 s), and the run is deterministic.
+    scenario=$root/scenarios/realtasks.toml
+    run 0 "$tool" check "$scenario"
+    has out "realtasks.toml: ok (7 robots, 3 areas, 600 cycles, allocators: local, auction, pauction, central, dqn)"
+    short=(--set cycles=30 --set warmup=5 --replications 2 --no-timing --quiet --check-invariants)
+    run 0 "$tool" run "$scenario" "${short[@]}" --out "$work/a"
+    run 0 "$tool" run "$scenario" "${short[@]}" --out "$work/b" --jobs 1
+    cmp "$work/a/runs.csv" "$work/b/runs.csv" || fail "runs.csv depends on --jobs"
+    tasks=$(awk -F, '!/^#/ && $1 ~ /^[0-9]+$/ && $1 < 30000000' "$root/scenarios/realtasks.csv" | wc -l)
+    [[ $tasks -gt 100 ]] || fail "only $tasks tasks in the first 30 s of the sample"
+    arrived=$(grep -c "\"arrived\": $tasks," "$work/a/summary.json")
+    [[ $arrived -eq 5 ]] || fail "$arrived of 5 allocators saw the $tasks tasks of the file"
+    # The environment written as a trace holds the same tasks.
+    run 0 "$tool" trace "$scenario" --set cycles=30 --set warmup=5 --out "$work/trace.csv"
+    [[ $(grep -c '^arrival,' "$work/trace.csv") -eq $tasks ]] || fail "the trace's arrivals differ"
+    # A bad row is refused before anything runs, naming the file, line and column.
+    { head -n 10 "$root/scenarios/realtasks.csv"; echo "9000000,0.05,0.1,-1,3,1"; } >"$work/bad.csv"
+    sed 's/"realtasks.csv"/"bad.csv"/' "$scenario" >"$work/bad.toml"
+    run 2 "$tool" run "$work/bad.toml" --out "$work/c"
+    has err "bad.csv:11: column duration_us (workload.columns.duration): -1 is negative"
+    [[ ! -e $work/c ]] || fail "a refused workload wrote $work/c"
+    run 2 "$tool" check "$work/bad.toml" --set workload.file='"missing.csv"'
+    has err "missing.csv"
+    ;;
+
   *)
     fail "unknown case '$case_name'"
     ;;
