@@ -241,6 +241,30 @@ mem_scale = 200
   CHECK(t[3].priority == 1);
 }
 
+TEST_CASE("workload: the example row of docs/scenarios.md") {
+  const std::string toml = kFleet + R"(
+[workload]
+file = "tasks.csv"
+arrival_unit = 1000000
+duration_unit = 1000000
+duration_rounding = "ceil"
+cpu_scale = 400
+mem_scale = 400
+[workload.priorities]
+1 = [9, 11]
+2 = [2, 8]
+3 = [0, 1]
+)";
+  const auto tasks = read(toml, kHeader + "2500000,0.025,0.0625,4100000,10\n");
+  REQUIRE(tasks->tasks.size() == 1);
+  const WorkloadTask& task = tasks->tasks[0];
+  CHECK(task.cycle == 2);
+  CHECK(task.cpu == 10);
+  CHECK(task.mem == 25);
+  CHECK(task.execution_time == 5);
+  CHECK(task.priority == 1);
+}
+
 TEST_CASE("workload: rows at or after the scenario's cycles are checked, then ignored") {
   // cycles = 10: arrivals 9 (kept), 10 and 25 (ignored).
   const auto tasks = read(kPlain, kHeader + "9,10,10,1,1\n10,10,10,1,1\n25,10,10,1,1\n");
@@ -384,13 +408,15 @@ TEST_CASE("workload: a changed spec is checked again, naming the scenario and ke
     check_scenario(scenario);
     FAIL("check_scenario accepted a nan scale");
   } catch (const ScenarioError& error) {
-    CHECK(std::string(error.what()) ==
-          "scenario scenario: workload.mem_scale: nan is out of range (must be a finite number > 0)");
+    CHECK(
+        std::string(error.what()) ==
+        "scenario scenario: workload.mem_scale: nan is out of range (must be a finite number > 0)");
   }
   scenario.workload.mem_scale = 1;
   scenario.workload.priorities = {{0, 1, 3}, {1, 2, 2}};
-  CHECK_THROWS_WITH(check_scenario(scenario),
-                    "scenario scenario: workload.priorities.2: [1, 2] overlaps [0, 1] of priority 3");
+  CHECK_THROWS_WITH(
+      check_scenario(scenario),
+      "scenario scenario: workload.priorities.2: [1, 2] overlaps [0, 1] of priority 3");
 }
 
 // ------------------------------------------------------ the environment --
