@@ -1103,8 +1103,12 @@ PY
     run 2 "$tool" run "$work/bad.toml" --out "$work/c"
     has err "bad.csv:11: column duration_us (workload.columns.duration): -1 is negative"
     [[ ! -e $work/c ]] || fail "a refused workload wrote $work/c"
+    # A file that cannot be read names the key that gave it.
     run 2 "$tool" check "$work/bad.toml" --set workload.file='"missing.csv"'
-    has err "missing.csv"
+    has err "mrtasim: --set: workload.file: $work/missing.csv: cannot open the workload file"
+    sed 's/"realtasks.csv"/"missing.csv"/' "$scenario" >"$work/missing.toml"
+    run 2 "$tool" run "$work/missing.toml" --out "$work/c"
+    matches err "^mrtasim: $work/missing.toml:[0-9]+:8: workload.file: $work/missing.csv: cannot open"
     ;;
 
   *)

@@ -38,7 +38,9 @@ add_link_options(${sanitizers})
 add_library(fuzz_core STATIC
   ${MRTASIM_ROOT}/core/src/scenario/scenario.cpp
   ${MRTASIM_ROOT}/core/src/scenario/scenario_rules.cpp
+  ${MRTASIM_ROOT}/core/src/scenario/workload_keys.cpp
   ${MRTASIM_ROOT}/core/src/kernel/trace.cpp
+  ${MRTASIM_ROOT}/core/src/kernel/workload.cpp
   ${MRTASIM_ROOT}/core/src/base/errors.cpp
   ${MRTASIM_ROOT}/core/src/base/input_file.cpp
   ${MRTASIM_ROOT}/core/src/base/csv.cpp

@@ -359,9 +359,20 @@ double execution_cycles(double duration, const WorkloadSpec& spec) {
 }
 
 std::shared_ptr<const WorkloadTasks> read_workload(const Scenario& scenario) {
-  const std::filesystem::path& file = scenario.workload.file.value();
-  InputFile in(file, "workload", kMaxTraceBytes);
-  return parse_workload([&in](std::string& line) { return in.getline(line); }, file, scenario);
+  const WorkloadSpec& spec = scenario.workload;
+  const std::filesystem::path& file = spec.file.value();
+  std::optional<InputFile> in;
+  try {
+    in.emplace(file, "workload", kMaxTraceBytes);
+  } catch (const ScenarioError& error) {
+    // A file that cannot be read is the key's fault: name where it was given.
+    if (spec.where.empty()) {
+      throw;
+    }
+    throw ScenarioError(fmt::format("{}: workload.file: {}", spec.where, error.what()),
+                        location_of(spec.where, "workload.file"));
+  }
+  return parse_workload([&in](std::string& line) { return in->getline(line); }, file, scenario);
 }
 
 std::shared_ptr<const WorkloadTasks> read_workload(std::istream& in,
