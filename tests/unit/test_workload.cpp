@@ -15,6 +15,7 @@
 
 #include <mrta/engine.hpp>
 
+#include "memory_estimate.hpp"
 #include "random.hpp"
 #include "support.hpp"
 #include "workload.hpp"
@@ -576,4 +577,18 @@ TEST_CASE("workload: random workloads keep capacity and conservation under every
       CHECK(s.invalid_actions == 0);
     }
   }
+}
+
+TEST_CASE("workload: the memory estimate grows with the workload file") {
+  const Scenario scenario = parse_scenario("[workload]\nfile = \"t.csv\"\n", "s.toml");
+  MemoryPlan small;
+  small.replications = 1;
+  small.allocators = 1;
+  small.concurrent = 1;
+  MemoryPlan large = small;
+  large.trace_file_bytes = std::uint64_t{1} << 30;  // at most 1 Gi / 10 tasks
+  const std::uint64_t base = estimate_memory(scenario, small);
+  const std::uint64_t big = estimate_memory(scenario, large);
+  // Each possible task: 40 bytes held (twice while the vector grows).
+  CHECK(big - base >= (std::uint64_t{1} << 30) / 10 * sizeof(WorkloadTask) * 2);
 }
