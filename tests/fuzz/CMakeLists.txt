@@ -56,7 +56,7 @@ mrtasim_pin_compiled_toml(fuzz_core)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/trace_scenario.toml MRTASIM_FUZZ_TRACE_SCENARIO)
 configure_file(trace_scenario.hpp.in trace_scenario.hpp @ONLY)
 
-foreach(target IN ITEMS scenario trace model_file sweep_spec)
+foreach(target IN ITEMS scenario trace model_file sweep_spec workload)
   add_executable(fuzz_${target} ${target}.cpp)
   target_link_libraries(fuzz_${target} PRIVATE fuzz_core)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
