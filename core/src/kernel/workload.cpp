@@ -17,6 +17,9 @@
 namespace mrta {
 namespace {
 
+// docs/scenarios.md and docs/model.md promise 40 bytes a task.
+static_assert(sizeof(WorkloadTask) <= 40);
+
 // The longest execution time a task may have (tasks.execution_time's range).
 constexpr double kMaxExecutionCycles = 1 << 20;
 
