@@ -13,6 +13,7 @@
 
 #include "input_file.hpp"
 #include "scenario_rules.hpp"
+#include "workload_keys.hpp"
 
 namespace mrta {
 namespace {
@@ -876,6 +877,7 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   if (const toml::node* node = root.get("trace")) {
     scenario.trace_file = base / reader.string(node, "trace");
   }
+  read_workload_keys(root, source, base, scenario);
   read_allocators(reader, root, scenario, options, base);
   const auto at = [&](std::string_view section, std::string_view key) -> const toml::node* {
     const toml::node* node = root.get(section);
@@ -923,8 +925,9 @@ std::uint32_t active_extensions(const Scenario& scenario) {
 
 const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
-      "name",     "description", "seed",  "cycles",     "warmup",       "robots", "areas",
-      "transfer", "tasks",       "trace", "allocators", "replications", "faults", "messages",
+      "name",     "description", "seed",       "cycles",   "warmup",   "robots",
+      "areas",    "transfer",    "tasks",      "trace",    "allocators", "replications",
+      "faults",   "messages",    "workload",
   };
   return keys;
 }

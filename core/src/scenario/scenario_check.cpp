@@ -12,6 +12,7 @@
 
 #include "scenario.hpp"
 #include "scenario_rules.hpp"
+#include "workload_keys.hpp"
 
 namespace mrta {
 namespace {
@@ -60,6 +61,9 @@ class Checker {
     check_tasks();
     check_faults();
     check_messages();
+    if (const WorkloadProblem problem = workload_problem(scenario_); !problem.key.empty()) {
+      fail(problem.key, problem.what);
+    }
     check_allocators();
   }
 
