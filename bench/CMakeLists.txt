@@ -1,5 +1,5 @@
 # Speed targets live here, never in timed tests (docs/performance.md).
-add_executable(mrtasim_bench bench_main.cpp bench_dqn.cpp bench_process.cpp)
+add_executable(mrtasim_bench bench_main.cpp bench_dqn.cpp bench_process.cpp bench_mobility.cpp)
 target_link_libraries(mrtasim_bench PRIVATE mrtasim_core benchmark::benchmark)
 target_compile_definitions(mrtasim_bench PRIVATE MRTASIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MRTASIM_PLUGIN_BUILD_DIR="${MRTASIM_PLUGIN_BUILD_DIR}")

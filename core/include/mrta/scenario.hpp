@@ -57,6 +57,25 @@ struct AllocatorSpec {
 
 inline constexpr int kUnboundedRange = -1;
 
+// Robots moving in a rectangle by random waypoint (section `[mobility]`,
+// docs/model.md "Movement"). Off by default: then none of it is read.
+struct MobilitySpec {
+  bool enabled = false;
+  double width = 100;      // metres
+  double height = 100;     // metres
+  double speed_min = 1;    // metres per cycle, > 0
+  double speed_max = 1;    // metres per cycle, >= speed_min
+  int pause = 0;           // cycles spent at a reached waypoint
+  int grid_cols = 1;       // the areas: a grid_cols x grid_rows grid of cells
+  int grid_rows = 1;
+  // The transfer range in metres (transfer.range); ignored when the range
+  // is "all" (Scenario::range_hops == kUnboundedRange).
+  double range = 25;
+  // A transfer also needs both robots in range when it lands (the end of
+  // its one-cycle reservation), else it fails (mobility.hold_range).
+  bool hold_range = false;
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -95,6 +114,7 @@ struct Scenario {
   // "--set", or the file when defaulted), by key: cycles, replications,
   // robots, tasks.max_per_cycle, areas.count.
   std::map<std::string, std::string, std::less<>> locations;
+  MobilitySpec mobility;
 };
 
 struct ScenarioOptions {

@@ -304,6 +304,15 @@ void check_allocator_tables(const Scenario& scenario, const PluginRegistry& plug
 std::string environment_trace_csv(const Scenario& scenario, std::uint64_t max_memory) {
   return guarded([&]() -> std::string {
     check_scenario(scenario);
+    if (scenario.mobility.enabled) {
+      // The positions are drawn as the run goes (docs/model.md "Movement"):
+      // a trace file would not hold the whole environment.
+      throw ScenarioError(
+          fmt::format("scenario {}: mobility.enabled: a trace file carries no positions: "
+                      "`trace` cannot write one with mobility on",
+                      scenario.name),
+          SourceLocation{std::string(), 0, 0, "mobility.enabled"});
+    }
     MemoryPlan plan = run_plan(scenario, 1, 1);
     plan.command = MemoryPlan::Command::Trace;
     check_memory(scenario, plan, max_memory == 0 ? default_memory_limit() : max_memory);

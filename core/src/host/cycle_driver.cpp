@@ -38,7 +38,7 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
       allocator_(allocator),
       table_(allocator.library->table()),
       options_(options),
-      world_(scenario, kernel_),
+      world_(scenario, kernel_, seed),
       metrics_(scenario.cycles),
       random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
       stream_seed_(stream_seed_of(seed, allocator.spec.name)),
@@ -126,13 +126,30 @@ void Simulation::on_preempt(const Task& task) {
 }
 
 void Simulation::on_transfer(const Task& task, int from) {
-  metrics_.on_transfer(task, from);
+  // With mobility.hold_range a transfer counts when it lands (in range or
+  // not: on_transfer_landed), not at its award.
+  if (!scenario_.mobility.hold_range || !scenario_.mobility.enabled) {
+    metrics_.on_transfer(task, from);
+  }
   if (options_.event_log != nullptr) {
     options_.event_log->push_back(fmt::format("t={} transfer task={} from={} robot={} prio={}",
                                               world_.now(), task.id, from, task.robot,
                                               task.priority));
   }
   notify(MRTA_EVENT_TRANSFERRED, task);
+}
+
+void Simulation::on_transfer_landed(const Task& task, int from, bool in_range) {
+  if (in_range) {
+    metrics_.on_transfer(task, from);
+    return;
+  }
+  metrics_.transfer_failed();
+  if (options_.event_log != nullptr) {
+    options_.event_log->push_back(fmt::format("t={} out_of_range task={} from={} robot={} prio={}",
+                                              world_.now(), task.id, from, task.robot,
+                                              task.priority));
+  }
 }
 
 std::string Simulation::plugin_error() {
@@ -265,6 +282,12 @@ void Simulation::schedule_cycle(Time t) {
   }
   // Typed events (a function, this, the cycle): no std::function per event.
   const auto cycle = static_cast<std::uint64_t>(t);
+  if (world_.mobility() != nullptr && t > 0) {
+    // Random waypoint: every cycle after the first (docs/model.md "Movement").
+    kernel_.schedule(
+        t, kMove, [](void* self, std::uint64_t) { static_cast<Simulation*>(self)->world_.move_mobile(); },
+        this, cycle);
+  }
   if (!moves_at(index).empty()) {
     kernel_.schedule(
         t, kMove,

@@ -210,6 +210,7 @@ class Simulation final : public WorldObserver {
   void on_postpone(const Task& task) override;
   void on_preempt(const Task& task) override;
   void on_transfer(const Task& task, int from) override;
+  void on_transfer_landed(const Task& task, int from, bool in_range) override;
 
  private:
   struct OpenOffer {

@@ -43,7 +43,7 @@ std::size_t index_of(const std::vector<TaskId>& ids, TaskId id) {
 
 }  // namespace
 
-World::World(const Scenario& scenario, EventQueue& kernel)
+World::World(const Scenario& scenario, EventQueue& kernel, std::uint64_t seed)
     : kernel_(kernel),
       n_areas_(scenario.n_areas),
       range_hops_(scenario.range_hops),
@@ -84,6 +84,11 @@ World::World(const Scenario& scenario, EventQueue& kernel)
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     area_slot_[r] = r;
     start.push_back(static_cast<int>(r));
+  }
+  if (scenario.mobility.enabled) {
+    mobility_ = std::make_unique<Mobility>(scenario.mobility, robot_count(), seed);
+    hold_range_ = scenario.mobility.hold_range;
+    sync_mobility();
   }
 }
 
@@ -134,6 +139,9 @@ bool World::in_range(int a, int b) const {
   if (range_hops_ == kUnboundedRange) {
     return true;
   }
+  if (mobility_) {
+    return mobility_->in_range(a, b);
+  }
   const int area_a = robot(a).area;
   const int area_b = robot(b).area;
   return area_a == area_b ||
@@ -171,6 +179,10 @@ void World::robots_in_range(int id, std::vector<int>& out) const {
         out.push_back(other);
       }
     }
+    return;
+  }
+  if (mobility_) {
+    mobility_->robots_in_range(id, out);
     return;
   }
   const int area = robot(id).area;
@@ -589,6 +601,9 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   task.robot = receiver;
   task.transferred = true;
   task.decided_at = now();
+  if (hold_range_) {
+    in_flight_.emplace_back(id, sender);
+  }
   // It lands, and starts, at the next cycle (model 5.3).
   kernel_.schedule(
       now() + 1, kLand,
@@ -603,6 +618,9 @@ void World::land(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_reserved -= task.cpu;
   robot.mem_reserved -= task.mem;
+  if (hold_range_ && !landed_in_range(task)) {
+    return;
+  }
   start(task, task.robot);
 }
 

@@ -11,9 +11,12 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "kernel.hpp"
+#include "mobility.hpp"
 #include "scenario.hpp"
 #include "trace.hpp"
 
@@ -82,11 +85,16 @@ class WorldObserver {
   virtual void on_postpone(const Task& /*task*/) {}
   virtual void on_preempt(const Task& /*task*/) {}
   virtual void on_transfer(const Task& /*task*/, int /*from*/) {}
+  // With mobility.hold_range only: a transfer reached its land phase, with
+  // both robots in range (it starts) or not (it went back to `from`).
+  virtual void on_transfer_landed(const Task& /*task*/, int /*from*/, bool /*in_range*/) {}
 };
 
 class World {
  public:
-  World(const Scenario& scenario, EventQueue& kernel);
+  // `seed` seeds the mobility stream (derive_seed(seed, "mobility")) when
+  // the scenario enables `[mobility]`; it is not read otherwise.
+  World(const Scenario& scenario, EventQueue& kernel, std::uint64_t seed = 0);
 
   void add_observer(WorldObserver* observer) { observers_.push_back(observer); }
 
@@ -192,6 +200,17 @@ class World {
   TaskId arrive(const Arrival& arrival);
   void move(int robot, int area);
 
+  // --- Movement (docs/model.md "Movement"; world_mobility.cpp) ------------
+  // Null unless the scenario enables `[mobility]`.
+  [[nodiscard]] const Mobility* mobility() const { return mobility_.get(); }
+  Mobility* mobility() { return mobility_.get(); }
+  // The move phase with mobility on: positions to this cycle's, then each
+  // robot's area from its position, and the neighbour grid again.
+  void move_mobile();
+  // The areas and the neighbour grid from the positions as they are (after
+  // a test placed robots by hand).
+  void sync_mobility();
+
   // --- Mechanics (model section 5) ----------------------------------------
   // Starts a queued task on `robot` now (5.1). With preempt, first evicts
   // strictly lower-priority running tasks there (5.4).
@@ -284,6 +303,10 @@ class World {
   std::vector<TaskId> eviction_victims_;
   void complete(TaskId id);
   void land(TaskId id);
+  // With mobility.hold_range: whether the landing task's two robots are
+  // still in range; if not, the task is back in its sender's queue (or has
+  // failed at its deadline) and the reservation is released.
+  bool landed_in_range(Task& task);
   void fail(Task& task);
   // Every change of a task's state goes through here, for counts_.
   void set_state(Task& task, TaskState state);
@@ -338,6 +361,10 @@ class World {
   mutable std::vector<std::size_t> area_slot_;  // per robot
   std::uint64_t next_start_order_ = 0;
   std::vector<WorldObserver*> observers_;
+  std::unique_ptr<Mobility> mobility_;
+  bool hold_range_ = false;
+  // With hold_range_: the sender of each reserved transfer, by task.
+  std::vector<std::pair<TaskId, int>> in_flight_;
 };
 
 }  // namespace mrta

@@ -11,6 +11,7 @@
 #include "toml.hpp"
 
 #include "input_file.hpp"
+#include "mobility_keys.hpp"
 #include "scenario_rules.hpp"
 
 namespace mrta {
@@ -290,12 +291,16 @@ void read_areas(const Reader& reader, const toml::table& root, Scenario& scenari
   }
 }
 
-void read_transfer(const Reader& reader, const toml::table& root, Scenario& scenario) {
+void read_transfer(const Reader& reader, const toml::table& root, Scenario& scenario,
+                   const ErrorAt& error) {
   const toml::table empty;
   const toml::table* table = reader.table_or_null(root, "transfer");
   const toml::table& transfer = table != nullptr ? *table : empty;
   reader.check_keys(transfer, "transfer", {"range", "at_deadline"});
-  if (const toml::node* node = transfer.get("range")) {
+  if (scenario.mobility.enabled) {
+    // A distance in metres (mobility_keys.cpp).
+    read_mobility_range(transfer.get("range"), scenario, error);
+  } else if (const toml::node* node = transfer.get("range")) {
     if (const auto text = node->value_exact<std::string>()) {
       if (*text == "area") {
         scenario.range_hops = 0;
@@ -755,9 +760,15 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
                 fmt::format("{} must be below cycles ({})", scenario.warmup, scenario.cycles));
   }
   scenario.replications = reader.integer(root, "", "replications", 1, kReplicationsRange);
+  const ErrorAt error = [&](const toml::node* node, std::string_view key, std::string_view what) {
+    const std::string at = reader.where(node);
+    return ScenarioError(fmt::format("{}: {}: {}", at, key, what), location_of(at, key));
+  };
+  read_mobility(root, scenario, error);
   read_robots(reader, root, scenario);
   read_areas(reader, root, scenario);
-  read_transfer(reader, root, scenario);
+  apply_mobility_areas(root, scenario, error);
+  read_transfer(reader, root, scenario, error);
   read_tasks(reader, root, scenario);
   if (const toml::node* node = root.get("trace")) {
     scenario.trace_file = base / reader.string(node, "trace");
@@ -800,6 +811,7 @@ const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
       "name",  "description", "seed",  "cycles", "warmup",     "robots",
       "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
+      "mobility",
   };
   return keys;
 }

@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 
+#include "mobility_keys.hpp"
 #include "scenario.hpp"
 #include "scenario_rules.hpp"
 
@@ -57,6 +58,7 @@ class Checker {
     check_robots();
     check_areas();
     check_transfer();
+    check_mobility(scenario_, [this](std::string_view key, std::string_view what) { fail(key, what); });
     check_tasks();
     check_allocators();
   }
