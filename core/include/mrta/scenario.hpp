@@ -61,12 +61,12 @@ inline constexpr int kUnboundedRange = -1;
 // docs/model.md "Movement"). Off by default: then none of it is read.
 struct MobilitySpec {
   bool enabled = false;
-  double width = 100;      // metres
-  double height = 100;     // metres
-  double speed_min = 1;    // metres per cycle, > 0
-  double speed_max = 1;    // metres per cycle, >= speed_min
-  int pause = 0;           // cycles spent at a reached waypoint
-  int grid_cols = 1;       // the areas: a grid_cols x grid_rows grid of cells
+  double width = 100;    // metres
+  double height = 100;   // metres
+  double speed_min = 1;  // metres per cycle, > 0
+  double speed_max = 1;  // metres per cycle, >= speed_min
+  int pause = 0;         // cycles spent at a reached waypoint
+  int grid_cols = 1;     // the areas: a grid_cols x grid_rows grid of cells
   int grid_rows = 1;
   // The transfer range in metres (transfer.range); ignored when the range
   // is "all" (Scenario::range_hops == kUnboundedRange).

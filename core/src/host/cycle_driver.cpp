@@ -285,7 +285,8 @@ void Simulation::schedule_cycle(Time t) {
   if (world_.mobility() != nullptr && t > 0) {
     // Random waypoint: every cycle after the first (docs/model.md "Movement").
     kernel_.schedule(
-        t, kMove, [](void* self, std::uint64_t) { static_cast<Simulation*>(self)->world_.move_mobile(); },
+        t, kMove,
+        [](void* self, std::uint64_t) { static_cast<Simulation*>(self)->world_.move_mobile(); },
         this, cycle);
   }
   if (!moves_at(index).empty()) {

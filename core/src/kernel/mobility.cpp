@@ -21,8 +21,7 @@ Mobility::Mobility(const MobilitySpec& spec, int robots, std::uint64_t seed)
   // robots (so a small range over a large rectangle does not make a grid
   // that costs more than the fleet). Larger cells stay correct, only less
   // selective.
-  const double fleet_side =
-      std::sqrt(spec_.width * spec_.height / (2.0 * std::max(1, robots)));
+  const double fleet_side = std::sqrt(spec_.width * spec_.height / (2.0 * std::max(1, robots)));
   const double side = std::max(spec_.range, fleet_side);
   const auto cells_along = [](double length, double cell) {
     const double count = std::floor(length / cell);

@@ -76,9 +76,9 @@ void read_mobility(const toml::table& root, Scenario& scenario, const ErrorAt& e
         m.speed_min = metres((*pair)[0], name, error);
         m.speed_max = metres((*pair)[1], name, error);
         if (m.speed_max < m.speed_min) {
-          throw error(&node, name,
-                      fmt::format("[{}, {}]: the maximum is below the minimum", m.speed_min,
-                                  m.speed_max));
+          throw error(
+              &node, name,
+              fmt::format("[{}, {}]: the maximum is below the minimum", m.speed_min, m.speed_max));
         }
       } else {
         m.speed_min = m.speed_max = metres(node, name, error);
@@ -120,15 +120,15 @@ void apply_mobility_areas(const toml::table& root, Scenario& scenario, const Err
   }
   // The areas are the grid's cells and follow the positions: the area
   // moves, their probabilities and graph, and a start area mean nothing.
-  if (const toml::table* areas = root.get("areas") != nullptr ? root.get("areas")->as_table()
-                                                               : nullptr) {
+  if (const toml::table* areas =
+          root.get("areas") != nullptr ? root.get("areas")->as_table() : nullptr) {
     for (const auto& [key, node] : *areas) {
       throw error(&node, fmt::format("areas.{}", key.str()),
                   "not used with mobility on (the areas are the cells of mobility.area_grid)");
     }
   }
-  if (const toml::table* robots = root.get("robots") != nullptr ? root.get("robots")->as_table()
-                                                                 : nullptr) {
+  if (const toml::table* robots =
+          root.get("robots") != nullptr ? root.get("robots")->as_table() : nullptr) {
     if (const toml::node* node = robots->get("start_area")) {
       throw error(node, "robots.start_area",
                   "not used with mobility on (robots start at random positions)");

@@ -15,8 +15,8 @@
 namespace mrta {
 
 // The error for `key` at `node` (null: the file), as the loader words it.
-using ErrorAt =
-    std::function<ScenarioError(const toml::node* node, std::string_view key, std::string_view what)>;
+using ErrorAt = std::function<ScenarioError(const toml::node* node, std::string_view key,
+                                            std::string_view what)>;
 
 // Reads `[mobility]` into scenario.mobility (before the areas and the
 // transfer range, which depend on it).

@@ -809,9 +809,8 @@ std::optional<std::uint64_t> parse_seed(std::string_view text) {
 
 const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
-      "name",  "description", "seed",  "cycles", "warmup",     "robots",
-      "areas", "transfer",    "tasks", "trace",  "allocators", "replications",
-      "mobility",
+      "name",     "description", "seed",  "cycles",     "warmup",       "robots",   "areas",
+      "transfer", "tasks",       "trace", "allocators", "replications", "mobility",
   };
   return keys;
 }

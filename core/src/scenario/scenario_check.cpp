@@ -58,7 +58,8 @@ class Checker {
     check_robots();
     check_areas();
     check_transfer();
-    check_mobility(scenario_, [this](std::string_view key, std::string_view what) { fail(key, what); });
+    check_mobility(scenario_,
+                   [this](std::string_view key, std::string_view what) { fail(key, what); });
     check_tasks();
     check_allocators();
   }
