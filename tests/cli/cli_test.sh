@@ -72,6 +72,29 @@ case $case_name in
     [[ ! -e $work/results ]] || fail "a command wrote $work/results for bad input"
     ;;
 
+  mobility)
+    # scenarios/mobility.toml validates (its areas are the 2 x 2 grid's 4
+    # cells); `trace` refuses it (trace files carry no positions); runs with
+    # hold_range on and off keep the invariants, and the same seed gives the
+    # same results twice (the positions come from their own stream).
+    mobility=$root/scenarios/mobility.toml
+    run 0 "$tool" check "$mobility"
+    has out "mobility.toml: ok (20 robots, 4 areas, 800 cycles"
+    run 2 "$tool" trace "$mobility" --out "$work/trace.csv"
+    has err "mobility.enabled: a trace file carries no positions"
+    [[ ! -e $work/trace.csv ]] || fail "trace wrote a file with mobility on"
+    for hold in false true; do
+      for n in 1 2; do
+        run 0 "$tool" run "$mobility" -r 2 --no-timing -q --check-invariants --set cycles=200 \
+          --set warmup=50 --set mobility.hold_range=$hold --out "$work/m$n"
+      done
+      diff -r "$work/m1" "$work/m2" >/dev/null || fail "two runs with hold_range=$hold differ"
+      rm -rf "$work/m1" "$work/m2"
+    done
+    run 0 "$tool" run "$mobility" -r 1 --no-timing -q --set cycles=100 --set warmup=0 \
+      --set 'transfer.range="12.5 m"' --allocators auction --out "$work/r"
+    ;;
+
   allocator_names)
     # An allocator named like a scenario key or section is bad input for
     # every command (it used to crash them), from the file or --allocators.
