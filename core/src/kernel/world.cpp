@@ -798,6 +798,11 @@ void World::check_invariants() const {
     throw std::logic_error(fmt::format(
         "invariant broken at cycle {}: the kept task counts differ from the tasks", now()));
   }
+  if (hold_range_ && in_flight_.size() != c.reserved) {
+    // Every reservation knows its sender (mobility.hold_range).
+    throw std::logic_error(
+        fmt::format("invariant broken at cycle {}: reservations without their sender", now()));
+  }
 }
 
 }  // namespace mrta
