@@ -5,6 +5,7 @@
 #   results/{baseline,range,scale,imbalance}/  (baseline also compares range)
 #   results/{failures,lossy}/                  (sweeps)
 # and the workload example, results/realtasks/ (docs/scenarios.md, "A real task set")
+#   and results/mobility/ (robots moving by random waypoint, docs/model.md "Movement")
 # Usage: tools/reproduce.sh [OUT_DIR]   (default: results)
 # Needs the release build (tools/bootstrap.sh makes it) and python3-matplotlib.
 set -euo pipefail
@@ -15,12 +16,12 @@ if [[ ! -x $tool ]]; then
   cmake --preset release
   cmake --build --preset release
 fi
-for experiment in baseline range scale imbalance realtasks; do
+for experiment in baseline range scale imbalance realtasks mobility; do
   echo "== $experiment"
   "$tool" run "scenarios/$experiment.toml" --out "$out/$experiment"
 done
 "$tool" report "$out/baseline" --compare "$out/range"
-for experiment in range scale imbalance realtasks; do
+for experiment in range scale imbalance realtasks mobility; do
   "$tool" report "$out/$experiment"
 done
 # Beyond the published model (issue 14): sweeps of the robot failures'

@@ -7,7 +7,7 @@ foreach(case IN ITEMS help version usage_errors check_baseline allocator_names i
                       set_invalid trace_roundtrip determinism plugins replications
                       jobs_invariance replications_bad seeds names unlisted_tables exit_codes
                       param_limits state_keys isolation_identical memory determinism_save
-                      workload_run)
+                      workload_run mobility)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.

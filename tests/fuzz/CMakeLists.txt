@@ -39,6 +39,7 @@ add_library(fuzz_core STATIC
   ${MRTASIM_ROOT}/core/src/scenario/scenario.cpp
   ${MRTASIM_ROOT}/core/src/scenario/scenario_rules.cpp
   ${MRTASIM_ROOT}/core/src/scenario/workload_keys.cpp
+  ${MRTASIM_ROOT}/core/src/scenario/mobility_keys.cpp
   ${MRTASIM_ROOT}/core/src/kernel/trace.cpp
   ${MRTASIM_ROOT}/core/src/kernel/workload.cpp
   ${MRTASIM_ROOT}/core/src/base/errors.cpp

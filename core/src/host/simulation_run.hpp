@@ -212,6 +212,7 @@ class Simulation final : public WorldObserver {
   void on_preempt(const Task& task) override;
   void on_transfer(const Task& task, int from) override;
   void on_return(const Task& task, int from) override;
+  void on_transfer_landed(const Task& task, int from, bool in_range) override;
 
  private:
   // One message of an auction (docs/model.md "Lossy messages"), counted.

@@ -43,7 +43,7 @@ std::size_t index_of(const std::vector<TaskId>& ids, TaskId id) {
 
 }  // namespace
 
-World::World(const Scenario& scenario, EventQueue& kernel)
+World::World(const Scenario& scenario, EventQueue& kernel, std::uint64_t seed)
     : kernel_(kernel),
       n_areas_(scenario.n_areas),
       range_hops_(scenario.range_hops),
@@ -84,6 +84,11 @@ World::World(const Scenario& scenario, EventQueue& kernel)
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     area_slot_[r] = r;
     start.push_back(static_cast<int>(r));
+  }
+  if (scenario.mobility.enabled) {
+    mobility_ = std::make_unique<Mobility>(scenario.mobility, robot_count(), seed);
+    hold_range_ = scenario.mobility.hold_range;
+    sync_mobility();
   }
 }
 
@@ -134,6 +139,9 @@ bool World::in_range(int a, int b) const {
   if (range_hops_ == kUnboundedRange) {
     return true;
   }
+  if (mobility_) {
+    return mobility_->in_range(a, b);
+  }
   const int area_a = robot(a).area;
   const int area_b = robot(b).area;
   return area_a == area_b ||
@@ -171,6 +179,14 @@ void World::robots_in_range(int id, std::vector<int>& out) const {
       if (other != id && robots_[static_cast<std::size_t>(other)].up) {
         out.push_back(other);
       }
+    }
+    return;
+  }
+  if (mobility_) {
+    mobility_->robots_in_range(id, out);
+    if (robots_down_ > 0) [[unlikely]] {
+      // The grid holds every robot; a failed one is out of everyone's reach.
+      std::erase_if(out, [&](int other) { return !robots_[static_cast<std::size_t>(other)].up; });
     }
     return;
   }
@@ -408,6 +424,10 @@ void World::fail_robot(int robot_id) {
     Task& task = mutable_task(id);
     kernel_.cancel(task.completion);
     task.completion = 0;
+    if (hold_range_) {
+      // No landing will look for its flight any more.
+      std::erase_if(in_flight_, [&](const auto& flight) { return flight.first == id; });
+    }
     robot.cpu_reserved -= task.cpu;
     robot.mem_reserved -= task.mem;
   }
@@ -726,6 +746,9 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt, int extra_dela
   task.robot = receiver;
   task.transferred = true;
   task.decided_at = now();
+  if (hold_range_) {
+    in_flight_.emplace_back(id, sender);
+  }
   // It lands, and starts, at the next cycle (model 5.3), or later by a late
   // award message.
   task.completion = kernel_.schedule(
@@ -742,6 +765,9 @@ void World::land(TaskId id) {
   robot.cpu_reserved -= task.cpu;
   robot.mem_reserved -= task.mem;
   task.completion = 0;
+  if (hold_range_ && !landed_in_range(task)) {
+    return;
+  }
   start(task, task.robot);
 }
 
@@ -945,6 +971,11 @@ void World::check_invariants() const {
   if (c != counts_) {
     throw std::logic_error(fmt::format(
         "invariant broken at cycle {}: the kept task counts differ from the tasks", now()));
+  }
+  if (hold_range_ && in_flight_.size() != c.reserved) {
+    // Every reservation knows its sender (mobility.hold_range).
+    throw std::logic_error(
+        fmt::format("invariant broken at cycle {}: reservations without their sender", now()));
   }
 }
 

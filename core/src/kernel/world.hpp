@@ -11,9 +11,12 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "kernel.hpp"
+#include "mobility.hpp"
 #include "scenario.hpp"
 #include "trace.hpp"
 
@@ -91,11 +94,16 @@ class WorldObserver {
   virtual void on_transfer(const Task& /*task*/, int /*from*/) {}
   // A robot failure sent the task back to its origin robot's queue.
   virtual void on_return(const Task& /*task*/, int /*from*/) {}
+  // With mobility.hold_range only: a transfer reached its land phase, with
+  // both robots in range (it starts) or not (it went back to `from`).
+  virtual void on_transfer_landed(const Task& /*task*/, int /*from*/, bool /*in_range*/) {}
 };
 
 class World {
  public:
-  World(const Scenario& scenario, EventQueue& kernel);
+  // `seed` seeds the mobility stream (derive_seed(seed, "mobility")) when
+  // the scenario enables `[mobility]`; it is not read otherwise.
+  World(const Scenario& scenario, EventQueue& kernel, std::uint64_t seed = 0);
 
   void add_observer(WorldObserver* observer) { observers_.push_back(observer); }
 
@@ -219,6 +227,17 @@ class World {
   // REQUIRES: it is down.
   void repair_robot(int robot_id);
 
+  // --- Movement (docs/model.md "Movement"; world_mobility.cpp) ------------
+  // Null unless the scenario enables `[mobility]`.
+  [[nodiscard]] const Mobility* mobility() const { return mobility_.get(); }
+  Mobility* mobility() { return mobility_.get(); }
+  // The move phase with mobility on: positions to this cycle's, then each
+  // robot's area from its position, and the neighbour grid again.
+  void move_mobile();
+  // The areas and the neighbour grid from the positions as they are (after
+  // a test placed robots by hand).
+  void sync_mobility();
+
   // --- Mechanics (model section 5) ----------------------------------------
   // Starts a queued task on `robot` now (5.1). With preempt, first evicts
   // strictly lower-priority running tasks there (5.4).
@@ -315,6 +334,10 @@ class World {
   std::vector<TaskId> eviction_victims_;
   void complete(TaskId id);
   void land(TaskId id);
+  // With mobility.hold_range: whether the landing task's two robots are
+  // still in range; if not, the task is back in its sender's queue (or has
+  // failed at its deadline) and the reservation is released.
+  bool landed_in_range(Task& task);
   void fail(Task& task);
   // fail() of a task lost with its failed robot.
   void lose(Task& task);
@@ -378,6 +401,10 @@ class World {
   mutable std::vector<std::size_t> area_slot_;  // per robot
   std::uint64_t next_start_order_ = 0;
   std::vector<WorldObserver*> observers_;
+  std::unique_ptr<Mobility> mobility_;
+  bool hold_range_ = false;
+  // With hold_range_: the sender of each reserved transfer, by task.
+  std::vector<std::pair<TaskId, int>> in_flight_;
 };
 
 }  // namespace mrta
