@@ -29,12 +29,13 @@ set(MRTASIM_LAYERS base scenario kernel host results formats engine api)
 set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/cancellation.cpp src/base/csv.cpp
     src/base/input_file.cpp src/base/file_lock.cpp src/base/atomic_file.cpp)
 set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp src/scenario/scenario_rules.cpp
-    src/scenario/scenario_check.cpp)
+    src/scenario/scenario_check.cpp src/scenario/gpu_keys.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
-    src/kernel/trace.cpp)
+    src/kernel/trace.cpp src/kernel/gpu.cpp)
 set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/host_services.cpp
     src/host/cycle_driver.cpp src/host/allocator_setup.cpp src/host/diagnostics.cpp
-    src/host/isolation.cpp src/host/child_call.cpp src/host/plugin_registry.cpp)
+    src/host/isolation.cpp src/host/child_call.cpp src/host/plugin_registry.cpp
+    src/host/host_gpu.cpp)
 set(MRTASIM_results_SOURCES src/results/stats.cpp src/results/metric_registry.cpp
     src/results/aggregation.cpp)
 set(MRTASIM_formats_SOURCES src/formats/replications.cpp src/formats/csv_files.cpp

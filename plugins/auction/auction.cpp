@@ -57,7 +57,8 @@ class Auction {
     const mrta::bid::Bid bid = mrta::bid::evaluate_with(
         mrta::Turn::free_cpu(self), mrta::Turn::free_mem(self), [] { return mrta::bid::Load{}; },
         mrta::bid::need_of(task), /*preemptive=*/false);
-    return mrta::bid::to_answer(bid);
+    // A task with GPU needs: the GPU rule of the bid (bid.hpp, with_gpu).
+    return mrta::bid::to_answer(mrta::bid::with_gpu(bid, turn, task));
   }
 
  private:

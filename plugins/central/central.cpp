@@ -83,6 +83,7 @@ class Central {
     rooms_.resize(robots.size());
     fit_tied_.resize(robots.size());
     lowest_running_.assign(robots.size(), LowestRunning{});
+    gpus_.clear();  // read again by the first task with GPU needs
     surplus_.clear();
     for (std::size_t i = 0; i < robots.size(); ++i) {
       const mrta_robot_state s = turn.state(robots[i]);
@@ -124,6 +125,9 @@ class Central {
       queue_surplus(turn, robots, task);
       return false;
     }
+    if (mrta::Turn::has_gpu_needs(task)) {
+      return place_gpu(turn, robots, task);
+    }
     if (const int index = most_free_fitting(turn, task); index >= 0) {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
@@ -153,6 +157,72 @@ class Central {
   }
 
   // The surplus goes to the area's robots in round robin (model 10).
+  // The GPU rule of the placement (docs/allocators.md, "GPU"): a task with
+  // GPU needs goes to a fitting robot (every typed resource, the host's
+  // rule) where it would run on the GPU, the one with the most free CPU +
+  // memory + GPU + GPU memory; when it runs on no GPU, to the fitting robot
+  // with the most free CPU + memory, as published. Ties are drawn as in
+  // most_free_fitting. Then eviction and the surplus as for any task, but
+  // it is not remembered as surplus: a task without GPU needs of the same
+  // size may fit where it did not. (A surplus of smaller CPU and memory
+  // needs is its surplus too: it needs them on a GPU as well.)
+  bool place_gpu(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
+    const mrta_task_gpu need = turn.task_gpu(task);
+    if (gpus_.size() != robots.size()) {
+      gpus_.resize(robots.size());
+      for (std::size_t i = 0; i < robots.size(); ++i) {
+        gpus_[i] = turn.gpu_state(robots[i]);
+      }
+    }
+    tied_.clear();
+    bool on_gpu = false;
+    double best = 0;
+    for (std::size_t i = 0; i < rooms_.size(); ++i) {
+      const Room& room = rooms_[i];
+      const mrta::Turn::Device where = mrta::Turn::device(gpus_[i], need);
+      if (room.cpu_used + task.cpu > room.cpu_capacity ||
+          room.mem_used + task.mem > room.mem_capacity || where == mrta::Turn::Device::none) {
+        continue;
+      }
+      const bool gpu = where == mrta::Turn::Device::gpu;
+      const mrta_robot_gpu& g = gpus_[i];
+      const double free = gpu ? room.free + ((g.capacity - g.running - g.reserved) +
+                                             (g.mem_capacity - g.mem_running - g.mem_reserved))
+                              : room.free;
+      if (tied_.empty() || (gpu && !on_gpu) || (gpu == on_gpu && free > best)) {
+        tied_.assign(1, static_cast<int>(i));
+        on_gpu = gpu;
+        best = free;
+      } else if (gpu == on_gpu && free == best) {
+        tied_.push_back(static_cast<int>(i));
+      }
+    }
+    if (const int index = draw(turn, tied_); index >= 0) {
+      const auto i = static_cast<std::size_t>(index);
+      check(turn.assign(task, robots[i]), "assign", task, robots[i]);
+      rooms_[i].cpu_running += task.cpu;
+      rooms_[i].mem_running += task.mem;
+      rooms_[i].update();
+      if (on_gpu) {
+        gpus_[i].running += need.gpu;
+        gpus_[i].mem_running += need.mem;
+      }
+      LowestRunning& lowest = lowest_running_[i];
+      if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
+        lowest.priority = task.priority;
+        lowest.any = true;
+      }
+      return false;
+    }
+    if (const int index = cheapest_eviction(turn, robots, task); index >= 0) {
+      const int robot = robots[static_cast<std::size_t>(index)];
+      check(turn.assign(task, robot, /*preempt=*/true), "assign with preemption", task, robot);
+      return true;
+    }
+    queue_surplus(turn, robots, task);
+    return false;
+  }
+
   void queue_surplus(mrta::Turn& turn, std::span<const int> robots, const mrta_task& task) {
     const int robot = robots[next_surplus_];
     ++round_robin_[static_cast<std::size_t>(area_)];
@@ -310,10 +380,11 @@ class Central {
     double cpu, mem;
   };
   static constexpr std::size_t kSurplusKept = 8;
-  std::vector<Need> surplus_;       // needs of tasks found surplus (surely_surplus)
-  std::vector<mrta_task> running_;  // buffer of may_evict_for
-  std::vector<int> tied_;           // indices of the robots tied for the best choice
-  std::vector<int> fit_tied_;       // most_free_fitting's ties, one per robot
+  std::vector<Need> surplus_;         // needs of tasks found surplus (surely_surplus)
+  std::vector<mrta_task> running_;    // buffer of may_evict_for
+  std::vector<int> tied_;             // indices of the robots tied for the best choice
+  std::vector<int> fit_tied_;         // most_free_fitting's ties, one per robot
+  std::vector<mrta_robot_gpu> gpus_;  // of robots_, this turn (place_gpu; empty: not read)
 };
 
 }  // namespace

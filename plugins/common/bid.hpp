@@ -134,6 +134,40 @@ template <class ActiveLoad>
       free_cpu, free_mem, [&active] { return active; }, task, preemptive);
 }
 
+// The GPU rule of the bid (docs/allocators.md, "GPU"; docs/model.md,
+// "Heterogeneous processors"), applied after the published function for a
+// task with GPU needs, on the bidder's own GPU:
+//   - it would run on the bidder's GPU (the host's device rule,
+//     mrta::Turn::device): a bid of a branch gets the free GPU share and
+//     the free GPU memory added, so a robot that runs it faster bids more;
+//   - it would run on the CPU: the published bid, unchanged;
+//   - it fits no GPU there and is gpu_only: no bid (the bid does not plan
+//     evictions on the GPU).
+// A task without GPU needs keeps the published bid, bit for bit.
+[[nodiscard]] inline Bid with_gpu(const Bid& bid, const mrta_robot_gpu& gpu,
+                                  const mrta_task_gpu& need) {
+  switch (mrta::Turn::device(gpu, need)) {
+    case mrta::Turn::Device::none: return Bid{kNoBid, Branch::none};
+    case mrta::Turn::Device::cpu: return bid;
+    case mrta::Turn::Device::gpu: break;
+  }
+  if (!bid.from_branch()) {
+    return bid;
+  }
+  const double free_gpu = gpu.capacity - gpu.running - gpu.reserved;
+  const double free_gpu_mem = gpu.mem_capacity - gpu.mem_running - gpu.mem_reserved;
+  return Bid{bid.value + (free_gpu + free_gpu_mem), bid.branch};
+}
+
+// The same asked of the host for the turn's robot (no call for a task
+// without GPU needs).
+[[nodiscard]] inline Bid with_gpu(const Bid& bid, const mrta::Turn& turn, const mrta_task& task) {
+  if (!mrta::Turn::has_gpu_needs(task)) {
+    return bid;
+  }
+  return with_gpu(bid, turn.gpu_state(), turn.task_gpu(task));
+}
+
 // Which bids take part in the auction (model 10, knob `valid_bids`).
 enum class Validity {
   any_branch,      // every bid computed by one of the three branches, even <= -2
@@ -193,20 +227,43 @@ class OwnRobot {
     }
     return load_;
   }
-  // The model's fit test (section 2) on the robot's current resources.
-  [[nodiscard]] bool fits(const mrta_task& task) { return mrta::Turn::fits(state(), task); }
+  // The robot's GPU, read as state() is (only for tasks with GPU needs).
+  [[nodiscard]] const mrta_robot_gpu& gpu() {
+    if (!gpu_known_) {
+      gpu_ = turn_.gpu_state();
+      gpu_known_ = true;
+    }
+    return gpu_;
+  }
+  // The model's fit test (section 2) on the robot's current resources, its
+  // GPU too for a task with GPU needs (mrta::Turn::fits).
+  [[nodiscard]] bool fits(const mrta_task& task) {
+    return mrta::Turn::fits(state(), task) &&
+           (!mrta::Turn::has_gpu_needs(task) ||
+            mrta::Turn::device(gpu(), turn_.task_gpu(task)) != mrta::Turn::Device::none);
+  }
+  // with_gpu on this robot's GPU.
+  [[nodiscard]] Bid with_gpu(const Bid& bid, const mrta_task& task) {
+    if (!mrta::Turn::has_gpu_needs(task)) {
+      return bid;
+    }
+    return mrta::bid::with_gpu(bid, gpu(), turn_.task_gpu(task));
+  }
   // The turn asked the host to run a task here: read everything again.
   void ran() {
     state_known_ = false;
     load_known_ = false;
+    gpu_known_ = false;
   }
 
  private:
   const mrta::Turn& turn_;
   mrta_robot_state state_{};
   mrta::Turn::RunningLoad load_;
+  mrta_robot_gpu gpu_{};
   bool state_known_ = false;
   bool load_known_ = false;
+  bool gpu_known_ = false;
 };
 
 // Step 1 of both auctions (model 6.2, 6.3): run every queued task that fits,

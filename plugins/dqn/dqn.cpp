@@ -190,7 +190,7 @@ class Dqn {
       const mrta_robot_state self = turn.state();
       const State s = mrta::dqn::make_state(self, task, run_, now,
                                             static_cast<int>(tasks.size() - 1 - i), false);
-      const int action = decide(me, s, mrta::Turn::fits(self, task),
+      const int action = decide(me, s, mrta::Turn::fits(self, task) && turn.gpu_allows(task),
                                 mrta::dqn::may_transfer(task, now, run_), rng);
       double reward = 0.0;
       switch (action) {
@@ -220,8 +220,8 @@ class Dqn {
     const std::int64_t now = turn.now();
     const mrta_robot_state self = turn.state();
     const State s = mrta::dqn::make_state(self, task, run_, now, self.queued, true);
-    const int action =
-        decide(me, s, mrta::Turn::fits(self, task), mrta::dqn::may_transfer(task, now, run_), rng);
+    const int action = decide(me, s, mrta::Turn::fits(self, task) && turn.gpu_allows(task),
+                              mrta::dqn::may_transfer(task, now, run_), rng);
     // Every acceptor is paid V_i, drawn or not; a decliner the "otherwise"
     // reward of its chosen action (a chosen transfer counts as failed).
     const double reward = action == mrta::dqn::kRun

@@ -89,10 +89,12 @@ class PAuction {
   // needs it.
   static mrta::bid::Bid own_bid(mrta::bid::OwnRobot& self, const mrta_task& task) {
     const mrta_robot_state& state = self.state();
-    return mrta::bid::evaluate_with(
+    const mrta::bid::Bid bid = mrta::bid::evaluate_with(
         mrta::Turn::free_cpu(state), mrta::Turn::free_mem(state),
         [&] { return mrta::bid::load_of(self.running_load()); }, mrta::bid::need_of(task),
         /*preemptive=*/true);
+    // A task with GPU needs: the GPU rule of the bid (bid.hpp, with_gpu).
+    return self.with_gpu(bid, task);
   }
 
   [[nodiscard]] bool may_offer(const mrta::Turn& turn, const mrta_task& task) const {

@@ -69,8 +69,16 @@ typedef struct mrta_task {
   int32_t postponements; /* j: how many times it was postponed so far */
   int32_t transferred;   /* 1 when it already moved once (never offered again) */
   int32_t robot;         /* robot holding it (queue, reservation or running) */
-  int32_t reserved_;     /* padding, keep 0 */
+  /* Flags the host sets (0 from a host or a scenario without GPUs; a plugin
+   * building a task keeps it 0): MRTA_TASK_GPU. The name stays for the
+   * plugins that copy it. */
+  int32_t reserved_;
 } mrta_task;
+
+/* In mrta_task.reserved_: the task may run on a GPU (gpu > 0), and it runs
+ * faster there or needs one: its needs are what `task_gpu` gives. Set only
+ * when the scenario has a GPU robot and a GPU-capable task type. */
+#define MRTA_TASK_GPU 1
 
 /* A robot's own resources as it knows them. */
 typedef struct mrta_robot_state {
@@ -82,6 +90,33 @@ typedef struct mrta_robot_state {
   int32_t queued;                    /* tasks in its queue (decided or not) */
   int32_t undecided;                 /* tasks still to decide this cycle */
 } mrta_robot_state;
+
+/* A robot's GPU (robot_gpu_state). Units as for the CPU: shares of a
+ * reference GPU (100 = one) and % of GPU memory. */
+typedef struct mrta_robot_gpu {
+  uint32_t struct_size; /* set by the caller: sizeof(mrta_robot_gpu) */
+  uint32_t reserved_;   /* keep 0 */
+  double capacity;      /* 0: the robot has no GPU */
+  double mem_capacity;
+  double running, mem_running;   /* of the tasks running on the GPU */
+  double reserved, mem_reserved; /* held for transfers placed on the GPU */
+} mrta_robot_gpu;
+
+/* Flags of mrta_task_gpu. */
+#define MRTA_GPU_CAPABLE 1u /* gpu > 0: may run on a GPU */
+#define MRTA_GPU_ONLY 2u    /* runs on a GPU or not at all */
+#define MRTA_GPU_ON 4u      /* running or reserved on its robot's GPU */
+
+/* A task's GPU needs (task_gpu). All 0 for a task without them. */
+typedef struct mrta_task_gpu {
+  uint32_t struct_size; /* set by the caller: sizeof(mrta_task_gpu) */
+  uint32_t flags;       /* MRTA_GPU_* */
+  double gpu;           /* GPU share while on a GPU */
+  double mem;           /* GPU memory while on a GPU */
+  double speedup;       /* >= 1 (1 without GPU needs) */
+  int32_t gpu_time;     /* its execution time on a GPU: max(1, ceil(time / speedup)) */
+  int32_t reserved_;    /* keep 0 */
+} mrta_task_gpu;
 
 /* Answer kinds to an offer. */
 #define MRTA_ANSWER_NO_BID 0  /* auction: no bid */
@@ -258,6 +293,17 @@ typedef struct mrta_host {
    * = priority 1), in start order, so each sum is bit for bit the one over
    * what `running` lists. Seen as `running` is; MRTA_OK or a refusal. */
   mrta_status (*running_load)(const mrta_turn* t, int32_t robot, double cpu[3], double mem[3]);
+
+  /* ---- Appended: heterogeneous processors (check struct_size) ---------
+   * A robot's GPU and a task's GPU needs (docs/model.md, "Heterogeneous
+   * processors"). The out structs start with struct_size: the caller sets
+   * it to sizeof as it was built, the host writes at most that many bytes
+   * (the struct_size field left as is) and refuses one below 8. */
+  /* The robot's GPU, seen as robot_state is: capacity 0 when it has none. */
+  mrta_status (*robot_gpu_state)(const mrta_turn* t, int32_t robot, struct mrta_robot_gpu* out);
+  /* A task's GPU needs, of any task alive (queued, reserved or running);
+   * MRTA_E_NOT_PENDING for one that finished or is unknown. */
+  mrta_status (*task_gpu)(const mrta_turn* t, uint64_t task, struct mrta_task_gpu* out);
 } mrta_host;
 
 /* ---- The plugin's table ------------------------------------------------ */

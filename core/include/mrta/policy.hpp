@@ -324,8 +324,72 @@ class Turn {
     return s.cpu_running + s.cpu_reserved + task.cpu <= s.cpu_capacity &&
            s.mem_running + s.mem_reserved + task.mem <= s.mem_capacity;
   }
+  // The whole fit test on the host's numbers: CPU and memory as above, and
+  // for a task with GPU needs the GPU too (a gpu_only task does not fit a
+  // robot without room on a GPU). The static fits() above is the CPU and
+  // memory part only.
   [[nodiscard]] bool fits(const mrta_task& task, int robot_id = -1) const {
-    return fits(state(robot_id), task);
+    return fits(state(robot_id), task) && gpu_allows(task, robot_id);
+  }
+
+  // ---- GPU (docs/model.md, "Heterogeneous processors") -----------------
+  // Whether the host marked the task as having GPU needs (MRTA_TASK_GPU;
+  // never from an older host, nor in a scenario without GPUs).
+  [[nodiscard]] static bool has_gpu_needs(const mrta_task& task) {
+    return (static_cast<std::uint32_t>(task.reserved_) & MRTA_TASK_GPU) != 0;
+  }
+  // Whether the host has the GPU services (appended after running_load).
+  [[nodiscard]] bool has_gpu_services() const {
+    return host_->struct_size >= offsetof(mrta_host, task_gpu) + sizeof(void*);
+  }
+  // The robot's GPU (capacity 0: none). An older host's robots have none.
+  [[nodiscard]] mrta_robot_gpu gpu_state(int robot_id = -1) const {
+    mrta_robot_gpu out{};
+    out.struct_size = sizeof(mrta_robot_gpu);
+    if (has_gpu_services()) {
+      host_->robot_gpu_state(turn_, robot_id < 0 ? robot() : robot_id, &out);
+    }
+    return out;
+  }
+  // The task's GPU needs (flags 0, speed-up 1: none; so too from an older host).
+  [[nodiscard]] mrta_task_gpu task_gpu(const mrta_task& task) const {
+    mrta_task_gpu out{};
+    out.struct_size = sizeof(mrta_task_gpu);
+    out.speedup = 1;
+    if (has_gpu_needs(task) && has_gpu_services()) {
+      host_->task_gpu(turn_, task.id, &out);
+    }
+    return out;
+  }
+  // Where the host would run the task: on the GPU when it fits there (GPU
+  // share and GPU memory, running + reserved + need <= capacity), else on
+  // the CPU, or nowhere for a gpu_only task. CPU and memory are not looked
+  // at (fits() does).
+  enum class Device { cpu, gpu, none };
+  [[nodiscard]] static Device device(const mrta_robot_gpu& gpu, const mrta_task_gpu& need) {
+    if ((need.flags & MRTA_GPU_CAPABLE) == 0) {
+      return Device::cpu;
+    }
+    if (gpu.capacity > 0 && gpu.running + gpu.reserved + need.gpu <= gpu.capacity &&
+        gpu.mem_running + gpu.mem_reserved + need.mem <= gpu.mem_capacity) {
+      return Device::gpu;
+    }
+    return (need.flags & MRTA_GPU_ONLY) != 0 ? Device::none : Device::cpu;
+  }
+  [[nodiscard]] Device device(const mrta_task& task, int robot_id = -1) const {
+    if (!has_gpu_needs(task)) {
+      return Device::cpu;  // no host call for a task without GPU needs
+    }
+    return device(gpu_state(robot_id), task_gpu(task));
+  }
+  // The GPU part of the fit test: true for a task without GPU needs.
+  [[nodiscard]] bool gpu_allows(const mrta_task& task, int robot_id = -1) const {
+    return device(task, robot_id) != Device::none;
+  }
+  // The task's execution time on that device.
+  [[nodiscard]] static int execution_time_on(const mrta_task& task, const mrta_task_gpu& need,
+                                             Device where) {
+    return where == Device::gpu ? need.gpu_time : task.execution_time;
   }
 
   mrta_status run(const mrta_task& task, bool preempt = false) {

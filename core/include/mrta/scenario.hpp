@@ -25,11 +25,19 @@ struct TaskType {
   std::string id;
   double cpu = 0;
   double mem = 0;
+  // GPU needs (docs/model.md, "Heterogeneous processors"): gpu > 0 makes
+  // the type GPU-capable; the defaults need no GPU.
+  double gpu = 0;          // GPU share on a GPU (% of a reference GPU)
+  double gpu_mem = 0;      // GPU memory on a GPU (%)
+  double gpu_speedup = 1;  // execution time on a GPU: ceil(time / speed-up), >= 1
+  bool gpu_only = false;   // runs on a GPU or not at all
 };
 
 struct RobotSpec {
   double cpu_capacity = 100;
   double mem_capacity = 100;
+  double gpu_capacity = 0;  // 0: no GPU (keys robots.gpu, robots.gpu_mem)
+  double gpu_mem_capacity = 0;
 };
 
 // One plugin parameter from the allocator's table, typed as TOML typed it.

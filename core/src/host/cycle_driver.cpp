@@ -47,6 +47,11 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
   // as when they were an observer of their own before it): one virtual call
   // per event instead of two.
   world_.add_observer(this);
+  // A trace file names its task types: their GPU needs are the scenario's
+  // types of those ids (docs/scenarios.md, "Trace files").
+  if (trace_ != nullptr && scenario.trace_file) {
+    world_.map_arrival_types(trace_->types);
+  }
 }
 
 Simulation::~Simulation() {

@@ -620,6 +620,16 @@ const mrta_host& Simulation::host_table() {
         return s.running_load(turn, robot, cpu, mem);
       });
     };
+    h.robot_gpu_state = [](const mrta_turn* t, std::int32_t robot, mrta_robot_gpu* out) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.robot_gpu_state(turn, robot, out);
+      });
+    };
+    h.task_gpu = [](const mrta_turn* t, std::uint64_t task, mrta_task_gpu* out) {
+      return guard(t, mrta_status{MRTA_ERROR}, [&](Simulation& s, const TurnState* turn) {
+        return s.task_gpu(turn, task, out);
+      });
+    };
     return h;
   }();
   return host;

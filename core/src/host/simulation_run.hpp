@@ -83,7 +83,7 @@ inline void write_c(const Task& task, mrta_task* out) {
   out->postponements = task.postponements;
   out->transferred = task.transferred ? 1 : 0;
   out->robot = task.robot;
-  out->reserved_ = 0;
+  out->reserved_ = task.gpu_type != 0 ? MRTA_TASK_GPU : 0;
 }
 static_assert(sizeof(mrta_task) == 64, "write_c writes every field of mrta_task");
 
@@ -99,6 +99,7 @@ inline mrta_task to_c(const Task& task) {
   out.postponements = task.postponements;
   out.transferred = task.transferred ? 1 : 0;
   out.robot = task.robot;
+  out.reserved_ = task.gpu_type != 0 ? MRTA_TASK_GPU : 0;
   return out;
 }
 
@@ -164,6 +165,9 @@ class Simulation final : public WorldObserver {
   mrta_status robot_state(const TurnState* t, int robot, mrta_robot_state* out);
 
   mrta_status running_load(const TurnState* t, int robot, double* cpu, double* mem);
+  // GPU services (host_gpu.cpp).
+  mrta_status robot_gpu_state(const TurnState* t, int robot, mrta_robot_gpu* out);
+  mrta_status task_gpu(const TurnState* t, std::uint64_t task, mrta_task_gpu* out);
   std::size_t running(const TurnState* t, int robot, mrta_task* buf, std::size_t cap);
 
   std::size_t pending(const TurnState* t, mrta_task* buf, std::size_t cap);

@@ -54,6 +54,8 @@ World::World(const Scenario& scenario, EventQueue& kernel)
     Robot robot;
     robot.cpu_capacity = spec.cpu_capacity;
     robot.mem_capacity = spec.mem_capacity;
+    robot.gpu_capacity = spec.gpu_capacity;
+    robot.gpu_mem_capacity = spec.gpu_mem_capacity;
     robot.area = scenario.start_area;
     robots_.push_back(std::move(robot));
   }
@@ -85,6 +87,7 @@ World::World(const Scenario& scenario, EventQueue& kernel)
     area_slot_[r] = r;
     start.push_back(static_cast<int>(r));
   }
+  init_gpu(scenario);
 }
 
 const std::vector<int>& World::areas_within(int area, int radius, int target) const {
@@ -196,8 +199,10 @@ void World::robots_in_range(int id, std::vector<int>& out) const {
 bool World::fits(const Task& task, int id) const {
   // Model section 2: used counts running tasks and transfer reservations.
   const Robot& r = robot(id);
+  // With GPU needs, every typed resource: a gpu_only task needs room on a GPU.
   return r.cpu_running + r.cpu_reserved + task.cpu <= r.cpu_capacity &&
-         r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity;
+         r.mem_running + r.mem_reserved + task.mem <= r.mem_capacity &&
+         (task.gpu_type == 0 || device(task, id) != Device::none);
 }
 
 void World::running_load(int id, double* cpu, double* mem) const {
@@ -303,6 +308,9 @@ TaskId World::arrive(const Arrival& arrival) {
   task.arrival = now();
   task.deadline = now() + laxity_;
   task.robot = arrival.robot;
+  if (gpu_on_ && arrival.type < gpu_type_of_.size()) {
+    task.gpu_type = gpu_type_of_[arrival.type];
+  }
   window_.push_back(slot);
   ++next_id_;
   ++counts_.arrived;
@@ -356,6 +364,7 @@ void World::start(Task& task, int robot_id) {
   Robot& robot = mutable_robot(robot_id);
   robot.cpu_running += task.cpu;
   robot.mem_running += task.mem;
+  hold_gpu(task, robot, /*reserved=*/false, +1);
   robot.running.push_back(task.id);
   robot.running_priority.push_back(task.priority);
   if (robot.load_known) {
@@ -373,7 +382,7 @@ void World::start(Task& task, int robot_id) {
   const TaskId id = task.id;
   // The completion is an event at its finish time; preemption cancels it.
   task.completion = kernel_.schedule(
-      now() + task.execution_time, kFinish,
+      now() + execution_time_on(task, task.on_gpu != 0), kFinish,
       [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->complete(task_id); },
       this, id);
   notify([&](WorldObserver& o) { o.on_start(task); });
@@ -415,7 +424,9 @@ bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* v
   for (const TaskId id : robot.running) {
     const Task& running = this->task(id);
     if (running.priority > task.priority) {
-      candidates.push_back({running.priority, running.start_order, running.cpu, running.mem, id});
+      const bool gpu = running.on_gpu != 0;
+      candidates.push_back({running.priority, running.start_order, running.cpu, running.mem, id,
+                            gpu ? gpu_need(running).gpu : 0.0, gpu ? gpu_need(running).mem : 0.0});
     }
   }
   // start_order is unique, so this order is total: no tie is left to the sort.
@@ -428,13 +439,19 @@ bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* v
             });
   double cpu_used = robot.cpu_running + robot.cpu_reserved;
   double mem_used = robot.mem_running + robot.mem_reserved;
+  double gpu_used = robot.gpu_running + robot.gpu_reserved;
+  double gpu_mem_used = robot.gpu_mem_running + robot.gpu_mem_reserved;
   double sum = 0;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     const EvictionCandidate& victim = candidates[i];
     cpu_used -= victim.cpu;
     mem_used -= victim.mem;
+    gpu_used -= victim.gpu;
+    gpu_mem_used -= victim.gpu_mem;
     sum += victim.cpu + victim.mem;
-    if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity) {
+    // Until it fits on every typed resource (a victim's GPU is freed too).
+    if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity &&
+        (task.gpu_type == 0 || device_with(task, robot, gpu_used, gpu_mem_used) != Device::none)) {
       if (victims != nullptr) {
         for (std::size_t k = 0; k <= i; ++k) {
           victims->push_back(candidates[k].id);
@@ -476,6 +493,8 @@ void World::evict(TaskId id) {
   task.completion = 0;
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
+  hold_gpu(task, robot, /*reserved=*/false, -1);
+  task.on_gpu = 0;
   remove_running(robot, id);
   // Back to its robot's queue, from scratch, with its original deadline.
   set_state(task, TaskState::Queued);
@@ -504,6 +523,8 @@ mrta_status World::run(TaskId id, int robot_id, bool preempt) {
     }
   }
   remove_queued(mutable_robot(task.robot), task);
+  // Its device is chosen now, after any eviction (model, "Heterogeneous processors").
+  task.on_gpu = task.gpu_type != 0 && device(task, robot_id) == Device::gpu ? 1 : 0;
   start(task, robot_id);
   return MRTA_OK;
 }
@@ -585,6 +606,9 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   Robot& robot = mutable_robot(receiver);
   robot.cpu_reserved += task.cpu;
   robot.mem_reserved += task.mem;
+  // The device is chosen at the award, and its GPU share reserved with it.
+  task.on_gpu = task.gpu_type != 0 && device(task, receiver) == Device::gpu ? 1 : 0;
+  hold_gpu(task, robot, /*reserved=*/true, +1);
   set_state(task, TaskState::Reserved);
   task.robot = receiver;
   task.transferred = true;
@@ -603,6 +627,7 @@ void World::land(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_reserved -= task.cpu;
   robot.mem_reserved -= task.mem;
+  hold_gpu(task, robot, /*reserved=*/true, -1);
   start(task, task.robot);
 }
 
@@ -611,6 +636,7 @@ void World::complete(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
+  hold_gpu(task, robot, /*reserved=*/false, -1);
   remove_running(robot, id);
   set_state(task, TaskState::Completed);
   task.completion = 0;
@@ -780,6 +806,7 @@ void World::check_invariants() const {
     throw std::logic_error(fmt::format(
         "invariant broken at cycle {}: the kept task counts differ from the tasks", now()));
   }
+  check_gpu_invariants();
 }
 
 }  // namespace mrta

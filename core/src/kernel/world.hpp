@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "kernel.hpp"
@@ -36,6 +37,11 @@ struct Task {
   Time deadline = 0;  // last cycle it may start
   int postponements = 0;
   bool transferred = false;
+  // GPU (model "Heterogeneous processors", gpu.cpp): whether it runs, or is
+  // reserved, on its robot's GPU, and its GPU needs (World::gpu_need; 0:
+  // none). In what was padding: a Task stays 96 bytes.
+  std::uint8_t on_gpu = 0;
+  std::uint16_t gpu_type = 0;
   int robot = 0;  // holder: queue, reservation or running
   TaskState state = TaskState::Queued;
   Time decided_at = -1;  // cycle of its last decision (one per cycle)
@@ -51,6 +57,13 @@ struct Robot {
   double mem_running = 0;
   double cpu_reserved = 0;
   double mem_reserved = 0;
+  // The GPU (capacity 0: none) and what its tasks use, as for the CPU.
+  double gpu_capacity = 0;
+  double gpu_mem_capacity = 0;
+  double gpu_running = 0;
+  double gpu_mem_running = 0;
+  double gpu_reserved = 0;
+  double gpu_mem_reserved = 0;
   int area = 0;
   std::vector<TaskId> queue;    // sorted by (priority, deadline, arrival, id)
   std::vector<TaskId> running;  // in start order
@@ -167,6 +180,31 @@ class World {
   }
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
+
+  // --- GPU (docs/model.md "Heterogeneous processors"; gpu.cpp) ------------
+  // What a task type with gpu > 0 needs on a GPU; gpu_need(0) needs none.
+  struct GpuNeed {
+    double gpu = 0;
+    double mem = 0;
+    double speedup = 1;
+    bool only = false;
+  };
+  [[nodiscard]] const GpuNeed& gpu_need(const Task& task) const {
+    return gpu_needs_[task.gpu_type];
+  }
+  // The arrivals' type indices are those of `names` (a trace read from a
+  // file): each maps to the scenario's task type of that id (none: no GPU
+  // needs). By default they are the scenario's own type indices.
+  void map_arrival_types(const std::vector<std::string>& names);
+  enum class Device : std::uint8_t { cpu, gpu, none };
+  // Where `task` would run on `robot` now (model rule: on the GPU when it
+  // fits there, else on the CPU unless it is gpu_only). CPU and memory
+  // are not looked at: fits() does.
+  [[nodiscard]] Device device(const Task& task, int robot) const;
+  // The execution time of `task` where it runs: ceil(time / speed-up), at
+  // least 1 cycle, on a GPU; its own time on a CPU.
+  [[nodiscard]] int execution_time_on(const Task& task, bool on_gpu) const;
+  [[nodiscard]] bool gpu_on() const { return gpu_on_; }
   // The CPU and memory of `robot`'s running tasks per priority (index 0 =
   // priority 1), summed in start order: the bid function's active load
   // (model 6.2). An auction asks it of every bidder for every offer it
@@ -272,7 +310,18 @@ class World {
     std::uint64_t start_order;
     double cpu, mem;
     TaskId id;
+    double gpu, gpu_mem;  // what it holds on the GPU (0 when on the CPU)
   };
+  // The device rule of device() against GPU use given as sums (an
+  // eviction plan's, with its victims taken out).
+  [[nodiscard]] Device device_with(const Task& task, const Robot& robot, double gpu_used,
+                                   double gpu_mem_used) const;
+  // The GPU resources of `task` on `robot`: `sign` +1 takes, -1 gives back,
+  // into the running (reserved = false) or reserved sums. Nothing for a
+  // task on the CPU.
+  void hold_gpu(const Task& task, Robot& robot, bool reserved, double sign);
+  // The GPU part of check_invariants.
+  void check_gpu_invariants() const;
   // Scratch of plan_eviction, kept from call to call (a World belongs to
   // one thread).
   mutable std::vector<EvictionCandidate> eviction_candidates_;
@@ -338,6 +387,14 @@ class World {
   mutable std::vector<std::size_t> area_slot_;  // per robot
   std::uint64_t next_start_order_ = 0;
   std::vector<WorldObserver*> observers_;
+  // GPU: on when a robot has a GPU and a task type may use one; else no task
+  // has GPU needs and nothing of it runs. gpu_needs_[0] is "none";
+  // gpu_type_of_[arrival type] the Task::gpu_type of its arrivals.
+  bool gpu_on_ = false;
+  std::vector<GpuNeed> gpu_needs_;
+  std::vector<std::uint16_t> gpu_type_of_;
+  std::vector<std::string> type_ids_;  // of gpu_type_of_'s default (the scenario's)
+  void init_gpu(const Scenario& scenario);
 };
 
 }  // namespace mrta

@@ -10,6 +10,7 @@
 
 #include "toml.hpp"
 
+#include "gpu_keys.hpp"
 #include "input_file.hpp"
 #include "scenario_rules.hpp"
 
@@ -129,6 +130,30 @@ class Reader {
   std::string source_;
 };
 
+// The reader as the GPU keys see it (gpu_keys.hpp).
+class GpuReader final : public GpuKeyReader {
+ public:
+  explicit GpuReader(const Reader& reader) : reader_(reader) {}
+  [[noreturn]] void fail(const toml::node* node, std::string_view key,
+                         std::string_view what) const override {
+    reader_.fail(node, key, what);
+  }
+  [[nodiscard]] double number(const toml::node* node, std::string_view key) const override {
+    return reader_.number(node, key);
+  }
+  [[nodiscard]] bool boolean(const toml::node* node, std::string_view key) const override {
+    const auto value = node->value_exact<bool>();
+    if (!value) {
+      reader_.fail(node, key,
+                   fmt::format("expected true or false, got {}", Reader::type_name(*node)));
+    }
+    return *value;
+  }
+
+ private:
+  const Reader& reader_;
+};
+
 // Parses the value of `--set key=value`: TOML if it parses as a TOML value,
 // else the bare text as a string (so `--set transfer.range=all` works).
 toml::table parse_override_value(std::string_view text) {
@@ -198,7 +223,7 @@ void read_robots(const Reader& reader, const toml::table& root, Scenario& scenar
   } else if (node->is_integer()) {
     count = reader.integer(root, "", "robots", 7, kRobotsRange);
   } else if (const toml::table* table = node->as_table()) {
-    reader.check_keys(*table, "robots", {"count", "cpu", "mem", "start_area"});
+    reader.check_keys(*table, "robots", {"count", "cpu", "mem", "start_area", "gpu", "gpu_mem"});
     count = reader.integer(*table, "robots", "count", 7, kRobotsRange);
     scenario.start_area =
         static_cast<int>(reader.integer(*table, "robots", "start_area", 0, kStartAreaRange));
@@ -235,6 +260,9 @@ void read_robots(const Reader& reader, const toml::table& root, Scenario& scenar
     if (!mem.empty()) {
       scenario.robots[i].mem_capacity = mem[i];
     }
+  }
+  if (node != nullptr && node->is_table()) {
+    read_robot_gpu(GpuReader(reader), *node->as_table(), scenario.robots);
   }
 }
 
@@ -357,7 +385,8 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
       if (type == nullptr) {
         reader.fail(&item, "tasks.set", "each task type is a table {id, cpu, mem}");
       }
-      reader.check_keys(*type, "tasks.set", {"id", "cpu", "mem"});
+      reader.check_keys(*type, "tasks.set",
+                        {"id", "cpu", "mem", "gpu", "gpu_mem", "gpu_speedup", "gpu_only"});
       TaskType parsed;
       for (const char* key : {"id", "cpu", "mem"}) {
         if (type->get(key) == nullptr) {
@@ -376,6 +405,7 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
         reader.fail(&item, "tasks.set",
                     fmt::format("task type {}: cpu and mem must be > 0", parsed.id));
       }
+      read_type_gpu(GpuReader(reader), *type, parsed);
       scenario.task_types.push_back(parsed);
     }
     if (scenario.task_types.empty()) {
@@ -389,6 +419,9 @@ void read_tasks(const Reader& reader, const toml::table& root, Scenario& scenari
   if (const TaskType* type = task_larger_than_every_robot(scenario)) {
     // With the default set, point at the robots that are too small.
     reader.fail(set != nullptr ? set : root.get("robots"), "tasks.set", task_too_large_text(*type));
+  }
+  if (const GpuProblem gpu = gpu_problem(scenario); !gpu.key.empty()) {
+    reader.fail(set != nullptr ? set : root.get("robots"), gpu.key, gpu.what);
   }
 }
 

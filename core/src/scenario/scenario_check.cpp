@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 
+#include "gpu_keys.hpp"
 #include "scenario.hpp"
 #include "scenario_rules.hpp"
 
@@ -128,6 +129,9 @@ class Checker {
     }
     if (const TaskType* type = task_larger_than_every_robot(scenario_)) {
       fail("tasks.set", task_too_large_text(*type));
+    }
+    if (const GpuProblem gpu = gpu_problem(scenario_); !gpu.key.empty()) {
+      fail(gpu.key, gpu.what);
     }
   }
 
