@@ -6,7 +6,8 @@ set(cli_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARG
 foreach(case IN ITEMS help version usage_errors check_baseline allocator_names input_files
                       set_invalid trace_roundtrip determinism plugins replications
                       jobs_invariance replications_bad seeds names unlisted_tables exit_codes
-                      param_limits state_keys isolation_identical memory determinism_save)
+                      param_limits state_keys isolation_identical memory determinism_save
+                      gpu)
   add_test(NAME cli.${case} COMMAND ${cli_driver} ${case})
 endforeach()
 # `mrtasim sweep` (sweep_test.sh); mpi is skipped (77) without MPI.

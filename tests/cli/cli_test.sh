@@ -283,6 +283,32 @@ case $case_name in
     cmp "$work/trace.csv" "$work/stdout.csv" || fail "trace --out and stdout differ"
     ;;
 
+  gpu)
+    # scenarios/gpu.toml (docs/model.md, "Heterogeneous processors"): its
+    # trace is the one of the same scenario without the GPU keys, byte for
+    # byte (a trace carries no GPU columns); read back, it gives the run of
+    # the generated trace (its type column finds the GPU needs); and the
+    # run keeps every invariant, the GPU's among them.
+    gpu=$root/scenarios/gpu.toml
+    sed -e '/^gpu/d' -e 's/, gpu = [^}]*}/}/' "$gpu" >"$work/nogpu.toml"
+    grep -Eq '^[^#]*(gpu =|gpu_)' "$work/nogpu.toml" && fail "the GPU keys were not all taken out"
+    short=(--set cycles=300 --set warmup=50)
+    run 0 "$tool" trace "$gpu" "${short[@]}" --out "$work/gpu.csv"
+    run 0 "$tool" trace "$work/nogpu.toml" "${short[@]}" --out "$work/nogpu.csv"
+    cmp "$work/gpu.csv" "$work/nogpu.csv" || fail "the GPU keys changed the trace"
+    { echo 'trace = "gpu.csv"'; cat "$gpu"; } >"$work/replay.toml"
+    classic=(--allocators local,auction,pauction,central --replications 1 --no-timing --quiet
+      --check-invariants "${short[@]}")
+    run 0 "$tool" run "$gpu" "${classic[@]}" --out "$work/generated"
+    run 0 "$tool" run "$work/replay.toml" "${classic[@]}" --out "$work/replayed"
+    cmp "$work/generated/summary.json" "$work/replayed/summary.json" ||
+      fail "summary.json differs between the generated and the replayed GPU trace"
+    # The GPU changes the outcome: the same trace without the GPU keys differs.
+    run 0 "$tool" run "$work/nogpu.toml" "${classic[@]}" --out "$work/nogpu"
+    cmp -s "$work/generated/summary.json" "$work/nogpu/summary.json" &&
+      fail "the GPU keys changed nothing"
+    ;;
+
   determinism)
     # Two runs without timing are byte-identical; another seed is not. The
     # whole baseline for the classic allocators, a shortened one for dqn
