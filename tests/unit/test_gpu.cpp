@@ -506,3 +506,104 @@ TEST_CASE("bid: the GPU rule adds the free GPU where the task runs on it, else n
   need.flags = 0;
   CHECK(bid::with_gpu(published, gpu, need).value == 120);
 }
+
+// ------------------------------------------------- the C services, raw --
+
+namespace {
+
+// A plugin in C terms: it calls the GPU services itself, as one built
+// against an older header would with its shorter structs.
+struct RawSeen {
+  mrta_status small_status = MRTA_ERROR;
+  double small_capacity = -1;
+  double guard = -1;  // the byte after the small struct: never written
+  mrta_status tiny_status = MRTA_OK;
+  mrta_status unknown_status = MRTA_OK;
+  mrta_status need_status = MRTA_ERROR;
+  std::uint32_t need_flags = 0;
+  std::int32_t need_time = 0;
+  std::int32_t flag_in_task = 0;
+  bool done = false;
+};
+RawSeen g_raw;
+const mrta_host* g_raw_host = nullptr;
+
+void* raw_create(const mrta_host* host, const mrta_params* /*params*/,
+                 const mrta_run_info* /*info*/, char* /*err*/, std::size_t /*cap*/) {
+  g_raw_host = host;
+  return &g_raw;
+}
+
+mrta_status raw_turn(void* /*self*/, mrta_turn* turn) {
+  const mrta_host& h = *g_raw_host;
+  if (g_raw.done || h.turn_robot(turn) != 0) {
+    return MRTA_OK;
+  }
+  g_raw.done = true;
+  // An older struct: struct_size, padding, capacity; then a guard.
+  struct {
+    std::uint32_t struct_size;
+    std::uint32_t reserved_;
+    double capacity;
+    double guard;
+  } small{16, 0, -1, -1};
+  g_raw.small_status =
+      h.robot_gpu_state(turn, 0, reinterpret_cast<mrta_robot_gpu*>(static_cast<void*>(&small)));
+  g_raw.small_capacity = small.capacity;
+  g_raw.guard = small.guard;
+  mrta_robot_gpu tiny{};
+  tiny.struct_size = 4;  // below the 8-byte header: refused
+  g_raw.tiny_status = h.robot_gpu_state(turn, 0, &tiny);
+  mrta_task_gpu need{};
+  need.struct_size = sizeof(need);
+  g_raw.unknown_status = h.task_gpu(turn, 999999, &need);  // no such task: refused
+  mrta_task tasks[4];
+  const std::size_t n = h.pending(turn, tasks, 4);
+  if (n > 0) {
+    g_raw.flag_in_task = tasks[0].reserved_;
+    g_raw.need_status = h.task_gpu(turn, tasks[0].id, &need);
+    g_raw.need_flags = need.flags;
+    g_raw.need_time = need.gpu_time;
+  }
+  return MRTA_OK;
+}
+
+}  // namespace
+
+TEST_CASE("gpu host services in C: a shorter struct gets its fields only, a bad one is refused") {
+  mrta_policy table{};
+  table.abi_version = MRTA_ABI_VERSION;
+  table.struct_size = sizeof(mrta_policy);
+  table.name = "raw-gpu";
+  table.description = "calls the GPU services itself";
+  table.version = "1";
+  table.create = raw_create;
+  table.destroy = [](void*) {};
+  table.last_error = [](void*) { return ""; };
+  table.robot_turn = raw_turn;
+  static const mrta_policy kept = table;
+  const Scenario scenario = test::scenario_from(kFleet);
+  Trace trace = test::empty_trace(scenario);
+  trace.arrivals[0] = {typed(0, 0, 10, 1, 8)};
+  PreparedAllocator prepared;
+  prepared.spec.name = "raw-gpu";
+  prepared.spec.plugin = "raw-gpu";
+  prepared.library = PluginLibrary::in_process(kept, nullptr);
+  RunOptions options;
+  options.check_invariants = true;
+  options.timing = false;
+  g_raw = RawSeen{};
+  const AllocatorResult result = simulate(scenario, trace, prepared, scenario.seed, options);
+  REQUIRE(g_raw.done);
+  CHECK(g_raw.small_status == MRTA_OK);
+  CHECK(g_raw.small_capacity == 100);
+  CHECK(g_raw.guard == -1);
+  CHECK(g_raw.tiny_status == MRTA_E_BAD_ARGUMENT);
+  CHECK(g_raw.unknown_status == MRTA_E_NOT_PENDING);
+  CHECK(g_raw.flag_in_task == MRTA_TASK_GPU);
+  CHECK(g_raw.need_status == MRTA_OK);
+  CHECK(g_raw.need_flags == MRTA_GPU_CAPABLE);
+  CHECK(g_raw.need_time == 4);
+  // The two refusals are counted, as every refused request is.
+  CHECK(result.summary.invalid_actions == 2);
+}

@@ -49,8 +49,8 @@ std::string random_gpu_case(std::mt19937_64& rng, int index) {
        << ", gpu = " << pick(10, 40) << ", gpu_mem = " << pick(0, 40)
        << ", gpu_speedup = " << pick(1, 4) << ".5},\n"
        << "  {id = \"o\", cpu = " << pick(5, 30) << ", mem = " << pick(5, 30)
-       << ", gpu = " << pick(10, 40) << ", gpu_mem = " << pick(0, 40) << ", gpu_speedup = "
-       << pick(1, 3) << ", gpu_only = true},\n"
+       << ", gpu = " << pick(10, 40) << ", gpu_mem = " << pick(0, 40)
+       << ", gpu_speedup = " << pick(1, 3) << ", gpu_only = true},\n"
        << "  {id = \"c\", cpu = " << pick(5, 50) << ", mem = " << pick(5, 50) << "},\n"
        << "]\n";
   return toml.str();
