@@ -171,17 +171,17 @@ TEST_CASE("gpu: a task of time 8 and speed-up 2 runs 4 cycles on a GPU robot, 8 
     CHECK(b.world->task(on_gpu).on_gpu == 1);
     CHECK(b.world->task(on_cpu).on_gpu == 0);
     // The GPU share and memory are held as the CPU's are, the CPU's too.
-    CHECK(b.world->robot(0).gpu_running == 50);
-    CHECK(b.world->robot(0).gpu_mem_running == 20);
+    CHECK(b.world->gpu(0).running == 50);
+    CHECK(b.world->gpu(0).mem_running == 20);
     CHECK(b.world->robot(0).cpu_running == 10);
-    CHECK(b.world->robot(1).gpu_running == 0);
+    CHECK(b.world->gpu(1).running == 0);
   });
   b.at(3, kSample, [&] { CHECK(b.world->has_task(on_gpu)); });
   b.at(4, kSample, [&] {
     CHECK(b.world->finished(on_gpu));  // 0 + ceil(8 / 2) = 4
     CHECK(b.world->has_task(on_cpu));
-    CHECK(b.world->robot(0).gpu_running == 0);
-    CHECK(b.world->robot(0).gpu_mem_running == 0);
+    CHECK(b.world->gpu(0).running == 0);
+    CHECK(b.world->gpu(0).mem_running == 0);
   });
   b.at(7, kSample, [&] { CHECK(b.world->has_task(on_cpu)); });
   b.at(8, kSample, [&] { CHECK(b.world->finished(on_cpu)); });  // 0 + 8
@@ -228,7 +228,7 @@ TEST_CASE("gpu: fits checks every typed resource, and where a GPU task runs") {
     CHECK(b.world->device(b.world->task(may), 0) == World::Device::cpu);
     REQUIRE(b.world->run(may, 0, false) == MRTA_OK);
     CHECK(b.world->task(may).on_gpu == 0);
-    CHECK(b.world->robot(0).gpu_running == 60);
+    CHECK(b.world->gpu(0).running == 60);
     // A task without GPU needs is never placed on a GPU.
     CHECK(b.world->device(b.world->task(cpu), 0) == World::Device::cpu);
     REQUIRE(b.world->run(cpu, 0, false) == MRTA_OK);
@@ -243,16 +243,16 @@ TEST_CASE("gpu: a transfer reserves the GPU share on the receiver, and it lands 
   b.at(0, kDecide, [&] {
     REQUIRE(b.world->reserve(moved, 0, false) == MRTA_OK);
     CHECK(b.world->task(moved).on_gpu == 1);
-    CHECK(b.world->robot(0).gpu_reserved == 50);
-    CHECK(b.world->robot(0).gpu_mem_reserved == 20);
-    CHECK(b.world->robot(0).gpu_running == 0);
+    CHECK(b.world->gpu(0).reserved == 50);
+    CHECK(b.world->gpu(0).mem_reserved == 20);
+    CHECK(b.world->gpu(0).running == 0);
     // The reservation counts as used: 50 + 60 > 100 for the gpu_only task.
     CHECK_FALSE(b.world->fits(b.world->task(blocked), 0));
   });
   b.at(1, kDecide, [&] {
     CHECK(b.world->task(moved).state == TaskState::Running);
-    CHECK(b.world->robot(0).gpu_reserved == 0);
-    CHECK(b.world->robot(0).gpu_running == 50);
+    CHECK(b.world->gpu(0).reserved == 0);
+    CHECK(b.world->gpu(0).running == 50);
   });
   // Landed and started at cycle 1: ceil(8 / 2) = 4 cycles, done at 5.
   b.at(4, kSample, [&] { CHECK(b.world->has_task(moved)); });
@@ -279,8 +279,8 @@ TEST_CASE("gpu: eviction frees GPU resources too, and evicts until the GPU fits"
     CHECK(b.world->task(low_gpu).state == TaskState::Queued);
     CHECK(b.world->task(low_gpu).on_gpu == 0);
     CHECK(b.world->task(boss).on_gpu == 1);
-    CHECK(b.world->robot(0).gpu_running == 60);
-    CHECK(b.world->robot(0).gpu_mem_running == 30);
+    CHECK(b.world->gpu(0).running == 60);
+    CHECK(b.world->gpu(0).mem_running == 30);
     CHECK(b.world->robot(0).cpu_running == 10);
   });
 }

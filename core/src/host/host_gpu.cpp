@@ -29,15 +29,15 @@ mrta_status Simulation::robot_gpu_state(const TurnState* t, int robot, mrta_robo
   if (out == nullptr || out->struct_size < kHeader || !may_see(t, robot)) {
     return refuse(t, "robot_gpu_state", MRTA_E_BAD_ARGUMENT);
   }
-  const Robot& r = world_.robot(robot);
+  const RobotGpu& r = world_.gpu(robot);
   mrta_robot_gpu full{};
   full.struct_size = sizeof(mrta_robot_gpu);
-  full.capacity = r.gpu_capacity;
-  full.mem_capacity = r.gpu_mem_capacity;
-  full.running = r.gpu_running;
-  full.mem_running = r.gpu_mem_running;
-  full.reserved = r.gpu_reserved;
-  full.mem_reserved = r.gpu_mem_reserved;
+  full.capacity = r.capacity;
+  full.mem_capacity = r.mem_capacity;
+  full.running = r.running;
+  full.mem_running = r.mem_running;
+  full.reserved = r.reserved;
+  full.mem_reserved = r.mem_reserved;
   write_up_to(full, out);
   return MRTA_OK;
 }

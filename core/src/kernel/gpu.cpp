@@ -21,6 +21,16 @@ void World::init_gpu(const Scenario& scenario) {
   gpu_type_of_.assign(scenario.task_types.size(), 0);
   type_ids_.clear();
   gpu_on_ = gpu_in_use(scenario);
+  gpus_.clear();
+  if (std::any_of(scenario.robots.begin(), scenario.robots.end(),
+                  [](const RobotSpec& r) { return r.gpu_capacity > 0; })) {
+    for (const RobotSpec& spec : scenario.robots) {
+      RobotGpu gpu;
+      gpu.capacity = spec.gpu_capacity;
+      gpu.mem_capacity = spec.gpu_mem_capacity;
+      gpus_.push_back(gpu);
+    }
+  }
   for (std::size_t k = 0; k < scenario.task_types.size(); ++k) {
     const TaskType& type = scenario.task_types[k];
     type_ids_.push_back(type.id);
@@ -47,7 +57,7 @@ void World::map_arrival_types(const std::vector<std::string>& names) {
   gpu_type_of_ = std::move(mapped);
 }
 
-World::Device World::device_with(const Task& task, const Robot& robot, double gpu_used,
+World::Device World::device_with(const Task& task, const RobotGpu& gpu, double gpu_used,
                                  double gpu_mem_used) const {
   if (task.gpu_type == 0) {
     return Device::cpu;
@@ -55,17 +65,16 @@ World::Device World::device_with(const Task& task, const Robot& robot, double gp
   const GpuNeed& need = gpu_needs_[task.gpu_type];
   // On the GPU whenever it fits there (a speed-up is >= 1: never slower),
   // with the fit test of model 2 on both GPU resources.
-  if (robot.gpu_capacity > 0 && gpu_used + need.gpu <= robot.gpu_capacity &&
-      gpu_mem_used + need.mem <= robot.gpu_mem_capacity) {
+  if (gpu.capacity > 0 && gpu_used + need.gpu <= gpu.capacity &&
+      gpu_mem_used + need.mem <= gpu.mem_capacity) {
     return Device::gpu;
   }
   return need.only ? Device::none : Device::cpu;
 }
 
 World::Device World::device(const Task& task, int robot_id) const {
-  const Robot& r = robot(robot_id);
-  return device_with(task, r, r.gpu_running + r.gpu_reserved,
-                     r.gpu_mem_running + r.gpu_mem_reserved);
+  const RobotGpu& g = gpu(robot_id);
+  return device_with(task, g, g.running + g.reserved, g.mem_running + g.mem_reserved);
 }
 
 int World::execution_time_on(const Task& task, bool on_gpu) const {
@@ -78,17 +87,18 @@ int World::execution_time_on(const Task& task, bool on_gpu) const {
   return std::max(1, static_cast<int>(time));
 }
 
-void World::hold_gpu(const Task& task, Robot& robot, bool reserved, double sign) {
+void World::hold_gpu(const Task& task, int robot_id, bool reserved, double sign) {
   if (task.on_gpu == 0) {
-    return;
+    return;  // (so gpus_ is not empty below: a task on a GPU has a robot with one)
   }
   const GpuNeed& need = gpu_needs_[task.gpu_type];
+  RobotGpu& gpu = gpus_[static_cast<std::size_t>(robot_id)];
   if (reserved) {
-    robot.gpu_reserved += sign * need.gpu;
-    robot.gpu_mem_reserved += sign * need.mem;
+    gpu.reserved += sign * need.gpu;
+    gpu.mem_reserved += sign * need.mem;
   } else {
-    robot.gpu_running += sign * need.gpu;
-    robot.gpu_mem_running += sign * need.mem;
+    gpu.running += sign * need.gpu;
+    gpu.mem_running += sign * need.mem;
   }
 }
 
@@ -110,7 +120,7 @@ void World::check_gpu_invariants() const {
     }
     const GpuNeed& need = gpu_needs_[task.gpu_type];
     if (task.on_gpu != 0) {
-      if (task.gpu_type == 0 || robots_[static_cast<std::size_t>(task.robot)].gpu_capacity <= 0) {
+      if (task.gpu_type == 0 || gpu(task.robot).capacity <= 0) {
         fail_with("on a GPU without GPU needs, or on a robot without a GPU");
       }
       if (task.state == TaskState::Queued) {
@@ -131,19 +141,19 @@ void World::check_gpu_invariants() const {
     }
   }
   for (std::size_t r = 0; r < n; ++r) {
-    const Robot& robot = robots_[r];
+    const RobotGpu& robot = gpu(static_cast<int>(r));
     const auto fail_with = [&](std::string_view what) {
       throw std::logic_error(
           fmt::format("invariant broken at cycle {} on robot {}: {}", now(), r, what));
     };
-    if (robot.gpu_running + robot.gpu_reserved > robot.gpu_capacity + kEpsilon ||
-        robot.gpu_mem_running + robot.gpu_mem_reserved > robot.gpu_mem_capacity + kEpsilon) {
+    if (robot.running + robot.reserved > robot.capacity + kEpsilon ||
+        robot.mem_running + robot.mem_reserved > robot.mem_capacity + kEpsilon) {
       fail_with("above GPU capacity");
     }
-    if (std::abs(robot.gpu_running - run[r]) > kEpsilon ||
-        std::abs(robot.gpu_mem_running - run_mem[r]) > kEpsilon ||
-        std::abs(robot.gpu_reserved - res[r]) > kEpsilon ||
-        std::abs(robot.gpu_mem_reserved - res_mem[r]) > kEpsilon) {
+    if (std::abs(robot.running - run[r]) > kEpsilon ||
+        std::abs(robot.mem_running - run_mem[r]) > kEpsilon ||
+        std::abs(robot.reserved - res[r]) > kEpsilon ||
+        std::abs(robot.mem_reserved - res_mem[r]) > kEpsilon) {
       fail_with("GPU bookkeeping differs from its tasks");
     }
   }

@@ -54,8 +54,6 @@ World::World(const Scenario& scenario, EventQueue& kernel)
     Robot robot;
     robot.cpu_capacity = spec.cpu_capacity;
     robot.mem_capacity = spec.mem_capacity;
-    robot.gpu_capacity = spec.gpu_capacity;
-    robot.gpu_mem_capacity = spec.gpu_mem_capacity;
     robot.area = scenario.start_area;
     robots_.push_back(std::move(robot));
   }
@@ -364,7 +362,7 @@ void World::start(Task& task, int robot_id) {
   Robot& robot = mutable_robot(robot_id);
   robot.cpu_running += task.cpu;
   robot.mem_running += task.mem;
-  hold_gpu(task, robot, /*reserved=*/false, +1);
+  hold_gpu(task, robot_id, /*reserved=*/false, +1);
   robot.running.push_back(task.id);
   robot.running_priority.push_back(task.priority);
   if (robot.load_known) {
@@ -439,8 +437,9 @@ bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* v
             });
   double cpu_used = robot.cpu_running + robot.cpu_reserved;
   double mem_used = robot.mem_running + robot.mem_reserved;
-  double gpu_used = robot.gpu_running + robot.gpu_reserved;
-  double gpu_mem_used = robot.gpu_mem_running + robot.gpu_mem_reserved;
+  const RobotGpu& gpu = this->gpu(robot_id);
+  double gpu_used = gpu.running + gpu.reserved;
+  double gpu_mem_used = gpu.mem_running + gpu.mem_reserved;
   double sum = 0;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     const EvictionCandidate& victim = candidates[i];
@@ -451,7 +450,7 @@ bool World::plan_eviction(const Task& task, int robot_id, std::vector<TaskId>* v
     sum += victim.cpu + victim.mem;
     // Until it fits on every typed resource (a victim's GPU is freed too).
     if (cpu_used + task.cpu <= robot.cpu_capacity && mem_used + task.mem <= robot.mem_capacity &&
-        (task.gpu_type == 0 || device_with(task, robot, gpu_used, gpu_mem_used) != Device::none)) {
+        (task.gpu_type == 0 || device_with(task, gpu, gpu_used, gpu_mem_used) != Device::none)) {
       if (victims != nullptr) {
         for (std::size_t k = 0; k <= i; ++k) {
           victims->push_back(candidates[k].id);
@@ -493,7 +492,7 @@ void World::evict(TaskId id) {
   task.completion = 0;
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  hold_gpu(task, robot, /*reserved=*/false, -1);
+  hold_gpu(task, task.robot, /*reserved=*/false, -1);
   task.on_gpu = 0;
   remove_running(robot, id);
   // Back to its robot's queue, from scratch, with its original deadline.
@@ -608,7 +607,7 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt) {
   robot.mem_reserved += task.mem;
   // The device is chosen at the award, and its GPU share reserved with it.
   task.on_gpu = task.gpu_type != 0 && device(task, receiver) == Device::gpu ? 1 : 0;
-  hold_gpu(task, robot, /*reserved=*/true, +1);
+  hold_gpu(task, receiver, /*reserved=*/true, +1);
   set_state(task, TaskState::Reserved);
   task.robot = receiver;
   task.transferred = true;
@@ -627,7 +626,7 @@ void World::land(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_reserved -= task.cpu;
   robot.mem_reserved -= task.mem;
-  hold_gpu(task, robot, /*reserved=*/true, -1);
+  hold_gpu(task, task.robot, /*reserved=*/true, -1);
   start(task, task.robot);
 }
 
@@ -636,7 +635,7 @@ void World::complete(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
-  hold_gpu(task, robot, /*reserved=*/false, -1);
+  hold_gpu(task, task.robot, /*reserved=*/false, -1);
   remove_running(robot, id);
   set_state(task, TaskState::Completed);
   task.completion = 0;

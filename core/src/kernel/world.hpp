@@ -57,13 +57,6 @@ struct Robot {
   double mem_running = 0;
   double cpu_reserved = 0;
   double mem_reserved = 0;
-  // The GPU (capacity 0: none) and what its tasks use, as for the CPU.
-  double gpu_capacity = 0;
-  double gpu_mem_capacity = 0;
-  double gpu_running = 0;
-  double gpu_mem_running = 0;
-  double gpu_reserved = 0;
-  double gpu_mem_reserved = 0;
   int area = 0;
   std::vector<TaskId> queue;    // sorted by (priority, deadline, arrival, id)
   std::vector<TaskId> running;  // in start order
@@ -82,6 +75,18 @@ struct Robot {
   // kept as the queue changes, so reading it costs no scan of the queue.
   std::size_t undecided = 0;
   Time undecided_at = -1;
+};
+
+// A robot's GPU (capacity 0: none) and what its tasks use, as for the CPU
+// (World::gpu; docs/model.md, "Heterogeneous processors"). Kept beside the
+// robots, not in them: a Robot stays the size it was without GPUs.
+struct RobotGpu {
+  double capacity = 0;
+  double mem_capacity = 0;
+  double running = 0;
+  double mem_running = 0;
+  double reserved = 0;
+  double mem_reserved = 0;
 };
 
 // Observers of what happens in the world (metrics, plugin notifications).
@@ -205,6 +210,11 @@ class World {
   // least 1 cycle, on a GPU; its own time on a CPU.
   [[nodiscard]] int execution_time_on(const Task& task, bool on_gpu) const;
   [[nodiscard]] bool gpu_on() const { return gpu_on_; }
+  // The robot's GPU (all 0 for a robot without one).
+  [[nodiscard]] const RobotGpu& gpu(int id) const {
+    static const RobotGpu none;
+    return gpus_.empty() ? none : gpus_[static_cast<std::size_t>(id)];
+  }
   // The CPU and memory of `robot`'s running tasks per priority (index 0 =
   // priority 1), summed in start order: the bid function's active load
   // (model 6.2). An auction asks it of every bidder for every offer it
@@ -314,12 +324,12 @@ class World {
   };
   // The device rule of device() against GPU use given as sums (an
   // eviction plan's, with its victims taken out).
-  [[nodiscard]] Device device_with(const Task& task, const Robot& robot, double gpu_used,
+  [[nodiscard]] Device device_with(const Task& task, const RobotGpu& gpu, double gpu_used,
                                    double gpu_mem_used) const;
   // The GPU resources of `task` on `robot`: `sign` +1 takes, -1 gives back,
   // into the running (reserved = false) or reserved sums. Nothing for a
   // task on the CPU.
-  void hold_gpu(const Task& task, Robot& robot, bool reserved, double sign);
+  void hold_gpu(const Task& task, int robot, bool reserved, double sign);
   // The GPU part of check_invariants.
   void check_gpu_invariants() const;
   // Scratch of plan_eviction, kept from call to call (a World belongs to
@@ -392,6 +402,7 @@ class World {
   // gpu_type_of_[arrival type] the Task::gpu_type of its arrivals.
   bool gpu_on_ = false;
   std::vector<GpuNeed> gpu_needs_;
+  std::vector<RobotGpu> gpus_;  // per robot; empty when no robot has a GPU
   std::vector<std::uint16_t> gpu_type_of_;
   std::vector<std::string> type_ids_;  // of gpu_type_of_'s default (the scenario's)
   void init_gpu(const Scenario& scenario);
