@@ -38,6 +38,7 @@ add_link_options(${sanitizers})
 add_library(fuzz_core STATIC
   ${MRTASIM_ROOT}/core/src/scenario/scenario.cpp
   ${MRTASIM_ROOT}/core/src/scenario/scenario_rules.cpp
+  ${MRTASIM_ROOT}/core/src/scenario/gpu_keys.cpp
   ${MRTASIM_ROOT}/core/src/kernel/trace.cpp
   ${MRTASIM_ROOT}/core/src/base/errors.cpp
   ${MRTASIM_ROOT}/core/src/base/input_file.cpp
