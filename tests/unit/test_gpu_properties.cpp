@@ -104,10 +104,8 @@ TEST_CASE("gpu properties over random small scenarios, every allocator") {
       const Summary& s = outcome.result.summary;
       CHECK(s.arrived == by_id.size());
       CHECK(s.completed + s.failed + s.pending_at_end == s.arrived);
-      if (allocator != "dqn") {
-        // Their fit tests and bids follow the host's GPU rules.
-        CHECK(s.invalid_actions == 0);
-      }
+      // Their fit tests, bids and placements follow the host's GPU rules.
+      CHECK(s.invalid_actions == 0);
       // Every completed run took the time of a device it may run on.
       std::map<std::uint64_t, std::int64_t> started;
       for (const std::string& text : outcome.log) {

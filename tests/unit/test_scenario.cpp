@@ -426,7 +426,7 @@ TEST_CASE("scenario: every validation error names test.toml:LINE:COL and the key
        "unknown key"},
       {"unknown key in tasks", "[tasks]\nlaxty = 3\n", "test.toml:2:9: tasks.laxty", "unknown key"},
       {"unknown key in a task type", "[tasks]\nset = [{id = \"a\", cpu = 1, mem = 1, gpus = 2}]\n",
-       "test.toml:2:43: tasks.set.gpus", "unknown key"},
+       "test.toml:2:44: tasks.set.gpus", "unknown key"},
       {"unknown top-level table", "cycles = 10\nwarmup = 1\n[auction_x]\nfoo = 1\n",
        "test.toml:3:1: auction_x", "unknown table"},
       // Wrong types.
