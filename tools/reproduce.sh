@@ -6,6 +6,7 @@
 #   results/{failures,lossy}/                  (sweeps)
 # and the workload example, results/realtasks/ (docs/scenarios.md, "A real task set")
 #   and results/mobility/ (robots moving by random waypoint, docs/model.md "Movement")
+# and the GPU experiment, results/gpu/ (docs/results.md, "GPU").
 # Usage: tools/reproduce.sh [OUT_DIR]   (default: results)
 # Needs the release build (tools/bootstrap.sh makes it) and python3-matplotlib.
 set -euo pipefail
@@ -16,12 +17,12 @@ if [[ ! -x $tool ]]; then
   cmake --preset release
   cmake --build --preset release
 fi
-for experiment in baseline range scale imbalance realtasks mobility; do
+for experiment in baseline range scale imbalance realtasks mobility gpu; do
   echo "== $experiment"
   "$tool" run "scenarios/$experiment.toml" --out "$out/$experiment"
 done
 "$tool" report "$out/baseline" --compare "$out/range"
-for experiment in range scale imbalance realtasks mobility; do
+for experiment in range scale imbalance realtasks mobility gpu; do
   "$tool" report "$out/$experiment"
 done
 # Beyond the published model (issue 14): sweeps of the robot failures'

@@ -55,6 +55,11 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
   if (scenario.messages.enabled()) {
     message_random_.emplace(derive_seed(seed, "messages"));
   }
+  // A trace file names its task types: their GPU needs are the scenario's
+  // types of those ids (docs/scenarios.md, "Trace files").
+  if (trace_ != nullptr && scenario.trace_file) {
+    world_.map_arrival_types(trace_->types);
+  }
 }
 
 Simulation::~Simulation() {

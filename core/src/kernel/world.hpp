@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 #include <utility>
+#include <string>
 #include <vector>
 
 #include "kernel.hpp"
@@ -42,6 +43,11 @@ struct Task {
   int origin = 0;  // the robot it arrived at (a failed robot's task returns there)
   bool transferred = false;
   bool lost = false;  // failed because its robot failed (docs/model.md "Robot failures")
+  // GPU (model "Heterogeneous processors", gpu.cpp): whether it runs, or is
+  // reserved, on its robot's GPU, and its GPU needs (World::gpu_need; 0:
+  // none).
+  std::uint8_t on_gpu = 0;
+  std::uint16_t gpu_type = 0;
   TaskState state = TaskState::Queued;
   Time decided_at = -1;  // cycle of its last decision (one per cycle)
   Time started = -1;
@@ -79,6 +85,18 @@ struct Robot {
   // kept as the queue changes, so reading it costs no scan of the queue.
   std::size_t undecided = 0;
   Time undecided_at = -1;
+};
+
+// A robot's GPU (capacity 0: none) and what its tasks use, as for the CPU
+// (World::gpu; docs/model.md, "Heterogeneous processors"). Kept beside the
+// robots, not in them: a Robot stays the size it was without GPUs.
+struct RobotGpu {
+  double capacity = 0;
+  double mem_capacity = 0;
+  double running = 0;
+  double mem_running = 0;
+  double reserved = 0;
+  double mem_reserved = 0;
 };
 
 // Observers of what happens in the world (metrics, plugin notifications).
@@ -184,6 +202,36 @@ class World {
   }
 
   [[nodiscard]] bool fits(const Task& task, int robot) const;
+
+  // --- GPU (docs/model.md "Heterogeneous processors"; gpu.cpp) ------------
+  // What a task type with gpu > 0 needs on a GPU; gpu_need(0) needs none.
+  struct GpuNeed {
+    double gpu = 0;
+    double mem = 0;
+    double speedup = 1;
+    bool only = false;
+  };
+  [[nodiscard]] const GpuNeed& gpu_need(const Task& task) const {
+    return gpu_needs_[task.gpu_type];
+  }
+  // The arrivals' type indices are those of `names` (a trace read from a
+  // file): each maps to the scenario's task type of that id (none: no GPU
+  // needs). By default they are the scenario's own type indices.
+  void map_arrival_types(const std::vector<std::string>& names);
+  enum class Device : std::uint8_t { cpu, gpu, none };
+  // Where `task` would run on `robot` now (model rule: on the GPU when it
+  // fits there, else on the CPU unless it is gpu_only). CPU and memory
+  // are not looked at: fits() does.
+  [[nodiscard]] Device device(const Task& task, int robot) const;
+  // The execution time of `task` where it runs: ceil(time / speed-up), at
+  // least 1 cycle, on a GPU; its own time on a CPU.
+  [[nodiscard]] int execution_time_on(const Task& task, bool on_gpu) const;
+  [[nodiscard]] bool gpu_on() const { return gpu_on_; }
+  // The robot's GPU (all 0 for a robot without one).
+  [[nodiscard]] const RobotGpu& gpu(int id) const {
+    static const RobotGpu none;
+    return gpus_.empty() ? none : gpus_[static_cast<std::size_t>(id)];
+  }
   // The CPU and memory of `robot`'s running tasks per priority (index 0 =
   // priority 1), summed in start order: the bid function's active load
   // (model 6.2). An auction asks it of every bidder for every offer it
@@ -322,7 +370,18 @@ class World {
     std::uint64_t start_order;
     double cpu, mem;
     TaskId id;
+    double gpu, gpu_mem;  // what it holds on the GPU (0 when on the CPU)
   };
+  // The device rule of device() against GPU use given as sums (an
+  // eviction plan's, with its victims taken out).
+  [[nodiscard]] Device device_with(const Task& task, const RobotGpu& gpu, double gpu_used,
+                                   double gpu_mem_used) const;
+  // The GPU resources of `task` on `robot`: `sign` +1 takes, -1 gives back,
+  // into the running (reserved = false) or reserved sums. Nothing for a
+  // task on the CPU.
+  void hold_gpu(const Task& task, int robot, bool reserved, double sign);
+  // The GPU part of check_invariants.
+  void check_gpu_invariants() const;
   // Scratch of plan_eviction, kept from call to call (a World belongs to
   // one thread).
   mutable std::vector<EvictionCandidate> eviction_candidates_;
@@ -405,6 +464,15 @@ class World {
   bool hold_range_ = false;
   // With hold_range_: the sender of each reserved transfer, by task.
   std::vector<std::pair<TaskId, int>> in_flight_;
+  // GPU: on when a robot has a GPU and a task type may use one; else no task
+  // has GPU needs and nothing of it runs. gpu_needs_[0] is "none";
+  // gpu_type_of_[arrival type] the Task::gpu_type of its arrivals.
+  bool gpu_on_ = false;
+  std::vector<GpuNeed> gpu_needs_;
+  std::vector<RobotGpu> gpus_;  // per robot; empty when no robot has a GPU
+  std::vector<std::uint16_t> gpu_type_of_;
+  std::vector<std::string> type_ids_;  // of gpu_type_of_'s default (the scenario's)
+  void init_gpu(const Scenario& scenario);
 };
 
 }  // namespace mrta

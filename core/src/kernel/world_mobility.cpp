@@ -44,6 +44,7 @@ bool World::landed_in_range(Task& task) {
   set_state(task, TaskState::Queued);
   task.robot = sender;
   task.transferred = false;
+  task.on_gpu = 0;  // its GPU reservation was released by land()
   task.decided_at = -1;
   Robot& robot = mutable_robot(sender);
   insert_queued(robot, task);

@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "mobility_keys.hpp"
+#include "gpu_keys.hpp"
 #include "scenario.hpp"
 #include "scenario_rules.hpp"
 #include "workload_keys.hpp"
@@ -175,6 +176,9 @@ class Checker {
     }
     if (const TaskType* type = task_larger_than_every_robot(scenario_)) {
       fail("tasks.set", task_too_large_text(*type));
+    }
+    if (const GpuProblem gpu = gpu_problem(scenario_); !gpu.key.empty()) {
+      fail(gpu.key, gpu.what);
     }
   }
 
