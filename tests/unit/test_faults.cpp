@@ -455,18 +455,42 @@ Line parse(const std::string& text) {
   return l;
 }
 
+// Failures and lossy messages over areas, over moving robots (mobility,
+// hold_range or not) or over a fleet with GPUs: the extensions together.
 std::string random_faulty_scenario(std::mt19937_64& gen, int index) {
   const auto pick = [&gen](int lo, int hi) {
     return std::uniform_int_distribution<int>(lo, hi)(gen);
   };
   const int robots = pick(2, 6);
+  const int world = pick(0, 2);  // 0: areas, 1: mobility, 2: areas and GPUs
   std::ostringstream out;
-  out << "seed = " << index + 1 << "\ncycles = 60\nwarmup = 0\nrobots = " << robots << "\n"
-      << "[areas]\ncount = " << pick(1, 3) << "\nmove_period = " << pick(0, 5) << "\n"
-      << "[transfer]\nrange = \"" << (pick(0, 1) == 1 ? "all" : "area") << "\"\n"
-      << "[tasks]\nmin_per_cycle = 1\nmax_per_cycle = " << pick(2, 12)
-      << "\nlaxity = " << pick(0, 4) << "\nexecution_time = " << pick(1, 5) << "\n"
-      << "[faults]\nmtbf = " << pick(3, 30) << "\nmttr = " << pick(1, 8) << "\ntime_to_failure = \""
+  out << "seed = " << index + 1 << "\ncycles = 60\nwarmup = 0\n";
+  if (world == 2) {
+    out << "[robots]\ncount = " << robots << "\ngpu = [";
+    for (int r = 0; r < robots; ++r) {
+      out << (r == 0 ? "" : ", ") << (r % 2 == 0 ? 100 : 0);
+    }
+    out << "]\n";
+  } else {
+    out << "robots = " << robots << "\n";
+  }
+  if (world == 1) {
+    out << "[mobility]\nenabled = true\nwidth = 60\nheight = 60\nspeed = [1, 8]\npause = "
+        << pick(0, 3)
+        << "\narea_grid = [2, 1]\nhold_range = " << (pick(0, 1) == 1 ? "true" : "false")
+        << "\n[transfer]\nrange = " << pick(10, 40) << "\n";
+  } else {
+    out << "[areas]\ncount = " << pick(1, 3) << "\nmove_period = " << pick(0, 5) << "\n"
+        << "[transfer]\nrange = \"" << (pick(0, 1) == 1 ? "all" : "area") << "\"\n";
+  }
+  out << "[tasks]\nmin_per_cycle = 1\nmax_per_cycle = " << pick(2, 12)
+      << "\nlaxity = " << pick(0, 4) << "\nexecution_time = " << pick(1, 5) << "\n";
+  if (world == 2) {
+    out << "set = [{id = \"v\", cpu = 20, mem = 15, gpu = 30, gpu_mem = 25, gpu_speedup = 4},"
+           " {id = \"d\", cpu = 10, mem = 20, gpu = 40, gpu_mem = 40, gpu_only = true},"
+           " {id = \"c\", cpu = 30, mem = 20}]\n";
+  }
+  out << "[faults]\nmtbf = " << pick(3, 30) << "\nmttr = " << pick(1, 8) << "\ntime_to_failure = \""
       << (pick(0, 1) == 1 ? "fixed" : "exponential") << "\""
       << "\nrunning = \"" << (pick(0, 1) == 1 ? "return" : "fail") << "\""
       << "\nqueue = \"" << (pick(0, 1) == 1 ? "lost" : "held") << "\"\n"
@@ -480,7 +504,7 @@ std::string random_faulty_scenario(std::mt19937_64& gen, int index) {
 TEST_CASE("faults: the laws hold with failures and lossy messages, for every allocator") {
   std::mt19937_64 gen(20261222);
   std::map<std::string, std::uint64_t> lost, returned, late;
-  for (int index = 0; index < 60; ++index) {
+  for (int index = 0; index < 90; ++index) {
     const std::string toml = random_faulty_scenario(gen, index);
     CAPTURE(toml);
     const Scenario scenario = test::scenario_from(toml);
