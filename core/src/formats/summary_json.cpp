@@ -186,9 +186,11 @@ std::string summary_json(const RunReport& report, const Replications* replicatio
   out += fmt::format("  \"warmup\": {},\n", s.warmup);
   out += fmt::format("  \"robots\": {},\n", s.robots.size());
   out += fmt::format("  \"areas\": {},\n", s.n_areas);
-  out += fmt::format("  \"range\": {},\n", s.range_hops == kUnboundedRange
-                                               ? std::string("\"all\"")
-                                               : fmt::format("{}", s.range_hops));
+  // With mobility on, a distance in metres ("45 m"), not a hop count.
+  out += fmt::format("  \"range\": {},\n",
+                     s.range_hops == kUnboundedRange ? std::string("\"all\"")
+                     : s.mobility.enabled            ? fmt::format("\"{} m\"", s.mobility.range)
+                                                     : fmt::format("{}", s.range_hops));
   out += "  \"allocators\": {";
   bool first = true;
   for (const AllocatorResult* run : report.results) {
