@@ -528,6 +528,55 @@ file = "tasks.csv"
   }
 }
 
+TEST_CASE(
+    "workload: with GPUs, a task's needs come from its type name, not an index into tasks.set") {
+  // A workload's type column names the scenario's types: "dnn" gets dnn's
+  // GPU needs (GPU only), "other" none. Listing tasks.set in another order
+  // changes nothing, and nor does leaving out the type column (no needs).
+  TempDir dir;
+  std::ostringstream csv;
+  csv << "arrival,cpu,mem,duration,priority,type\n";
+  for (int i = 0; i < 40; ++i) {
+    csv << i / 2 << ",10,10,3," << 1 + i % 3 << "," << (i % 4 == 0 ? "dnn" : "other") << "\n";
+  }
+  dir.write("tasks.csv", csv.str());
+  const auto scenario_with = [&](const std::string& set, bool type_column) {
+    const std::string toml =
+        "seed = 2\ncycles = 30\nwarmup = 0\n[robots]\ncount = 3\ngpu = [100, 0, 0]\n"
+        "[areas]\ncount = 1\nmove_period = 0\n[tasks]\nset = " +
+        set + "\n[workload]\nfile = \"tasks.csv\"\n" +
+        (type_column ? "[workload.columns]\ntype = \"type\"\n" : "");
+    Scenario scenario = load_scenario(dir.write("s.toml", toml));
+    attach_workload(scenario);
+    return scenario;
+  };
+  const std::string dnn = "{id = \"dnn\", cpu = 10, mem = 10, gpu = 90, gpu_only = true}";
+  const std::string control = "{id = \"control\", cpu = 10, mem = 10}";
+  const Scenario a = scenario_with("[" + dnn + ", " + control + "]", true);
+  const Scenario b = scenario_with("[" + control + ", " + dnn + "]", true);
+  const Scenario untyped_a = scenario_with("[" + dnn + ", " + control + "]", false);
+  const Scenario untyped_b = scenario_with("[" + control + ", " + dnn + "]", false);
+  AllocatorSpec spec;
+  spec.name = "local";
+  spec.plugin = "local";
+  const PreparedAllocator prepared = prepare_allocator(spec);
+  RunOptions options;
+  options.check_invariants = true;
+  options.timing = false;
+  const auto run = [&](const Scenario& s) {
+    return simulate_generated(s, s.seed, prepared, s.seed, options);
+  };
+  const AllocatorResult typed = run(a);
+  CHECK(typed.cycles == run(b).cycles);
+  const AllocatorResult untyped = run(untyped_a);
+  CHECK(untyped.cycles == run(untyped_b).cycles);
+  // One GPU of 90 a dnn task: dnn tasks wait for robot 0's GPU, so the typed
+  // run fails some that the untyped one (no GPU needs at all) completes.
+  CHECK(typed.summary.arrived == 40);
+  CHECK(untyped.summary.failed == 0);
+  CHECK(typed.summary.failed > 0);
+}
+
 // --------------------------------------------------------- properties --
 
 TEST_CASE("workload: random workloads keep capacity and conservation under every allocator") {

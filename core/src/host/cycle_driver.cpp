@@ -55,10 +55,14 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
   if (scenario.messages.enabled()) {
     message_random_.emplace(derive_seed(seed, "messages"));
   }
-  // A trace file names its task types: their GPU needs are the scenario's
-  // types of those ids (docs/scenarios.md, "Trace files").
-  if (trace_ != nullptr && scenario.trace_file) {
+  // A trace file or a workload file names its task types: their GPU needs
+  // are the scenario's types of those ids, none for another id
+  // (docs/scenarios.md, "Trace files", "Workload files"). A workload's
+  // arrivals index its own type names, not tasks.set.
+  if (trace_ != nullptr && (scenario.trace_file || scenario.workload.file)) {
     world_.map_arrival_types(trace_->types);
+  } else if (generator_ && generator_->workload() != nullptr) {
+    world_.map_arrival_types(generator_->workload()->types);
   }
 }
 
