@@ -154,7 +154,7 @@ def _to_pandas(self):
         import pandas
     except ImportError as error:  # pragma: no cover - depends on the machine
         raise ImportError("Result.to_pandas() needs pandas (Debian: python3-pandas)") from error
-    columns = ["replication", "seed", "allocator", *_core.SUMMARY_METRICS]
+    columns = ["replication", "seed", "allocator", *self.metric_names()]
     return pandas.DataFrame(self.summaries(), columns=columns)
 
 

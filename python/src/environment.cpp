@@ -592,7 +592,7 @@ py::object Environment::summary() const {
   if (!result_ || !finished_ || abandoning_ || result_->runs.empty() || !result_->runs[0][0]) {
     return py::none();
   }
-  return summary_dict(*result_->runs[0][0]);
+  return summary_dict(*result_->runs[0][0], mrta::active_extensions(scenario_));
 }
 
 }  // namespace

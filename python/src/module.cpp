@@ -456,7 +456,9 @@ PYBIND11_MODULE(_core, m) {
     for (const mrta::MetricInfo& metric : mrta::summary_metrics()) {
       names.append(metric.name);
     }
-    m.attr("SUMMARY_METRICS") = py::tuple(names);  // runs.csv's metric columns
+    // Every metric, the extensions' included (Result.metric_names(): those a
+    // scenario's runs.csv has).
+    m.attr("SUMMARY_METRICS") = py::tuple(names);
   }
 
   py::register_exception_translator([](std::exception_ptr failure) {
@@ -600,7 +602,7 @@ PYBIND11_MODULE(_core, m) {
             for (std::size_t rep = 0; rep < r.result.runs.size(); ++rep) {
               for (std::size_t a = 0; a < r.result.runs[rep].size(); ++a) {
                 if (const auto& run = r.result.runs[rep][a]) {
-                  py::dict d = summary_dict(*run);
+                  py::dict d = summary_dict(*run, mrta::active_extensions(r.scenario));
                   d["replication"] = rep;
                   d["seed"] = r.result.seeds[rep];
                   d["allocator"] = r.result.allocators[a];
@@ -620,7 +622,8 @@ PYBIND11_MODULE(_core, m) {
               throw py::key_error("no finished run of '" + allocator + "' in replication " +
                                   std::to_string(replication));
             }
-            return summary_dict(*r.result.runs[replication][a]);
+            return summary_dict(*r.result.runs[replication][a],
+                                mrta::active_extensions(r.scenario));
           },
           py::arg("allocator"), py::arg("replication") = 0)
       .def(
@@ -698,8 +701,9 @@ PYBIND11_MODULE(_core, m) {
             const mrta::Aggregates aggregates = r.result.aggregates();
             py::list out;
             const auto& metrics = mrta::summary_metrics();
+            const auto& shown = mrta::shown_metrics(mrta::active_extensions(r.scenario));
             for (std::size_t a = 0; a < aggregates.allocators.size(); ++a) {
-              for (std::size_t k = 0; k < metrics.size(); ++k) {
+              for (const std::size_t k : shown) {
                 py::dict d = estimate_dict(aggregates.estimates[a][k]);
                 d["allocator"] = aggregates.allocators[a];
                 d["metric"] = metrics[k].name;
@@ -715,8 +719,9 @@ PYBIND11_MODULE(_core, m) {
             const mrta::Aggregates aggregates = r.result.aggregates();
             py::list out;
             const auto& metrics = mrta::summary_metrics();
+            const auto& shown = mrta::shown_metrics(mrta::active_extensions(r.scenario));
             for (const auto& pair : aggregates.pairs) {
-              for (std::size_t k = 0; k < metrics.size(); ++k) {
+              for (const std::size_t k : shown) {
                 const auto& p = pair.differences[k];
                 py::dict d = estimate_dict(p ? std::optional(p->difference) : std::nullopt);
                 d["allocator_a"] = aggregates.allocators[pair.a];
@@ -730,6 +735,17 @@ PYBIND11_MODULE(_core, m) {
             return out;
           },
           "Paired differences a - b per pair and metric: paired.csv as dicts.")
+      .def(
+          "metric_names",
+          [](const Result& r) {
+            py::list names;
+            for (const std::size_t k : mrta::shown_metrics(mrta::active_extensions(r.scenario))) {
+              names.append(mrta::summary_metrics()[k].name);
+            }
+            return names;
+          },
+          "The metric columns of runs.csv for this scenario: SUMMARY_METRICS without those of "
+          "the extensions it leaves off.")
       .def(
           "table", [](const Result& r) { return mrta::results_table(r.scenario, r.result); },
           "The console table of `mrtasim run`.")

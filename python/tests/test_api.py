@@ -185,6 +185,14 @@ def test_write_removes_a_stale_cycles_all(baseline, tmp_path):
 def test_to_pandas_without_runs_has_every_column(baseline):
     pytest.importorskip("pandas")
     import mrtasim as m
-    columns = ["replication", "seed", "allocator", *m._core.SUMMARY_METRICS]
     result = mrtasim.run(baseline, allocators=["local"], set=SHORT)
+    columns = ["replication", "seed", "allocator", *result.metric_names()]
     assert list(result.to_pandas().columns) == columns
+    # runs.csv's columns: the extensions' metrics only when they are on.
+    header = result.files()["runs.csv"].splitlines()[0].split(",")
+    assert result.metric_names() == header[5:]
+    assert set(result.metric_names()) < set(m._core.SUMMARY_METRICS)
+    faulty = mrtasim.run(baseline, allocators=["local"], set={**SHORT, "faults.mtbf": 50})
+    assert "lost" in faulty.metric_names() and "lost" not in result.metric_names()
+    assert faulty.files()["runs.csv"].splitlines()[0].split(",")[5:] == faulty.metric_names()
+    assert set(faulty.summary("local")) == set(faulty.metric_names())
