@@ -217,6 +217,7 @@ class Simulation final : public WorldObserver {
   void on_transfer(const Task& task, int from) override;
   void on_return(const Task& task, int from) override;
   void on_transfer_landed(const Task& task, int from, bool in_range) override;
+  void on_flight_lost(const Task& /*task*/, int /*from*/) override { metrics_.transfer_failed(); }
 
  private:
   // One message of an auction (docs/model.md "Lossy messages"), counted.

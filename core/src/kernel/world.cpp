@@ -433,8 +433,16 @@ void World::fail_robot(int robot_id) {
     kernel_.cancel(task.completion);
     task.completion = 0;
     if (hold_range_) {
-      // No landing will look for its flight any more.
-      std::erase_if(in_flight_, [&](const auto& flight) { return flight.first == id; });
+      // No landing will look for its flight any more: the transfer, which
+      // counts when it lands, failed here.
+      const auto flight = std::find_if(in_flight_.begin(), in_flight_.end(),
+                                       [&](const auto& f) { return f.first == id; });
+      if (flight != in_flight_.end()) {
+        const int sender = flight->second;
+        *flight = in_flight_.back();
+        in_flight_.pop_back();
+        notify([&](WorldObserver& o) { o.on_flight_lost(task, sender); });
+      }
     }
     robot.cpu_reserved -= task.cpu;
     robot.mem_reserved -= task.mem;
@@ -718,12 +726,7 @@ mrta_status World::enqueue(TaskId id, int robot_id) {
   return MRTA_OK;
 }
 
-mrta_status World::can_reserve(TaskId id, int receiver, bool preempt) const {
-  const std::uint32_t slot = find_slot(id);
-  if (slot == kNoSlot || slots_[slot].state != TaskState::Queued) {
-    return MRTA_E_NOT_PENDING;
-  }
-  const Task& task = slots_[slot];
+mrta_status World::transfer_refusal(const Task& task, int receiver) const {
   if (task.transferred) {
     return MRTA_E_ALREADY_MOVED;
   }
@@ -733,6 +736,18 @@ mrta_status World::can_reserve(TaskId id, int receiver, bool preempt) const {
   if (receiver < 0 || receiver >= robot_count() || receiver == task.robot || !robot(receiver).up ||
       !in_range(task.robot, receiver)) {
     return MRTA_E_OUT_OF_RANGE;
+  }
+  return MRTA_OK;
+}
+
+mrta_status World::can_reserve(TaskId id, int receiver, bool preempt) const {
+  const std::uint32_t slot = find_slot(id);
+  if (slot == kNoSlot || slots_[slot].state != TaskState::Queued) {
+    return MRTA_E_NOT_PENDING;
+  }
+  const Task& task = slots_[slot];
+  if (const mrta_status refused = transfer_refusal(task, receiver); refused != MRTA_OK) {
+    return refused;
   }
   double freed = 0;
   if (!fits(task, receiver) && (!preempt || !eviction_freed(task, receiver, freed))) {
@@ -747,15 +762,8 @@ mrta_status World::reserve(TaskId id, int receiver, bool preempt, int extra_dela
     return MRTA_E_NOT_PENDING;
   }
   Task& task = *found;
-  if (task.transferred) {
-    return MRTA_E_ALREADY_MOVED;
-  }
-  if (now() >= task.deadline && !transfer_at_deadline_) {
-    return MRTA_E_AT_DEADLINE;
-  }
-  if (receiver < 0 || receiver >= robot_count() || receiver == task.robot || !robot(receiver).up ||
-      !in_range(task.robot, receiver)) {
-    return MRTA_E_OUT_OF_RANGE;
+  if (const mrta_status refused = transfer_refusal(task, receiver); refused != MRTA_OK) {
+    return refused;
   }
   if (!fits(task, receiver)) {
     if (!preempt) {

@@ -12,8 +12,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kernel.hpp"
@@ -115,6 +115,9 @@ class WorldObserver {
   // With mobility.hold_range only: a transfer reached its land phase, with
   // both robots in range (it starts) or not (it went back to `from`).
   virtual void on_transfer_landed(const Task& /*task*/, int /*from*/, bool /*in_range*/) {}
+  // With mobility.hold_range only: a transfer in flight whose receiver
+  // failed never lands; it failed (counted as a landing would count it).
+  virtual void on_flight_lost(const Task& /*task*/, int /*from*/) {}
 };
 
 class World {
@@ -302,6 +305,9 @@ class World {
   mrta_status reserve(TaskId id, int receiver, bool preempt, int extra_delay = 0);
   // What reserve() would answer, changing nothing.
   [[nodiscard]] mrta_status can_reserve(TaskId id, int receiver, bool preempt) const;
+  // Why a queued task may not move to `receiver` at all (moved already, at
+  // its deadline while that is off, out of range or down); MRTA_OK if it may.
+  [[nodiscard]] mrta_status transfer_refusal(const Task& task, int receiver) const;
   // What MRTA_PREEMPT would evict on `robot` to fit `task` (5.4). Empty and
   // possible=true when it fits already.
   struct EvictionPlan {
