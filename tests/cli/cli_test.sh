@@ -1119,7 +1119,7 @@ PY
       fail "the synthetic task_events generator failed"
     run 0 "$python" "$root/tools/workload/google_task_events.py" "$work/task_events.csv"
     cp "$work/out" "$work/converted.csv"
-    has err "3189 tasks; left out: 7 outside the window, 305 failed, killed or lost"
+    has err "3189 tasks; left out: 7 outside the window, 305 lives ended by FAIL, KILL or LOST"
     cmp "$work/converted.csv" "$root/scenarios/realtasks.csv" ||
       fail "the converted sample differs from scenarios/realtasks.csv"
     # The same from a gzip-compressed part file, as the real trace ships.

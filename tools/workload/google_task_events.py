@@ -32,8 +32,10 @@ index). Output: one row per task that FINISHed, with
 sorted by arrival (then job ID, task index). A task that was evicted and
 submitted again arrives at its last SUBMIT. Left out, and counted on
 standard error: events of timestamp 0 (before the window) or 2^63 - 1
-(after it), which make a task's arrival or duration unknown; tasks that
-FAIL, are KILLed or LOST, or do not finish in the files; tasks with a
+(after it), which make a task's arrival or duration unknown; lives of a
+task that end in FAIL, KILL or LOST (counted per life: a task submitted
+again may still finish, and is then kept), tasks that do not finish in the
+files; tasks with a
 missing or zero CPU or memory request (an mrtasim task needs both > 0).
 Standard library only.
 """
@@ -56,7 +58,7 @@ def open_table(path):
 def convert(paths, out, err):
     tasks = {}  # (job, index) -> state of the task's current life
     done = []
-    dropped = {"outside the window": 0, "failed, killed or lost": 0,
+    dropped = {"outside the window": 0, "lives ended by FAIL, KILL or LOST": 0,
                "missing or zero request": 0, "unfinished": 0}
     last_time = None
     for path in paths:
@@ -86,7 +88,7 @@ def convert(paths, out, err):
                 elif kind == EVICT:
                     task["schedule"] = None  # submitted again, or never finishes
                 elif kind in (FAIL, KILL, LOST):
-                    dropped["failed, killed or lost"] += 1
+                    dropped["lives ended by FAIL, KILL or LOST"] += 1  # it may be submitted again
                     del tasks[key]
                 elif kind == FINISH:
                     del tasks[key]
