@@ -20,6 +20,7 @@
 #include "random.hpp"
 #include "support.hpp"
 #include "world.hpp"
+#include "world_bench.hpp"
 
 using namespace mrta;
 
@@ -36,28 +37,8 @@ std::string error_of(const std::string& text) {
 
 // A kernel and a world, with bodies run as events at (time, phase) after
 // everything due before them, invariants checked after each.
-struct Bench {
-  explicit Bench(const std::string& toml)
-      : scenario(test::scenario_from(toml)), world(std::make_unique<World>(scenario, kernel)) {
-    world->add_observer(&log);
-  }
-  template <class F>
-  void at(Time time, Phase phase, F body) {
-    bool done = false;
-    kernel.schedule(time, phase, [&] {
-      body();
-      done = true;
-    });
-    while (!done) {
-      REQUIRE(kernel.step());
-    }
-    CHECK_NOTHROW(world->check_invariants());
-  }
-  TaskId arrive(Time time, const Arrival& arrival) {
-    TaskId id = 0;
-    at(time, kArrive, [&] { id = world->arrive(arrival); });
-    return id;
-  }
+struct Bench : test::WorldBench {
+  explicit Bench(const std::string& toml) : WorldBench(toml) { world->add_observer(&log); }
   struct Log final : WorldObserver {
     void on_complete(const Task& t) override { completed.insert(t.id); }
     void on_fail(const Task& t) override { (t.lost ? lost : failed).insert(t.id); }
@@ -65,9 +46,6 @@ struct Bench {
     std::set<TaskId> completed, failed, lost;
     std::map<TaskId, int> returned;
   };
-  Scenario scenario;
-  EventQueue kernel;
-  std::unique_ptr<World> world;
   Log log;
 };
 

@@ -16,6 +16,7 @@
 #include "support.hpp"
 #include "trace.hpp"
 #include "world.hpp"
+#include "world_bench.hpp"
 
 using namespace mrta;
 
@@ -48,32 +49,8 @@ Arrival typed(std::uint32_t type, int robot, double cpu, int priority, int time 
   return a;
 }
 
-// A world on its own kernel; `at` runs a body at (time, phase) after every
-// earlier event, then checks the invariants (the GPU ones among them).
-struct Bench {
-  explicit Bench(const std::string& toml)
-      : scenario(test::scenario_from(toml)), world(std::make_unique<World>(scenario, kernel)) {}
-  template <class F>
-  void at(Time time, Phase phase, F body) {
-    bool done = false;
-    kernel.schedule(time, phase, [&] {
-      body();
-      done = true;
-    });
-    while (!done) {
-      REQUIRE(kernel.step());
-    }
-    CHECK_NOTHROW(world->check_invariants());
-  }
-  TaskId arrive(Time time, const Arrival& arrival) {
-    TaskId id = 0;
-    at(time, kArrive, [&] { id = world->arrive(arrival); });
-    return id;
-  }
-  Scenario scenario;
-  EventQueue kernel;
-  std::unique_ptr<World> world;
-};
+// The world bench (world_bench.hpp); its invariants include the GPU ones.
+using Bench = test::WorldBench;
 
 }  // namespace
 

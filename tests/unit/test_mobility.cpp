@@ -12,6 +12,7 @@
 #include "mobility.hpp"
 #include "support.hpp"
 #include "world.hpp"
+#include "world_bench.hpp"
 
 using namespace mrta;
 
@@ -59,13 +60,14 @@ class Landings final : public WorldObserver {
 
 // A world of two robots with mobility on, placed by hand; `at` runs a body
 // as an event at (time, phase) after everything due before it.
-struct TwoRobots {
+struct TwoRobots : test::WorldBench {
   explicit TwoRobots(const std::string& extra)
-      : scenario(test::scenario_from("cycles = 20\nwarmup = 0\nrobots = 2\n"
-                                     "[mobility]\nenabled = true\nwidth = 200\nheight = 100\n"
-                                     "area_grid = [2, 1]\n" +
-                                     extra + "[transfer]\nrange = 30\n[tasks]\nlaxity = 3\n")),
-        world(std::make_unique<World>(scenario, kernel, 1)) {
+      : WorldBench(
+            "cycles = 20\nwarmup = 0\nrobots = 2\n"
+            "[mobility]\nenabled = true\nwidth = 200\nheight = 100\n"
+            "area_grid = [2, 1]\n" +
+                extra + "[transfer]\nrange = 30\n[tasks]\nlaxity = 3\n",
+            1) {
     world->add_observer(&log);
   }
   void place(const MobileRobot& r0, const MobileRobot& r1) {
@@ -73,21 +75,6 @@ struct TwoRobots {
     world->mobility()->set_robot(1, r1);
     world->sync_mobility();
   }
-  template <class F>
-  void at(Time time, Phase phase, F body) {
-    bool done = false;
-    kernel.schedule(time, phase, [&] {
-      body();
-      done = true;
-    });
-    while (!done) {
-      REQUIRE(kernel.step());
-    }
-    CHECK_NOTHROW(world->check_invariants());
-  }
-  Scenario scenario;
-  EventQueue kernel;
-  std::unique_ptr<World> world;
   Landings log;
 };
 

@@ -15,6 +15,7 @@
 #include "kernel.hpp"
 #include "support.hpp"
 #include "world.hpp"
+#include "world_bench.hpp"
 
 using namespace mrta;
 
@@ -63,30 +64,9 @@ class LogObserver final : public WorldObserver {
 // A scenario, a kernel and a world. `at` runs a body as an event at
 // (time, phase), after every event due before it (completions, landings),
 // then checks the invariants.
-struct Bench {
-  explicit Bench(const std::string& toml)
-      : scenario(test::scenario_from(toml)),
-        world(std::make_unique<World>(scenario, kernel)),
-        log(*world) {
+struct Bench : test::WorldBench {
+  explicit Bench(const std::string& toml) : WorldBench(toml), log(*world) {
     world->add_observer(&log);
-  }
-
-  template <class F>
-  void at(Time time, Phase phase, F body) {
-    bool done = false;
-    kernel.schedule(time, phase, [&] {
-      body();
-      done = true;
-    });
-    while (!done) {
-      REQUIRE(kernel.step());
-    }
-    CHECK_NOTHROW(world->check_invariants());
-  }
-  TaskId arrive(Time time, const Arrival& arrival) {
-    TaskId id = 0;
-    at(time, kArrive, [&] { id = world->arrive(arrival); });
-    return id;
   }
   // The task alive, or how it finished.
   const Task& task(TaskId id) const {
@@ -94,9 +74,6 @@ struct Bench {
   }
   const Robot& robot(int id) const { return world->robot(id); }
 
-  Scenario scenario;
-  EventQueue kernel;
-  std::unique_ptr<World> world;
   LogObserver log;
 };
 

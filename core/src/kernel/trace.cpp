@@ -152,49 +152,6 @@ void write_trace(const Trace& trace, std::ostream& out) {
 
 namespace {
 
-// The fields of a CSV line (RFC 4180: a field in double quotes may hold
-// commas, and "" for a quote). Nullopt when a quoted field is not closed or
-// is followed by more than a comma.
-std::optional<std::vector<std::string>> csv_fields(std::string_view line) {
-  std::vector<std::string> fields;
-  std::size_t i = 0;
-  for (;;) {
-    std::string field;
-    if (i < line.size() && line[i] == '"') {
-      for (++i;; ++i) {
-        if (i >= line.size()) {
-          return std::nullopt;  // no closing quote
-        }
-        if (line[i] == '"') {
-          if (i + 1 < line.size() && line[i + 1] == '"') {
-            field += '"';
-            ++i;
-          } else {
-            break;
-          }
-        } else {
-          field += line[i];
-        }
-      }
-      ++i;  // the closing quote
-      if (i < line.size() && line[i] != ',') {
-        return std::nullopt;  // text after the closing quote
-      }
-    } else {
-      const std::size_t comma = std::min(line.find(',', i), line.size());
-      // A quote inside an unquoted field is taken as it is (as traces
-      // written before ids were quoted have it).
-      field = line.substr(i, comma - i);
-      i = comma;
-    }
-    fields.push_back(std::move(field));
-    if (i >= line.size()) {
-      return fields;
-    }
-    ++i;  // the comma
-  }
-}
-
 std::vector<std::string> split(const std::string& line, char separator) {
   std::vector<std::string> fields;
   std::string field;

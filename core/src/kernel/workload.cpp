@@ -12,6 +12,7 @@
 #include <optional>
 #include <tuple>
 
+#include "csv.hpp"
 #include "input_file.hpp"
 
 namespace mrta {
@@ -28,46 +29,6 @@ constexpr double kMaxExecutionCycles = 1 << 20;
 double snapped(double x) {
   const double nearest = std::nearbyint(x);
   return std::abs(x - nearest) <= 1e-9 * std::max(1.0, std::abs(x)) ? nearest : x;
-}
-
-// The fields of a CSV line (RFC 4180); nullopt when a quoted field is not
-// closed or has text after its closing quote.
-std::optional<std::vector<std::string>> split_fields(std::string_view line) {
-  std::vector<std::string> fields;
-  std::size_t i = 0;
-  for (;;) {
-    std::string field;
-    if (i < line.size() && line[i] == '"') {
-      for (++i;; ++i) {
-        if (i >= line.size()) {
-          return std::nullopt;
-        }
-        if (line[i] == '"') {
-          if (i + 1 < line.size() && line[i + 1] == '"') {
-            field += '"';
-            ++i;
-          } else {
-            break;
-          }
-        } else {
-          field += line[i];
-        }
-      }
-      ++i;
-      if (i < line.size() && line[i] != ',') {
-        return std::nullopt;
-      }
-    } else {
-      const std::size_t comma = std::min(line.find(',', i), line.size());
-      field = line.substr(i, comma - i);
-      i = comma;
-    }
-    fields.push_back(std::move(field));
-    if (i >= line.size()) {
-      return fields;
-    }
-    ++i;
-  }
 }
 
 std::string_view trimmed(std::string_view text) {
@@ -187,7 +148,7 @@ std::shared_ptr<const WorkloadTasks> parse_workload(
       continue;
     }
     const RowReader reader(file, number);
-    const auto parsed = split_fields(line);
+    const auto parsed = csv_fields(line);
     if (!parsed) {
       reader.fail("a quoted field is not closed, or has text after its closing quote");
     }

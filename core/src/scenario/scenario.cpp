@@ -15,123 +15,13 @@
 #include "input_file.hpp"
 #include "mobility_keys.hpp"
 #include "scenario_rules.hpp"
+#include "toml_reader.hpp"
 #include "workload_keys.hpp"
 
 namespace mrta {
 namespace {
 
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  [[nodiscard]] std::string where(const toml::node* node) const {
-    if (node == nullptr) {
-      return source_;
-    }
-    // Values given with --set are parsed from a document named "--set" (or
-    // built without a source at all): report them as such, not as the file.
-    const auto& path = node->source().path;
-    if (node->source().begin.line == 0 || (path && *path == "--set")) {
-      return "--set";
-    }
-    return fmt::format("{}:{}:{}", source_, node->source().begin.line, node->source().begin.column);
-  }
-  [[noreturn]] void fail(const toml::node* node, std::string_view key,
-                         std::string_view what) const {
-    const std::string at = where(node);
-    throw ScenarioError(fmt::format("{}: {}: {}", at, key, what), location_of(at, key));
-  }
-
-  void check_keys(const toml::table& table, std::string_view prefix,
-                  const std::set<std::string, std::less<>>& allowed) const {
-    for (const auto& [key, node] : table) {
-      if (!allowed.contains(key.str())) {
-        fail(&node, join(prefix, key.str()), "unknown key");
-      }
-    }
-  }
-
-  static std::string join(std::string_view prefix, std::string_view key) {
-    return prefix.empty() ? std::string(key) : fmt::format("{}.{}", prefix, key);
-  }
-
-  std::int64_t integer(const toml::table& table, std::string_view prefix, std::string_view key,
-                       std::int64_t fallback, IntRange range) const {
-    const toml::node* node = table.get(key);
-    if (node == nullptr) {
-      return fallback;
-    }
-    const auto value = node->value_exact<std::int64_t>();
-    if (!value) {
-      fail(node, join(prefix, key), fmt::format("expected an integer, got {}", type_name(*node)));
-    }
-    if (!range.contains(*value)) {
-      fail(node, join(prefix, key), range_text(*value, range));
-    }
-    return *value;
-  }
-
-  double number(const toml::node* node, std::string_view key) const {
-    if (const auto i = node->value_exact<std::int64_t>()) {
-      return static_cast<double>(*i);
-    }
-    if (const auto d = node->value_exact<double>()) {
-      if (!std::isfinite(*d)) {
-        fail(node, key, "expected a finite number");
-      }
-      return *d;
-    }
-    fail(node, key, fmt::format("expected a number, got {}", type_name(*node)));
-  }
-
-  bool boolean(const toml::table& table, std::string_view prefix, std::string_view key,
-               bool fallback) const {
-    const toml::node* node = table.get(key);
-    if (node == nullptr) {
-      return fallback;
-    }
-    const auto value = node->value_exact<bool>();
-    if (!value) {
-      fail(node, join(prefix, key),
-           fmt::format("expected true or false, got {}", type_name(*node)));
-    }
-    return *value;
-  }
-
-  std::string string(const toml::node* node, std::string_view key) const {
-    const auto value = node->value_exact<std::string>();
-    if (!value) {
-      fail(node, key, fmt::format("expected a string, got {}", type_name(*node)));
-    }
-    return *value;
-  }
-
-  const toml::table* table_or_null(const toml::table& parent, std::string_view key) const {
-    const toml::node* node = parent.get(key);
-    if (node == nullptr) {
-      return nullptr;
-    }
-    if (!node->is_table()) {
-      fail(node, key, fmt::format("expected a table, got {}", type_name(*node)));
-    }
-    return node->as_table();
-  }
-
-  static std::string type_name(const toml::node& node) {
-    switch (node.type()) {
-      case toml::node_type::table: return "a table";
-      case toml::node_type::array: return "an array";
-      case toml::node_type::string: return "a string";
-      case toml::node_type::integer: return "an integer";
-      case toml::node_type::floating_point: return "a float";
-      case toml::node_type::boolean: return "a boolean";
-      default: return "a date or time";
-    }
-  }
-
- private:
-  std::string source_;
-};
+using Reader = TomlReader;
 
 // The reader as the GPU keys see it (gpu_keys.hpp).
 class GpuReader final : public GpuKeyReader {
@@ -969,9 +859,9 @@ std::uint32_t active_extensions(const Scenario& scenario) {
 
 const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
-      "name",     "description", "seed",       "cycles",   "warmup",     "robots",
-      "areas",    "transfer",    "tasks",      "trace",    "allocators", "replications",
-      "faults",   "messages",    "workload",   "mobility",
+      "name",   "description", "seed",     "cycles",   "warmup",     "robots",
+      "areas",  "transfer",    "tasks",    "trace",    "allocators", "replications",
+      "faults", "messages",    "workload", "mobility",
   };
   return keys;
 }

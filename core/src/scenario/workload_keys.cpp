@@ -4,6 +4,8 @@
 // layer may not call (docs/architecture.md, "Layers").
 #include "workload_keys.hpp"
 
+#include "toml_reader.hpp"
+
 #include <fmt/format.h>
 
 #include <array>
@@ -26,57 +28,22 @@ bool finite_positive(double value) {
   return std::isfinite(value) && value > 0;
 }
 
-class Keys {
+// The loader's reader (toml_reader.hpp), with the section's key lists as
+// arrays.
+class Keys : public TomlReader {
  public:
-  explicit Keys(std::string source) : source_(std::move(source)) {}
-
-  // As the scenario loader says it: a value given with --set is "--set".
-  [[nodiscard]] std::string where(const toml::node* node) const {
-    if (node == nullptr) {
-      return source_;
-    }
-    const auto& path = node->source().path;
-    if (node->source().begin.line == 0 || (path && *path == "--set")) {
-      return "--set";
-    }
-    return fmt::format("{}:{}:{}", source_, node->source().begin.line, node->source().begin.column);
-  }
-  [[noreturn]] void fail(const toml::node* node, std::string_view key,
-                         std::string_view what) const {
-    const std::string at = where(node);
-    throw ScenarioError(fmt::format("{}: {}: {}", at, key, what), location_of(at, key));
-  }
+  using TomlReader::TomlReader;
   double number(const toml::node& node, std::string_view key) const {
-    if (const auto i = node.value_exact<std::int64_t>()) {
-      return static_cast<double>(*i);
-    }
-    if (const auto d = node.value_exact<double>()) {
-      if (!std::isfinite(*d)) {
-        fail(&node, key, "expected a finite number");
-      }
-      return *d;
-    }
-    fail(&node, key, "expected a number");
+    return TomlReader::number(&node, key);
   }
   std::string string(const toml::node& node, std::string_view key) const {
-    const auto value = node.value_exact<std::string>();
-    if (!value) {
-      fail(&node, key, "expected a string");
-    }
-    return *value;
+    return TomlReader::string(&node, key);
   }
   template <std::size_t N>
   void only(const toml::table& table, std::string_view prefix,
             const std::array<std::string_view, N>& allowed) const {
-    for (const auto& [key, node] : table) {
-      if (std::find(allowed.begin(), allowed.end(), key.str()) == allowed.end()) {
-        fail(&node, fmt::format("{}.{}", prefix, key.str()), "unknown key");
-      }
-    }
+    check_keys(table, prefix, std::set<std::string, std::less<>>(allowed.begin(), allowed.end()));
   }
-
- private:
-  std::string source_;
 };
 
 }  // namespace
