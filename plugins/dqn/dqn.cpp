@@ -40,6 +40,7 @@
 
 namespace {
 
+using mrta::dqn::Features;
 using mrta::dqn::State;
 
 // The host's allocator stream of one turn, as a random source.
@@ -111,15 +112,21 @@ class Dqn {
           .in(-kMaxReward, kMaxReward),
       P::real("beta", "-0.2", "added to the reward of a failed transfer")
           .in(-kMaxReward, kMaxReward),
-      P::text("decision_log", "",
-              "a CSV file that receives every decision of the run: cycle, robot, task, offered, "
-              "action, reward and the 9 features (\"\": none); {seed} in it becomes the run's "
-              "allocator seed, one file per run"),
+      P::boolean("gpu_features", "false",
+                 "add two GPU features (the robot's free GPU share, the task's GPU share) to "
+                 "the published 9: 11 network inputs"),
+      P::text(
+          "decision_log", "",
+          "a CSV file that receives every decision of the run: cycle, robot, task, offered, "
+          "action, reward and the 9 (or 11) features (\"\": none); {seed} in it becomes the run's "
+          "allocator seed, one file per run"),
   };
 
   explicit Dqn(const mrta::Config& config)
       : run_{config.run().n_areas, config.run().laxity, config.run().transfer_at_deadline != 0},
-        learn_(config.get("learn", true)) {
+        learn_(config.get("learn", true)),
+        gpu_features_(config.get("gpu_features", false)),
+        n_features_(gpu_features_ ? mrta::dqn::kMaxStateSize : mrta::dqn::kStateSize) {
     mrta::nn::DqnOptions o;
     o.gamma = real(config, "gamma", 0.5, 0.0, 1.0, "must be in [0, 1]");
     o.adam.learning_rate = real(config, "learning_rate", 0.001, 1e-12, 1e6, "must be > 0");
@@ -163,7 +170,7 @@ class Dqn {
                                     " does not exist");
       }
     }
-    o.sizes = {mrta::dqn::kStateSize};
+    o.sizes = {n_features_};
     o.sizes.insert(o.sizes.end(), static_cast<std::size_t>(layers), hidden);
     o.sizes.push_back(mrta::dqn::kActions);
 
@@ -188,8 +195,10 @@ class Dqn {
     for (std::size_t i = 0; i < tasks.size(); ++i) {
       const mrta_task& task = tasks[i];
       const mrta_robot_state self = turn.state();
-      const State s = mrta::dqn::make_state(self, task, run_, now,
-                                            static_cast<int>(tasks.size() - 1 - i), false);
+      const Features s =
+          features(turn, task,
+                   mrta::dqn::make_state(self, task, run_, now,
+                                         static_cast<int>(tasks.size() - 1 - i), false));
       const int action = decide(me, s, mrta::Turn::fits(self, task) && turn.gpu_allows(task),
                                 mrta::dqn::may_transfer(task, now, run_), rng);
       double reward = 0.0;
@@ -219,7 +228,8 @@ class Dqn {
     const HostStream rng{&turn};
     const std::int64_t now = turn.now();
     const mrta_robot_state self = turn.state();
-    const State s = mrta::dqn::make_state(self, task, run_, now, self.queued, true);
+    const Features s =
+        features(turn, task, mrta::dqn::make_state(self, task, run_, now, self.queued, true));
     const int action = decide(me, s, mrta::Turn::fits(self, task) && turn.gpu_allows(task),
                               mrta::dqn::may_transfer(task, now, run_), rng);
     // Every acceptor is paid V_i, drawn or not; a decliner the "otherwise"
@@ -260,7 +270,7 @@ class Dqn {
     mrta::nn::DqnAgent agent;
     // The last decision, waiting for its next state.
     bool has_previous = false;
-    State s{};
+    Features s{};
     int action = 0;
     float reward = 0.0F;
   };
@@ -274,7 +284,17 @@ class Dqn {
 
   // One line of the decision log: the reward as the learner stores it
   // (float), every number exact (%.9g round-trips a float).
-  void log_decision(const mrta::Turn& turn, const mrta_task& task, bool offered, const State& s,
+  // The state the network sees: the published features, and the GPU's
+  // when gpu_features is set (the GPU services are asked only then).
+  [[nodiscard]] Features features(const mrta::Turn& turn, const mrta_task& task,
+                                  const State& published) const {
+    if (!gpu_features_) {
+      return mrta::dqn::with_features(published, false, {}, {});
+    }
+    return mrta::dqn::with_features(published, true, turn.gpu_state(), turn.task_gpu(task));
+  }
+
+  void log_decision(const mrta::Turn& turn, const mrta_task& task, bool offered, const Features& s,
                     int action, double reward) {
     if (decision_log_.empty()) {
       return;
@@ -285,7 +305,7 @@ class Dqn {
         throw std::runtime_error("dqn: decision_log: cannot write " + decision_log_);
       }
       decisions_ << "cycle,robot,task,offered,action,reward";
-      for (int f = 0; f < mrta::dqn::kStateSize; ++f) {
+      for (int f = 0; f < n_features_; ++f) {
         decisions_ << ",s" << f;
       }
       decisions_ << '\n';
@@ -296,8 +316,9 @@ class Dqn {
     std::snprintf(number.data(), number.size(), ",%.9g",
                   static_cast<double>(static_cast<float>(reward)));
     decisions_ << number.data();
-    for (const float f : s) {
-      std::snprintf(number.data(), number.size(), ",%.9g", static_cast<double>(f));
+    for (int f = 0; f < n_features_; ++f) {
+      std::snprintf(number.data(), number.size(), ",%.9g",
+                    static_cast<double>(s[static_cast<std::size_t>(f)]));
       decisions_ << number.data();
     }
     decisions_ << '\n';
@@ -307,7 +328,7 @@ class Dqn {
   }
 
   // Steps 2 and 3: close the previous transition, choose the action.
-  int decide(Learner& me, const State& s, bool fits, bool transferable, const HostStream& rng) {
+  int decide(Learner& me, const Features& s, bool fits, bool transferable, const HostStream& rng) {
     if (learn_ && me.has_previous) {
       me.agent.remember(me.s.data(), me.action, me.reward, s.data());
     }
@@ -315,7 +336,7 @@ class Dqn {
   }
 
   // Step 5: keep the decision for its next state, train once.
-  void finish(Learner& me, const State& s, int action, double reward, const HostStream& rng) {
+  void finish(Learner& me, const Features& s, int action, double reward, const HostStream& rng) {
     me.has_previous = true;
     me.s = s;
     me.action = action;
@@ -357,6 +378,8 @@ class Dqn {
   std::string decision_log_;  // the decision_log's file, when set
   std::ofstream decisions_;   // open from the first decision on
   bool learn_;
+  bool gpu_features_;
+  int n_features_;  // the network's inputs: 9, or 11 with gpu_features
   mrta::dqn::Rewards rewards_;
   std::vector<Learner> robots_;
 };

@@ -17,6 +17,11 @@ enum Action : int { kRun = 0, kTransfer = 1, kPostpone = 2 };
 inline constexpr int kActions = 3;
 inline constexpr int kStateSize = 9;
 using State = std::array<float, kStateSize>;
+// With the parameter gpu_features (docs/allocators-dqn.md), two more
+// (add_gpu_features); the network then has 11 inputs.
+inline constexpr int kGpuFeatures = 2;
+inline constexpr int kMaxStateSize = kStateSize + kGpuFeatures;
+using Features = std::array<float, kMaxStateSize>;
 
 // Facts of the run the features need.
 struct RunFacts {
@@ -51,6 +56,28 @@ inline State make_state(const mrta_robot_state& robot, const mrta_task& task, co
   s[7] = static_cast<float>(static_cast<double>(task.deadline - now) / laxity);
   s[8] = offered ? 1.0F : 0.0F;
   return s;
+}
+
+// The published 9 features, then (with gpu_features) the GPU's, in the
+// model's heterogeneous-processor terms (docs/model.md "Heterogeneous
+// processors"):
+//   9  free GPU share of the robot (capacity - running - reserved) /
+//      capacity; 0 without a GPU
+//   10 the task's GPU share / the robot's GPU capacity (a robot without a
+//      GPU: / 100, the reference GPU); 0 for a task without GPU needs
+inline Features with_features(const State& published, bool gpu, const mrta_robot_gpu& robot,
+                              const mrta_task_gpu& need) {
+  Features f{};
+  std::copy(published.begin(), published.end(), f.begin());
+  if (gpu) {
+    f[kStateSize] =
+        robot.capacity > 0
+            ? static_cast<float>((robot.capacity - robot.running - robot.reserved) / robot.capacity)
+            : 0.0F;
+    f[kStateSize + 1] =
+        static_cast<float>(need.gpu / (robot.capacity > 0 ? robot.capacity : 100.0));
+  }
+  return f;
 }
 
 // A task may be offered unless it moved once already (model 10), or it is at

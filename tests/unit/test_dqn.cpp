@@ -4,7 +4,11 @@
 // the `save` / `load` keys; parameter checks.
 #define EIGEN_RUNTIME_NO_MALLOC  // every test file that includes nn/ sets it
 #include <doctest/doctest.h>
+
+#include <sstream>
+
 #include <unistd.h>
+#include <fstream>
 
 #include <cmath>
 #include <filesystem>
@@ -287,6 +291,67 @@ TEST_CASE("dqn: same scenario and seed, same run, the seed matters") {
   const Summary& s = a.result.summary;
   CHECK(s.arrived == s.completed + s.failed + s.pending_at_end);
   CHECK(s.invalid_actions == 0);
+}
+
+TEST_CASE("dqn: gpu_features adds the robot's free GPU share and the task's GPU share") {
+  // Robot 0 has a GPU of 200, robot 1 none; type 0 needs a GPU share of 50,
+  // type 1 none. The features of a decision are the published 9, then
+  // free GPU / capacity and the task's share / capacity (/ 100 without one).
+  const std::string text =
+      "cycles = 4\nwarmup = 0\n[robots]\ncount = 2\ngpu = [200, 0]\n[areas]\ncount = 1\n"
+      "move_period = 0\n[tasks]\nset = [{id = \"g\", cpu = 10, mem = 10, gpu = 50}, "
+      "{id = \"c\", cpu = 10, mem = 10}]\n";
+  const Scenario scenario = test::scenario_from(text);
+  Trace trace = test::empty_trace(scenario);
+  trace.types = {"g", "c"};
+  for (int robot = 0; robot < 2; ++robot) {
+    for (std::uint32_t type = 0; type < 2; ++type) {
+      Arrival a = test::task(robot, 10, 10, 1, 2);
+      a.type = type;
+      trace.arrivals[0].push_back(a);
+    }
+  }
+  const auto log = temp_file("gpu_features.csv");
+  const auto with =
+      run_dqn(scenario, trace,
+              {bool_param("gpu_features", true), string_param("decision_log", log.string()),
+               bool_param("learn", false)});
+  std::ifstream in(log);
+  std::string header;
+  std::getline(in, header);
+  CHECK(header == "cycle,robot,task,offered,action,reward,s0,s1,s2,s3,s4,s5,s6,s7,s8,s9,s10");
+  // The first decision of each robot's turn at cycle 0 is its first queued
+  // task (both priority 1, the earlier id first: the GPU type); its own
+  // decisions have offered = 0.
+  std::map<std::pair<int, int>, std::vector<std::string>> first;  // (robot, task) -> fields
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) {
+      f.push_back(field);
+    }
+    REQUIRE(f.size() == 17);
+    if (f[0] == "0" && f[3] == "0") {
+      first.emplace(std::pair{std::stoi(f[1]), std::stoi(f[2])}, f);
+    }
+  }
+  // Robot 0 (GPU 200, free): the GPU task 0 shows 1 and 50 / 200.
+  REQUIRE(first.count({0, 0}) == 1);
+  CHECK(std::stod(first[{0, 0}][15]) == doctest::Approx(1.0));
+  CHECK(std::stod(first[{0, 0}][16]) == doctest::Approx(0.25));
+  // Its CPU task 1 needs no GPU share.
+  REQUIRE(first.count({0, 1}) == 1);
+  CHECK(std::stod(first[{0, 1}][16]) == 0.0);
+  // Robot 1 has no GPU: 0 free, and the GPU task 2 shows 50 / 100.
+  REQUIRE(first.count({1, 2}) == 1);
+  CHECK(std::stod(first[{1, 2}][15]) == 0.0);
+  CHECK(std::stod(first[{1, 2}][16]) == doctest::Approx(0.5));
+  std::filesystem::remove(log);
+  // Off (the default): the published 9 inputs, the same run as without the key.
+  const auto off = run_dqn(scenario, trace, {bool_param("gpu_features", false)});
+  const auto plain = run_dqn(scenario, trace, {});
+  CHECK(off.log == plain.log);
+  CHECK(off.result.cycles == plain.result.cycles);
 }
 
 TEST_CASE("dqn: saves every robot's weights and loads them back") {
