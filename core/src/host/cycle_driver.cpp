@@ -147,11 +147,7 @@ void Simulation::on_return(const Task& task, int from) {
   notify(MRTA_EVENT_RETURNED, task);
 }
 
-Simulation::Delivery Simulation::send_message() {
-  if (!message_random_) {
-    metrics_.messages(1);
-    return Delivery::OnTime;
-  }
+Simulation::Delivery Simulation::draw_delivery() {
   // One draw a message: lost with p, else late with q, else on time.
   const double u = message_random_->unit();
   const MessageSpec& spec = scenario_.messages;

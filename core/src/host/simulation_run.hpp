@@ -221,8 +221,17 @@ class Simulation final : public WorldObserver {
 
  private:
   // One message of an auction (docs/model.md "Lossy messages"), counted.
+  // Inline: without [messages] every message is on time, and an auction
+  // sends one per answer.
   enum class Delivery { OnTime, Late, Lost };
-  Delivery send_message();
+  Delivery send_message() {
+    if (!message_random_) [[likely]] {
+      metrics_.messages(1);
+      return Delivery::OnTime;
+    }
+    return draw_delivery();
+  }
+  Delivery draw_delivery();
 
   struct OpenOffer {
     TaskId task = 0;
