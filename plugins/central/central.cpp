@@ -131,19 +131,7 @@ class Central {
     if (const int index = most_free_fitting(turn, task); index >= 0) {
       const int robot = robots[static_cast<std::size_t>(index)];
       check(turn.assign(task, robot), "assign", task, robot);
-      // The host's start adds the task to cpu_running and mem_running: the
-      // same additions here give the state it would report, bit for bit,
-      // without asking.
-      Room& room = rooms_[static_cast<std::size_t>(index)];
-      room.cpu_running += task.cpu;
-      room.mem_running += task.mem;
-      room.update();
-      // It runs there now, beside what ran before (no eviction).
-      LowestRunning& lowest = lowest_running_[static_cast<std::size_t>(index)];
-      if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
-        lowest.priority = task.priority;
-        lowest.any = true;
-      }
+      placed(static_cast<std::size_t>(index), task);
       return false;
     }
     if (const int index = cheapest_eviction(turn, robots, task); index >= 0) {
@@ -154,6 +142,22 @@ class Central {
     remember_surplus(task);
     queue_surplus(turn, robots, task);
     return false;
+  }
+
+  // The kept state of robot i after an assign without eviction: the host's
+  // start adds the task to cpu_running and mem_running, and the same
+  // additions here give the state it would report, bit for bit, without
+  // asking. It runs there beside what ran before.
+  void placed(std::size_t i, const mrta_task& task) {
+    Room& room = rooms_[i];
+    room.cpu_running += task.cpu;
+    room.mem_running += task.mem;
+    room.update();
+    LowestRunning& lowest = lowest_running_[i];
+    if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
+      lowest.priority = task.priority;
+      lowest.any = true;
+    }
   }
 
   // The surplus goes to the area's robots in round robin (model 10).
@@ -200,17 +204,10 @@ class Central {
     if (const int index = draw(turn, tied_); index >= 0) {
       const auto i = static_cast<std::size_t>(index);
       check(turn.assign(task, robots[i]), "assign", task, robots[i]);
-      rooms_[i].cpu_running += task.cpu;
-      rooms_[i].mem_running += task.mem;
-      rooms_[i].update();
+      placed(i, task);
       if (on_gpu) {
         gpus_[i].running += need.gpu;
         gpus_[i].mem_running += need.mem;
-      }
-      LowestRunning& lowest = lowest_running_[i];
-      if (lowest.known && (!lowest.any || task.priority > lowest.priority)) {
-        lowest.priority = task.priority;
-        lowest.any = true;
       }
       return false;
     }

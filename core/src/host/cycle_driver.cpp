@@ -139,11 +139,7 @@ void Simulation::on_fail(const Task& task) {
 
 void Simulation::on_return(const Task& task, int from) {
   metrics_.on_return(task, from);
-  if (options_.event_log != nullptr) {
-    options_.event_log->push_back(fmt::format("t={} return task={} from={} robot={} prio={}",
-                                              world_.now(), task.id, from, task.robot,
-                                              task.priority));
-  }
+  log_move("return", task, from);
   notify(MRTA_EVENT_RETURNED, task);
 }
 
@@ -178,11 +174,7 @@ void Simulation::on_transfer(const Task& task, int from) {
   if (!scenario_.mobility.hold_range || !scenario_.mobility.enabled) {
     metrics_.on_transfer(task, from);
   }
-  if (options_.event_log != nullptr) {
-    options_.event_log->push_back(fmt::format("t={} transfer task={} from={} robot={} prio={}",
-                                              world_.now(), task.id, from, task.robot,
-                                              task.priority));
-  }
+  log_move("transfer", task, from);
   notify(MRTA_EVENT_TRANSFERRED, task);
 }
 
@@ -192,9 +184,13 @@ void Simulation::on_transfer_landed(const Task& task, int from, bool in_range) {
     return;
   }
   metrics_.transfer_failed();
+  log_move("out_of_range", task, from);
+}
+
+void Simulation::log_move(const char* what, const Task& task, int from) {
   if (options_.event_log != nullptr) {
-    options_.event_log->push_back(fmt::format("t={} out_of_range task={} from={} robot={} prio={}",
-                                              world_.now(), task.id, from, task.robot,
+    options_.event_log->push_back(fmt::format("t={} {} task={} from={} robot={} prio={}",
+                                              world_.now(), what, task.id, from, task.robot,
                                               task.priority));
   }
 }

@@ -395,6 +395,8 @@ class Simulation final : public WorldObserver {
     }
   }
   void write_log(const char* what, const Task& task);
+  // A log line of a task that moved between robots ("transfer", "return").
+  void log_move(const char* what, const Task& task, int from);
 
   // The checked hook when the plugin has it: a failure stops the run (it
   // is raised once the host is back in control: this may be deep inside a
