@@ -22,10 +22,10 @@ configure_file(src/version.hpp.in ${generated}/private/version.hpp @ONLY)
 # The library, one layer per folder of src/ (docs/architecture.md, "Layers").
 # A layer sees its own folder and those of the layers below it, nothing
 # above: a kernel file that includes an engine header does not compile.
-#   base -> scenario -> kernel -> host -> results -> formats -> engine -> api
+#   base -> scenario -> kernel -> host -> results -> formats -> engine -> claims -> api
 # Every layer sees the public headers (include/mrta), which name no type of
 # the kernel, the world, toml++ or Boost.
-set(MRTASIM_LAYERS base scenario kernel host results formats engine api)
+set(MRTASIM_LAYERS base scenario kernel host results formats engine claims api)
 set(MRTASIM_base_SOURCES src/base/errors.cpp src/base/cancellation.cpp src/base/csv.cpp
     src/base/input_file.cpp src/base/file_lock.cpp src/base/atomic_file.cpp)
 set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp src/scenario/scenario_rules.cpp
@@ -45,6 +45,8 @@ set(MRTASIM_formats_SOURCES src/formats/replications.cpp src/formats/csv_files.c
 set(MRTASIM_engine_SOURCES src/engine/sweep_spec.cpp src/engine/sweep.cpp
     src/engine/memory_estimate.cpp src/engine/run_pool.cpp src/engine/experiment.cpp
     src/engine/campaign.cpp)
+set(MRTASIM_claims_SOURCES src/claims/claim_expression.cpp src/claims/claim_judge.cpp
+    src/claims/claims_file.cpp src/claims/claims_study.cpp)
 set(MRTASIM_api_SOURCES src/api/version.cpp src/api/writers.cpp)
 
 include(${PROJECT_SOURCE_DIR}/cmake/toml_pin.cmake)

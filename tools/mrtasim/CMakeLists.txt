@@ -10,7 +10,8 @@ file(RELATIVE_PATH MRTASIM_MPI_MODULE_FROM_BINARY
   ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${MRTASIM_MPI_MODULE_DIR}/mrtasim_mpi${CMAKE_SHARED_MODULE_SUFFIX})
 configure_file(tool_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tool_paths.hpp @ONLY)
 
-add_executable(mrtasim_tool main.cpp cli.cpp exit_status.cpp sweep_command.cpp mpi_job.cpp)
+add_executable(mrtasim_tool main.cpp cli.cpp exit_status.cpp sweep_command.cpp claims_command.cpp
+               mpi_job.cpp)
 set_target_properties(mrtasim_tool PROPERTIES OUTPUT_NAME mrtasim)
 target_include_directories(mrtasim_tool PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(mrtasim_tool PRIVATE ${MRTASIM_WARNINGS})

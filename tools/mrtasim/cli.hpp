@@ -66,6 +66,8 @@ std::uint64_t memory_limit(const po::variables_map& vm);
 
 // `mrtasim sweep` (sweep_command.cpp).
 int command_sweep(const std::vector<std::string>& argv);
+// `mrtasim claims` (claims_command.cpp).
+int command_claims(const std::vector<std::string>& argv);
 
 }  // namespace mrtasim
 

@@ -55,6 +55,8 @@ commands:
                     (per replication, with --replications N)
   sweep SCENARIO    a resumable parameter campaign: --vary KEY=VALUES ... (threads,
                     --shard K/N slices, or the ranks of mpirun)
+  claims FILE       judge the claims of a claims file (holds, fails, undecided), running
+                    what they need; --vary KEY=VALUES ... for a sensitivity analysis
   check SCENARIO    validate a scenario and its plugins without running it
   trace SCENARIO    write the scenario's environment trace (CSV)
   plugins           list the allocator plugins found, with their parameters
@@ -446,6 +448,9 @@ int main(int argc, char** argv) {
     }
     if (command == "sweep") {
       return mrtasim::command_sweep(args);
+    }
+    if (command == "claims") {
+      return mrtasim::command_claims(args);
     }
     if (command == "check") {
       return command_check(args);

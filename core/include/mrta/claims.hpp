@@ -151,12 +151,16 @@ struct ClaimsListener {
 
 struct ClaimsReading {
   std::vector<std::string> values;  // per varied key, as written
+  std::size_t changes = 0;          // choices (keys, or --zip groups) that differ from point 0
   std::vector<ClaimResult> results;
 };
 
 struct ClaimsOutcome {
   std::vector<std::string> keys;        // the varied keys
   std::vector<ClaimsReading> readings;  // per point; point 0 is the reference
+  // The point of fewest changes where every claim holds (ties: the first);
+  // nullopt when there is none.
+  std::optional<std::size_t> nearest_reading;
   std::vector<std::string> failures;    // failed allocator runs
   std::size_t missing = 0;              // runs not finished (interrupted)
   bool completed = true;

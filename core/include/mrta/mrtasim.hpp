@@ -4,6 +4,7 @@
 #ifndef MRTA_MRTASIM_HPP
 #define MRTA_MRTASIM_HPP
 
+#include <mrta/claims.hpp>
 #include <mrta/engine.hpp>
 #include <mrta/error.hpp>
 #include <mrta/plugins.hpp>

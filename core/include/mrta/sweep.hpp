@@ -28,7 +28,9 @@ struct SweepDefinition {
   // Applied to every point before its assignments, in the --set grammar
   // ("key.path=value"), e.g. from --set, --seed, --allocators.
   std::vector<std::string> overrides;
-  std::vector<std::string> vary;  // "KEY=VALUES", e.g. "robots=7,14,20"
+  // "KEY=VALUES", e.g. "robots=7,14,20"; none: one point, the scenario as
+  // it is (with the overrides).
+  std::vector<std::string> vary;
   std::vector<std::string> zip;   // "K1,K2": keys that go together
   std::string where;              // a condition on the keys, "" for none
   // Replications per point; default the scenario's.
@@ -137,6 +139,10 @@ class MRTA_API Campaign {
   [[nodiscard]] std::string manifest() const;
   // "robots=7, tasks.max_per_cycle=8"
   [[nodiscard]] std::string describe_point(std::size_t point) const;
+  // The varied keys, and a point's values as written (strings unquoted), one
+  // per key: the key columns of the tables.
+  [[nodiscard]] const std::vector<std::string>& keys() const;
+  [[nodiscard]] const std::vector<std::string>& point_values(std::size_t point) const;
   // The points as a table, one row per point with its values.
   [[nodiscard]] std::string points_listing() const;
   // Some allocator had `save`, which a sweep ignores.

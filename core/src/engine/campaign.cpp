@@ -69,7 +69,11 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
   if (!d.where.empty()) {
     condition = sw::Condition::parse(d.where, keys);
   }
-  const std::vector<sw::Point> points = sw::expand(axes, d.zip, condition);
+  // Without an axis the campaign is one point, the scenario as it is (the
+  // claims of a file run each scenario so; `mrtasim sweep` asks for --vary).
+  const std::vector<sw::Point> points =
+      axes.empty() && d.zip.empty() ? std::vector<sw::Point>(1)
+                                    : sw::expand(axes, d.zip, condition);
 
   // The fingerprint reads the scenario file: refuse a directory or a device
   // (which would be read forever) before that.
@@ -287,10 +291,6 @@ Campaign::Campaign(const SweepDefinition& definition, const PluginRegistry& plug
     impl_->definition = definition;
     impl_->contained = definition.contain_failures;
     impl_->jobs = pool_threads(definition.jobs, definition.contain_failures);
-    if (definition.vary.empty()) {
-      throw ScenarioError(
-          "sweep: give at least one --vary KEY=VALUES (e.g. --vary robots=7,14,20)");
-    }
     prepare(*impl_, plugins);
   });
 }
@@ -325,6 +325,14 @@ std::string Campaign::manifest() const {
 
 std::string Campaign::describe_point(std::size_t point) const {
   return sw::describe_point(impl_->manifest, point);
+}
+
+const std::vector<std::string>& Campaign::keys() const {
+  return impl_->manifest.keys;
+}
+
+const std::vector<std::string>& Campaign::point_values(std::size_t point) const {
+  return impl_->manifest.points.at(point).display;
 }
 
 bool Campaign::dropped_save() const {

@@ -914,4 +914,8 @@ int arrivals_at(const Scenario& scenario, std::int64_t t) {
   return static_cast<int>(scenario.min_per_cycle + (k <= span ? k : 2 * span - k));
 }
 
+toml::table parse_toml_document(std::string_view text, const std::string& source) {
+  return parse_document(text, source);
+}
+
 }  // namespace mrta

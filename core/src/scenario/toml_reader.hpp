@@ -20,6 +20,11 @@
 
 namespace mrta {
 
+// Parses a TOML document, a syntax error refused as ScenarioError
+// "source:line:col: what" (duplicate keys and tables named). The scenario
+// loader's parser, shared with the claims files.
+toml::table parse_toml_document(std::string_view text, const std::string& source);
+
 class TomlReader {
  public:
   explicit TomlReader(std::string source) : source_(std::move(source)) {}
