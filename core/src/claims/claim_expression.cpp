@@ -373,6 +373,7 @@ class Parser {
       node.values.push_back(parse_value());
       --bound_;
       expect(")", fmt::format("to close {}(...)", word));
+      skip_space();
       const std::size_t relation_at = pos_;
       const std::optional<Relation> relation = accept_relation();
       if (relation != Relation::equal && relation != Relation::not_equal) {

@@ -366,11 +366,19 @@ Sides combine(const Tree& tree, const std::vector<Sample>& samples,
   return {std::min(1.0, k * min_plus), max_minus};
 }
 
-// The comparison that decides the claim on `side` (true: holding).
-std::size_t deciding(const Tree& tree, const std::vector<Sample>& samples,
-                     const std::vector<Comparison>& comparisons, double n, bool holding) {
+// The comparison that decides the claim on `side` (true: holding), and the
+// Bonferroni factor its p-value carries on the way up (an "and" failing by
+// one of k parts, an "or" holding by one of k), so that its interval is
+// drawn at the level it was tested at.
+struct Decider {
+  std::size_t comparison = 0;
+  double factor = 1;
+};
+
+Decider deciding(const Tree& tree, const std::vector<Sample>& samples,
+                 const std::vector<Comparison>& comparisons, double n, bool holding) {
   if (tree.kind == Tree::Kind::comparison) {
-    return tree.comparison;
+    return {tree.comparison, 1};
   }
   const bool conjunction = tree.kind == Tree::Kind::conjunction;
   const Tree* best = nullptr;
@@ -393,7 +401,11 @@ std::size_t deciding(const Tree& tree, const std::vector<Sample>& samples,
       best_value = value;
     }
   }
-  return deciding(*best, samples, comparisons, n, holding);
+  Decider below = deciding(*best, samples, comparisons, n, holding);
+  if (conjunction != holding) {
+    below.factor *= static_cast<double>(tree.children.size());
+  }
+  return below;
 }
 
 struct Evaluated {
@@ -655,9 +667,11 @@ std::vector<ClaimResult> judge_claims(const ClaimsFile& file, const ClaimData& d
     const Expansion& expansion = prepared[i].expansion;
     const std::vector<Sample>& samples = prepared[i].evaluated.samples;
     const double n = static_cast<double>(result.n);
-    const std::size_t decider = deciding(expansion.root, samples, expansion.comparisons, n, holding);
-    const Comparison& c = expansion.comparisons[decider];
-    const Sample& sample = samples[decider];
+    const Decider decider = deciding(expansion.root, samples, expansion.comparisons, n, holding);
+    const Comparison& c = expansion.comparisons[decider.comparison];
+    const Sample& sample = samples[decider.comparison];
+    const double interval_alpha = claim_alpha / decider.factor;
+    result.level = 1.0 - interval_alpha;
     result.comparison = c.text;
     result.relation = c.sign > 0 ? (c.strict ? ">" : ">=") : (c.strict ? "<" : "<=");
     result.estimate = sample.mean_d;
@@ -666,7 +680,8 @@ std::vector<ClaimResult> judge_claims(const ClaimsFile& file, const ClaimData& d
     const double half =
         sample.sd_e == 0
             ? 0.0
-            : stats::student_t_quantile(1.0 - claim_alpha / 2.0, n - 1) * sample.sd_e / std::sqrt(n);
+            : stats::student_t_quantile(1.0 - interval_alpha / 2.0, n - 1) * sample.sd_e /
+                  std::sqrt(n);
     result.ci_low = sample.mean_d - half;
     result.ci_high = sample.mean_d + half;
     // e = sign * d + tolerance * margin crosses 0 at d = -sign * tolerance * margin.

@@ -107,7 +107,12 @@ std::vector<Position> string_positions(std::string_view text, const toml::node& 
 }
 
 bool valid_id(std::string_view id, bool claim) {
-  if (id.empty() || !(std::isalpha(static_cast<unsigned char>(id[0])) || id[0] == '_')) {
+  if (id.empty()) {
+    return false;
+  }
+  const bool first_ok = std::isalpha(static_cast<unsigned char>(id[0])) != 0 || id[0] == '_' ||
+                        (claim && std::isdigit(static_cast<unsigned char>(id[0])) != 0);
+  if (!first_ok) {
     return false;
   }
   for (const char c : id) {
@@ -171,8 +176,7 @@ ClaimsFile parse_claims_file(std::string_view text, const std::string& source_na
       file.name = reader.string(name, "study.name");
       if (!valid_id(file.name, true)) {
         reader.fail(name, "study.name",
-                    fmt::format("'{}': letters, digits, '-', '_' and '.', starting with a letter",
-                                file.name));
+                    fmt::format("'{}': letters, digits, '-', '_' and '.'", file.name));
       }
     }
     if (study->get("replications") != nullptr) {
@@ -262,8 +266,7 @@ ClaimsFile parse_claims_file(std::string_view text, const std::string& source_na
     claim.id = reader.string(id, "claim.id");
     if (!valid_id(claim.id, true)) {
       reader.fail(id, "claim.id",
-                  fmt::format("'{}': letters, digits, '-', '_' and '.', starting with a letter",
-                              claim.id));
+                  fmt::format("'{}': letters, digits, '-', '_' and '.'", claim.id));
     }
     if (!ids.insert(claim.id).second) {
       reader.fail(id, "claim.id", fmt::format("'{}' is the id of an earlier claim", claim.id));
