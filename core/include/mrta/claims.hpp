@@ -36,11 +36,6 @@ class ClaimExpression;
 // `key` names it in messages. Throws mrta::Error (BadInput).
 MRTA_API std::shared_ptr<const ClaimExpression> parse_claim_expression(std::string_view text,
                                                                        const SourceLocation& where);
-// The expression in a canonical form (for messages and tests), e.g.
-// "(completed_window[auction] > completed_window[local]) and ...": every
-// quantifier and argmax expanded once the allocators are known.
-MRTA_API std::string describe(const ClaimExpression& expression);
-
 // A scenario of the file: a scenario file run by the study, or the result
 // directory of an earlier run or sweep, read as it is.
 struct ClaimsScenario {
