@@ -33,7 +33,7 @@ set(MRTASIM_scenario_SOURCES src/scenario/scenario.cpp src/scenario/scenario_rul
     src/scenario/gpu_keys.cpp)
 set(MRTASIM_kernel_SOURCES src/kernel/kernel.cpp src/kernel/world.cpp src/kernel/metrics.cpp
     src/kernel/faults.cpp src/kernel/trace.cpp src/kernel/workload.cpp src/kernel/mobility.cpp
-    src/kernel/world_mobility.cpp src/kernel/gpu.cpp)
+    src/kernel/world_mobility.cpp src/kernel/gpu.cpp src/kernel/resume.cpp)
 set(MRTASIM_host_SOURCES src/host/plugin.cpp src/host/host_services.cpp
     src/host/cycle_driver.cpp src/host/allocator_setup.cpp src/host/diagnostics.cpp
     src/host/isolation.cpp src/host/child_call.cpp src/host/plugin_registry.cpp

@@ -506,6 +506,8 @@ TEST_CASE("scenario: every validation error names test.toml:LINE:COL and the key
       // Range names.
       {"unknown range string", "[transfer]\nrange = \"near\"\n", "test.toml:2:9: transfer.range",
        "'near' is not \"area\", \"all\" or a hop count"},
+      {"unknown evicted choice", "[preemption]\nevicted = \"pause\"\n",
+       "test.toml:2:11: preemption.evicted", "'pause' is not \"restart\" or \"resume\""},
       // Allocators.
       {"duplicate allocator", "allocators = [\"local\", \"local\"]\n", "test.toml:1:24: allocators",
        "'local' is listed twice"},
@@ -633,6 +635,7 @@ TEST_CASE("scenario: an invalid value given by --set is reported at --set, not i
       {"cycles=many", "cycles: expected an integer, got a string"},
       {"transfer.range=near", "transfer.range: 'near' is not"},
       {"transfer.at_deadline=1", "transfer.at_deadline: expected true or false"},
+      {"preemption.evicted=1", "preemption.evicted: expected a string"},
       {"areas.probabilities=[0.9, 0.05, 0.01]", "areas.probabilities: must sum to 1"},
       {"tasks.set=heavy", "tasks.set: unknown task set 'heavy'"},
       {"colour=3", "colour: unknown key"},

@@ -104,6 +104,16 @@ struct MessageSpec {
   [[nodiscard]] bool enabled() const { return loss > 0 || delay_probability > 0; }
 };
 
+// What an eviction does to the work an evicted task has done (`[preemption]`,
+// docs/scenarios.md). Model 5.4: it restarts from scratch (the default).
+struct PreemptionSpec {
+  enum class Evicted {
+    Restart,  // runs its whole execution time again when it starts again
+    Resume,   // runs only what is left of it (at least one cycle)
+  };
+  Evicted evicted = Evicted::Restart;
+};
+
 // The tasks of a workload file as the engine read them (core/src/kernel/
 // workload.hpp): opaque here.
 struct WorkloadTasks;
@@ -180,6 +190,7 @@ struct Scenario {
 
   int range_hops = 0;  // kUnboundedRange for "all"
   bool transfer_at_deadline = true;
+  PreemptionSpec preemption;
 
   std::string task_set = "balanced";
   std::vector<TaskType> task_types;

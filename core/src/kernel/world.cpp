@@ -48,6 +48,7 @@ World::World(const Scenario& scenario, EventQueue& kernel, std::uint64_t seed)
       n_areas_(scenario.n_areas),
       range_hops_(scenario.range_hops),
       transfer_at_deadline_(scenario.transfer_at_deadline),
+      resume_evicted_(scenario.preemption.evicted == PreemptionSpec::Evicted::Resume),
       laxity_(scenario.laxity) {
   robots_.reserve(scenario.robots.size());
   for (const RobotSpec& spec : scenario.robots) {
@@ -484,6 +485,7 @@ void World::displace(Task& task, int failed_robot) {
   set_state(task, TaskState::Queued);
   task.robot = task.origin;
   task.started = -1;
+  task.done = 0;  // from scratch, whatever preemption.evicted says
   task.decided_at = -1;
   insert_queued(mutable_robot(task.origin), task);
   notify([&](WorldObserver& o) { o.on_return(task, failed_robot); });
@@ -525,7 +527,7 @@ void World::start(Task& task, int robot_id) {
   const TaskId id = task.id;
   // The completion is an event at its finish time; preemption cancels it.
   task.completion = kernel_.schedule(
-      now() + execution_time_on(task, task.on_gpu != 0), kFinish,
+      now() + remaining_time_on(task, task.on_gpu != 0), kFinish,
       [](void* world, std::uint64_t task_id) { static_cast<World*>(world)->complete(task_id); },
       this, id);
   notify([&](WorldObserver& o) { o.on_start(task); });
@@ -635,12 +637,16 @@ void World::evict(TaskId id) {
   Robot& robot = mutable_robot(task.robot);
   kernel_.cancel(task.completion);
   task.completion = 0;
+  if (resume_evicted_) {
+    keep_work(task);  // before the device is forgotten below
+  }
   robot.cpu_running -= task.cpu;
   robot.mem_running -= task.mem;
   hold_gpu(task, task.robot, /*reserved=*/false, -1);
   task.on_gpu = 0;
   remove_running(robot, id);
-  // Back to its robot's queue, from scratch, with its original deadline.
+  // Back to its robot's queue, with its original deadline: from scratch
+  // (model 5.4), or with the work kept above (preemption.evicted).
   set_state(task, TaskState::Queued);
   task.started = -1;
   task.decided_at = -1;
@@ -908,6 +914,15 @@ void World::check_invariants() const {
   std::vector<std::size_t> undecided(robots_.size(), 0);
   for_each_alive([&](const Task& task) {
     const auto r = static_cast<std::size_t>(task.robot);
+    // The work kept from evictions: none unless preemption.evicted is
+    // "resume", and always some of the execution time left.
+    if (task.done < 0 ||
+        (task.done > 0 && (!resume_evicted_ || task.done >= task.execution_time))) {
+      throw std::logic_error(
+          fmt::format("invariant broken at cycle {}: task {} kept {} cycles of "
+                      "work of {}",
+                      now(), task.id, task.done, task.execution_time));
+    }
     switch (task.state) {
       case TaskState::Queued:
         ++queued[r];

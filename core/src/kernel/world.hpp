@@ -49,6 +49,12 @@ struct Task {
   std::uint8_t on_gpu = 0;
   std::uint16_t gpu_type = 0;
   TaskState state = TaskState::Queued;
+  // With preemption.evicted = "resume": the work it did before its
+  // evictions, in cycles of its CPU execution time (a cycle on a GPU does
+  // gpu_speedup of them, rounded down), below execution_time. 0 otherwise,
+  // and after a robot failure returns it (from scratch). (In what was
+  // padding: a Task stays 104 bytes.)
+  std::int32_t done = 0;
   Time decided_at = -1;  // cycle of its last decision (one per cycle)
   Time started = -1;
   std::uint64_t start_order = 0;  // tie-break "most recently started"
@@ -229,6 +235,10 @@ class World {
   // The execution time of `task` where it runs: ceil(time / speed-up), at
   // least 1 cycle, on a GPU; its own time on a CPU.
   [[nodiscard]] int execution_time_on(const Task& task, bool on_gpu) const;
+  // What a start of `task` there runs: execution_time_on, less the work it
+  // kept from its evictions (Task::done; preemption.evicted = "resume"),
+  // at least 1 cycle.
+  [[nodiscard]] int remaining_time_on(const Task& task, bool on_gpu) const;
   [[nodiscard]] bool gpu_on() const { return gpu_on_; }
   // The robot's GPU (all 0 for a robot without one).
   [[nodiscard]] const RobotGpu& gpu(int id) const {
@@ -366,6 +376,10 @@ class World {
   void postpone(Task& task);
   void start(Task& task, int robot);
   void evict(TaskId id);
+  // Adds the cycles `task` ran since its start (now - started) to its
+  // Task::done, as work: its CPU execution time's cycles. REQUIRES:
+  // running.
+  void keep_work(Task& task) const;
   // Takes a task out of its robot's running list (and the priorities beside it).
   static void remove_running(Robot& robot, TaskId id);
   // eviction_plan and eviction_freed: fills `victims` when it is not null.
@@ -441,6 +455,8 @@ class World {
   int n_areas_ = 0;
   int range_hops_ = 0;
   bool transfer_at_deadline_ = true;
+  // preemption.evicted = "resume": an evicted task keeps the work it did.
+  bool resume_evicted_ = false;
   int laxity_ = 0;
   FailurePolicy failure_policy_;
   int robots_down_ = 0;

@@ -322,6 +322,20 @@ void read_faults(const Reader& reader, const toml::table& root, Scenario& scenar
                                                                                   : F::Queue::Lost;
 }
 
+// [preemption] (docs/scenarios.md): what an evicted task keeps (model 5.4
+// says it restarts from scratch: the default).
+void read_preemption(const Reader& reader, const toml::table& root, Scenario& scenario) {
+  const toml::table* table = reader.table_or_null(root, "preemption");
+  if (table == nullptr) {
+    return;
+  }
+  reader.check_keys(*table, "preemption", {"evicted"});
+  scenario.preemption.evicted =
+      choice(reader, *table, "preemption", "evicted", {"restart", "resume"}) == 0
+          ? PreemptionSpec::Evicted::Restart
+          : PreemptionSpec::Evicted::Resume;
+}
+
 // [messages] (docs/scenarios.md): off while both probabilities are 0.
 void read_messages(const Reader& reader, const toml::table& root, Scenario& scenario) {
   const toml::table* table = reader.table_or_null(root, "messages");
@@ -807,6 +821,7 @@ Scenario build(toml::table& root, const std::string& source, const std::filesyst
   read_transfer(reader, root, scenario, error);
   read_tasks(reader, root, scenario);
   read_faults(reader, root, scenario);
+  read_preemption(reader, root, scenario);
   read_messages(reader, root, scenario);
   if (const toml::node* node = root.get("trace")) {
     scenario.trace_file = base / reader.string(node, "trace");
@@ -861,7 +876,7 @@ const std::set<std::string, std::less<>>& scenario_keys() {
   static const std::set<std::string, std::less<>> keys = {
       "name",   "description", "seed",     "cycles",   "warmup",     "robots",
       "areas",  "transfer",    "tasks",    "trace",    "allocators", "replications",
-      "faults", "messages",    "workload", "mobility",
+      "faults", "messages",    "workload", "mobility", "preemption",
   };
   return keys;
 }
