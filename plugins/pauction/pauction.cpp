@@ -3,7 +3,10 @@
 // own auction.
 //
 // A robot's turn:
-//   1. run every queued task that fits, in queue order ("as Auction");
+//   1. run every queued task that fits, in queue order ("as Auction"; knob
+//      `run_fitting_first`, default true: with false this step is skipped
+//      and every queued task goes to step 2, so the auctioneer bids for its
+//      own fitting tasks against the others before it has decided its queue);
 //   2. for each remaining task in queue order, hold one auction: broadcast it
 //      (the host calls the other robots' `answer`, which uses all three bid
 //      branches and flags a bid from a preemptive branch), and compute the
@@ -38,18 +41,28 @@ class PAuction {
  public:
   static constexpr mrta::PluginInfo info{
       "pauction", "P-Auction: auctions with preemptive bids; the auctioneer bids too", "1.0"};
-  static constexpr mrta::Parameter params[] = {mrta::bid::kValidBidsParam};
+  static constexpr mrta::Parameter params[] = {
+      mrta::bid::kValidBidsParam,
+      mrta::Parameter::boolean("run_fitting_first", "true",
+                               "step 1 of 6.2 (\"as Auction\", 6.3): run every queued task "
+                               "that fits before any auction (true), or auction every "
+                               "queued task, the auctioneer bidding too (false)")};
 
   explicit PAuction(const mrta::Config& config)
       : validity_(mrta::bid::parse_validity(config.get("valid_bids", "any_branch"))),
-        transfer_at_deadline_(config.run().transfer_at_deadline != 0) {}
+        transfer_at_deadline_(config.run().transfer_at_deadline != 0),
+        run_fitting_first_(config.get("run_fitting_first", true)) {}
 
   void robot_turn(mrta::Turn& turn) {
     // The auctioneer's own resources and running load, read from the host
     // again only after it ran a task (mrta::bid::OwnRobot).
     mrta::bid::OwnRobot self(turn);
-    // 1. Run every queued task that fits, in queue order.
-    std::span<const mrta_task> pending = mrta::bid::run_every_fitting_task(turn, pending_, self);
+    // 1. Run every queued task that fits, in queue order (unless the knob
+    // skips it: then a fitting task is auctioned too, and runs here only if
+    // the auctioneer's own bid wins).
+    std::span<const mrta_task> pending =
+        run_fitting_first_ ? mrta::bid::run_every_fitting_task(turn, pending_, self)
+                           : turn.pending(pending_);
     // 2. Auction the rest in queue order, each task at most once per turn.
     // An auction decides its task and leaves the others pending and in
     // order, unless the auctioneer evicted its own running tasks to win it:
@@ -140,6 +153,7 @@ class PAuction {
 
   mrta::bid::Validity validity_;
   bool transfer_at_deadline_;
+  bool run_fitting_first_;
   // Kept from turn to turn so that a turn allocates nothing; an answer,
   // called in the middle of a turn, touches none of them.
   std::vector<mrta_task> pending_;

@@ -188,3 +188,104 @@ TEST_CASE("pauction never offers a transferred task again, even after its evicti
   CHECK(c2.transfers_failed == 0);
   CHECK(outcome.result.summary.invalid_actions == 0);
 }
+
+// ------------------------------------------------- run_fitting_first --
+
+namespace {
+
+// Robot 0 has half the room of robot 1.
+const char* kSmallAndLarge = R"(
+cycles = 10
+warmup = 0
+allocators = ["pauction"]
+[robots]
+count = 2
+cpu = [50, 100]
+mem = [50, 100]
+[areas]
+count = 1
+move_period = 0
+[tasks]
+laxity = 2
+)";
+
+Param fitting_first(bool value) {
+  Param p;
+  p.key = "run_fitting_first";
+  p.type = Param::Type::Bool;
+  p.as_bool = value;
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("pauction: run_fitting_first = false sends a fitting task to a higher remote bidder") {
+  const Scenario scenario = test::scenario_from(kSmallAndLarge);
+  Trace trace = test::empty_trace(scenario);
+  // t = 0: T (task 0, 30/30, p3) on robot 0, where it fits (50/50 free).
+  trace.arrivals[0] = {test::task(0, 30, 30, 3)};
+  SUBCASE("true (the default): step 1 runs it on robot 0, no auction") {
+    for (const auto& outcome :
+         {test::run_allocator(scenario, trace, "pauction"),
+          test::run_allocator(scenario, trace, "pauction", {fitting_first(true)})}) {
+      CHECK(outcome.logged("t=0 start task=0 robot=0 prio=3"));
+      CHECK(outcome.result.summary.messages == 0);
+      CHECK(outcome.result.summary.transfers_succeeded == 0);
+    }
+  }
+  SUBCASE("false: auctioned; robot 1 bids 100 + 100 = 200 against the own 50 + 50 = 100") {
+    const auto outcome = test::run_allocator(scenario, trace, "pauction", {fitting_first(false)});
+    CHECK(outcome.logged("t=0 transfer task=0 from=0 robot=1 prio=3"));
+    CHECK(outcome.logged("t=1 start task=0 robot=1 prio=3"));
+    CHECK(outcome.count("start task=0 robot=0") == 0);
+    const CycleRecord& c0 = outcome.result.cycles.at(0);
+    CHECK(c0.messages == 3);  // broadcast, robot 1's bid, award
+    CHECK(c0.transfers_succeeded == 1);
+    CHECK(c0.own_wins == 0);
+    CHECK(c0.cpu_overhead == doctest::Approx(30.0 / 2));  // reserved on robot 1
+  }
+}
+
+TEST_CASE("pauction: run_fitting_first = false, the auctioneer's own higher bid runs it locally") {
+  const Scenario scenario = test::scenario_from(kSmallAndLarge);
+  Trace trace = test::empty_trace(scenario);
+  // t = 0: T (task 0, 30/30, p3) on robot 1: own bid 200, robot 0's 100.
+  // The own win runs it on robot 1 at once: an own win, no award message.
+  trace.arrivals[0] = {test::task(1, 30, 30, 3)};
+  const auto outcome = test::run_allocator(scenario, trace, "pauction", {fitting_first(false)});
+  CHECK(outcome.logged("t=0 start task=0 robot=1 prio=3"));
+  const CycleRecord& c0 = outcome.result.cycles.at(0);
+  CHECK(c0.own_wins == 1);
+  CHECK(c0.messages == 2);  // broadcast and robot 0's bid
+  CHECK(c0.transfers_succeeded == 0);
+  CHECK(c0.transfers_failed == 0);
+}
+
+TEST_CASE("pauction: run_fitting_first = false keeps the own-only auction of a task not offered") {
+  // With laxity 0 and transfer.at_deadline off, T (30/30 on robot 0) may not
+  // be offered at t = 0: its own-only auction runs it on robot 0 (own bid
+  // 100 valid), with no message, although robot 1 would have bid 200.
+  const Scenario scenario =
+      test::scenario_from(std::string(kSmallAndLarge) + "[transfer]\nat_deadline = false\n");
+  Scenario tight = scenario;
+  tight.laxity = 0;
+  Trace trace = test::empty_trace(tight);
+  trace.arrivals[0] = {test::task(0, 30, 30, 3)};
+  const auto outcome = test::run_allocator(tight, trace, "pauction", {fitting_first(false)});
+  CHECK(outcome.logged("t=0 start task=0 robot=0 prio=3"));
+  CHECK(outcome.result.summary.messages == 0);
+  CHECK(outcome.result.summary.own_wins == 0);
+  CHECK(outcome.result.summary.transfers_failed == 0);
+}
+
+TEST_CASE("pauction: run_fitting_first is a boolean, checked before the run") {
+  const Scenario scenario = test::scenario_from(kSmallAndLarge);
+  const Trace trace = test::empty_trace(scenario);
+  Param p;
+  p.key = "run_fitting_first";
+  p.type = Param::Type::String;
+  p.as_string = "no";
+  CHECK_THROWS_WITH_AS(test::run_allocator(scenario, trace, "pauction", {p}),
+                       doctest::Contains("pauction.run_fitting_first: expected a boolean"),
+                       ScenarioError);
+}
