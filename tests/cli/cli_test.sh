@@ -489,6 +489,7 @@ case $case_name in
       'dqn|beta|nan|nan is not a finite number'
       'auction|valid_bids|"x"|"x" is not a choice (must be "any_branch" or "above_sentinel")'
       'pauction|valid_bids|""|"" is not a choice (must be "any_branch" or "above_sentinel")'
+      'pauction|run_fitting_first|"no"|expected a boolean'
     )
     for entry in "${cases[@]}"; do
       IFS='|' read -r alloc key value message <<<"$entry"
@@ -504,6 +505,8 @@ case $case_name in
     # The same through --set, and in every point of a sweep (before it runs).
     run 2 "$tool" check "$baseline" --set dqn.batch=0
     has err "mrtasim: --set: dqn.batch: 0 is out of range (must be 1..65536)"
+    run 2 "$tool" check "$baseline" --set preemption.evicted=keep
+    has err "mrtasim: --set: preemption.evicted: 'keep' is not \"restart\" or \"resume\""
     run 2 "$tool" sweep "$baseline" --vary dqn.gamma=0.5,2 --dry-run --out "$work/sweep"
     has err "sweep point 1 (dqn.gamma=2): --set: dqn.gamma: 2 is out of range (must be in [0, 1])"
     [[ ! -e $work/sweep ]] || fail "sweep --dry-run wrote $work/sweep"
