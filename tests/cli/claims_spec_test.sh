@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Tests of `mrtasim claims` (docs/claims.md), one case per CTest test:
+# Tests of `mrtasim claims` written from docs/claims.md alone, one case per
+# CTest test:
 #
-#   claims_test.sh TOOL CASE
+#   claims_spec_test.sh TOOL CASE
 #
 # The claims file is small: short runs of local and auction on the baseline,
 # 3 replications. Each case checks exit codes, messages and files, and
