@@ -833,20 +833,19 @@ TEST_CASE("verdicts: argmax is its pairwise comparisons, decided by the weakest"
   CHECK_NEAR(low.p_value, 0.0003478914405705691);
 }
 
-TEST_CASE("verdicts: the interval of a claim that fails by one part is at the claim's level") {
-  // docs/claims.md: "ci_low/ci_high its interval at `level`", and "each
-  // claim's interval is reported at its own level 1 - alpha / (M - k + 1)"
-  // (here M = k = 1: 0.95). The part local > pauction (t = -14) decides the
-  // failure of argmax == local; at 0.95 its interval is -5.6 -/+ 2.7764451 *
-  // 0.4 = [-6.710578, -4.489422]. (Reported at the part's own test level
-  // 1 - 0.05/2 instead, it would be [-6.998157, -4.201843]: the reading
-  // where the interval agrees with the Bonferroni step inside the claim.)
+TEST_CASE("verdicts: the interval of a claim that fails by one part is at the part's level") {
+  // docs/claims.md, "The interval reported": the deciding comparison's
+  // interval is drawn at the level it was tested at. An "and" of k = 2 parts
+  // fails when one part fails at alpha / k, so the part local > pauction
+  // (t = -14), which decides the failure of argmax == local, is drawn at
+  // 1 - 0.05 / 2 = 0.975: -5.6 -/+ t(0.9875, 4) 0.4 = -5.6 -/+ 3.4954059 * 0.4,
+  // not at the claim's Holm level 0.95 ([-6.710578, -4.489422]).
   const ClaimResult worst =
       judge_one(one_claim("argmax(completed_window) == local"), data_of(three_allocators()));
   CHECK(worst.verdict == Verdict::fails);
-  CHECK_NEAR(worst.level, 0.95);
-  CHECK_NEAR(worst.ci_low, -6.710578042);
-  CHECK_NEAR(worst.ci_high, -4.489421958);
+  CHECK_NEAR(worst.level, 0.975);
+  CHECK_NEAR(worst.ci_low, -6.998162373);
+  CHECK_NEAR(worst.ci_high, -4.201837627);
 }
 
 TEST_CASE("verdicts: max and min are per replication") {
