@@ -9,7 +9,9 @@
 # fixture_replicated/: 3 runs with aggregate.csv; fixture_sweep/: a sweep of
 # 2 allocators over robots = 4, 7, 10 and transfer.range = area, all with 3
 # replications, where point 4 has one finished run of auction and point 5
-# none of local). A case prints what it saw
+# none of local; fixture_claims/: a directory of `mrtasim claims`, 7 claims
+# at one point with every verdict; fixture_claims_vary/: one with --vary, 3
+# claims at 4 points, sensitivity.csv and readings.csv). A case prints what it saw
 # and exits 1 on the first mismatch, or 77 (skipped) when matplotlib, or for
 # the chromium case Chromium, is not installed. Work happens in a fresh
 # temporary directory that is removed afterwards.
@@ -24,6 +26,8 @@ python=${MRTASIM_PYTHON:-/usr/bin/python3}
 single=$here/fixture
 replicated=$here/fixture_replicated
 sweep=$here/fixture_sweep
+claims=$here/fixture_claims
+claims_vary=$here/fixture_claims_vary
 # matplotlib keeps a font cache; keep it out of $HOME.
 export MPLCONFIGDIR=$work/mplconfig
 
@@ -311,6 +315,179 @@ case $case_name in
     has err "--compare is for run directories"
     run 2 "$single" --compare "$sweep" --out "$work/error_out"
     has err "--compare is for run directories; $sweep is a sweep directory"
+    [[ ! -e $work/error_out ]] || [[ -z $(ls -A "$work/error_out") ]] \
+      || fail "a failed run wrote into its output directory: $(ls "$work/error_out")"
+    ;;
+
+  claims)
+    # A claims directory (claims.csv, claims.toml): the figure and a table
+    # with one row per claim, every verdict, the texts escaped.
+    run 0 "$claims" --out "$work/a"
+    has out "wrote $work/a/index.html and 1 figure (claims; .png and .svg)"
+    check "$work/a" claims
+    page=$work/a/index.html
+    for text in '<title>fixture: claims</title>' \
+                '<tr><th>claims</th><td>7: 3 hold, 1 fails, 2 undecided, 1 invalid at point 0</td></tr>' \
+                '<th>auction-most</th><td>Auction completes the most tasks in the baseline.' \
+                '<td class="v-undecided">undecided</td><td><code>completed_window[auction] &gt; completed_window[local]</code></td><td class="num">0.30 [−4.90, 5.50]</td><td class="num">&gt; 0</td><td class="num">98.75' \
+                '</td><td class="num">30</td><td class="num">0.88</td><td class="num">11,300</td><td></td></tr>' \
+                '<th>pauction-no-p1</th>' '<td class="v-holds">holds</td>' \
+                '<td class="v-fails">fails</td>' '<td class="v-invalid">invalid</td>' \
+                '<td class="num">40.6 [35.2, 46.0]</td><td class="num">&gt; 3.1</td>' \
+                'division by zero in replication 0 (transfers_succeeded[local] + transfers_failed[local] is 0)' \
+                'With range = all, auction makes more successful transfers.' \
+                'Local &quot;ties&quot; auction, if range &lt;= area &amp; all else equal' \
+                'none up to 10,000,000' '<code class="expr">failed_1[pauction] == 0</code>' \
+                '<tr><th>scenario range_all</th><td>file ../scenarios/baseline.toml; set transfer.range=&quot;all&quot;</td></tr>' \
+                'id="fig-claims"'; do
+      grep -qF -- "$text" "$page" || fail "index.html does not contain: $text"
+    done
+    for text in 'id="sensitivity"' 'id="verdicts"' 'this table and the figure show point 0 only'; do
+      grep -qF -- "$text" "$page" && fail "index.html of a single point has: $text"
+    done
+    # The same input gives byte-identical files.
+    run 0 "$claims" --out "$work/b"
+    for file in index.html claims.png claims.svg; do
+      cmp -s "$work/a/$file" "$work/b/$file" || fail "$file differs between two renderings"
+    done
+    # The module on its own: read_claims_csv and draw_claims_figure, from the
+    # rows it reads or from csv.DictReader's, give the same figure.
+    "$python" - "$root/tools/plot" "$claims/claims.csv" "$work/alone" >"$work/out" 2>"$work/err" \
+      <<'PY' || fail "draw_claims_figure on its own failed"
+import csv, sys
+sys.path.insert(0, sys.argv[1])
+sys.dont_write_bytecode = True
+from mrtasim_report.claims import draw_claims_figure, read_claims_csv
+rows = read_claims_csv(sys.argv[2])
+assert [r.verdict for r in rows] == ["undecided", "holds", "holds", "fails", "holds", "invalid",
+                                     "undecided"], rows
+assert rows[6].text == 'Local "ties" auction, if range <= area & all else equal', rows[6].text
+assert rows[6].replications_needed == float("inf") and rows[0].replications_needed == 11300
+paths = draw_claims_figure(rows, sys.argv[3] + "_rows")
+assert paths == [sys.argv[3] + "_rows.png", sys.argv[3] + "_rows.svg"], paths
+with open(sys.argv[2], newline="", encoding="utf-8") as f:
+    draw_claims_figure(list(csv.DictReader(f)), sys.argv[3] + "_dicts")
+print("drawn")
+PY
+    has out "drawn"
+    for ext in png svg; do
+      [[ -s $work/alone_rows.$ext ]] || fail "draw_claims_figure wrote no .$ext"
+      cmp -s "$work/alone_rows.$ext" "$work/alone_dicts.$ext" \
+        || fail "the figure of the rows and of the dicts differ (.$ext)"
+    done
+    head -c 8 "$work/alone_rows.png" | grep -q PNG || fail "alone_rows.png is not a PNG"
+    grep -q '<svg' "$work/alone_rows.svg" || fail "alone_rows.svg is not an SVG"
+    # Without --out the files go into DIR; --compare and --x are bad usage.
+    cp -r "$claims" "$work/inplace"
+    run 0 "$work/inplace" --bin 5
+    has err "--bin is ignored for a claims directory"
+    check "$work/inplace" claims
+    run 2 "$claims" --compare "$single" --out "$work/usage"
+    has err "--compare is for run directories; $claims is a claims directory (it has claims.csv)"
+    run 2 "$claims" --x robots --out "$work/usage"
+    has err "--x is for sweep directories; $claims is a claims directory"
+    run 2 "$single" --compare "$claims" --out "$work/usage"
+    has err "--compare is for run directories; $claims is a claims directory"
+    [[ ! -e $work/usage ]] || fail "a refused command wrote $(ls "$work/usage")"
+    ;;
+
+  claims_vary)
+    # With --vary: point 0 in the figure and the first table (said so), the
+    # sensitivity and readings tables, the nearest reading where every claim
+    # holds (points 1 and 2 both change one choice: the first, point 1).
+    run 0 "$claims_vary" --out "$work/a"
+    check "$work/a" claims
+    page=$work/a/index.html
+    for text in 'claims.csv has 4 points; this table and the figure show point 0 only, the reference reading (transfer.at_deadline=true, pauction.valid_bids=any_branch).' \
+                'Auction completes the most tasks, &amp; more than &lt;local&gt;.' \
+                '<tr><th>pauction-no-p1</th><td class="v-undecided">undecided</td><td class="num">3</td><td class="num">0</td><td class="num">1</td><td class="num">0</td><td>pauction.valid_bids=above_sentinel: holds<br/>transfer.at_deadline=false: holds</td></tr>' \
+                '<tr><th>auction-most</th><td class="v-holds">holds</td><td class="num">3</td><td class="num">1</td><td class="num">0</td><td class="num">0</td><td>&#8211;</td></tr>' \
+                '<p class="nearest">Nearest reading under which every claim holds: point 1 (transfer.at_deadline=true, pauction.valid_bids=above_sentinel), 1 change from point 0.</p>' \
+                '<tr class="nearest" title="the nearest reading where every claim holds"><td class="num">1</td><td>true</td><td>above_sentinel</td>' \
+                '<td class="num">3</td><td>false</td><td>above_sentinel</td><td class="v-fails">fails</td><td class="v-holds">holds</td><td class="v-holds">holds</td></tr>'; do
+      grep -qF -- "$text" "$page" || fail "index.html does not contain: $text"
+    done
+    [[ $(grep -c '<tr class="nearest"' "$page") -eq 1 ]] || fail "not exactly one nearest reading row"
+    has_page() { grep -qF -- "$2" "$1" || fail "$1 does not contain: $2"; }
+    # Fewer changes beat an earlier point: with point 1 no longer all holds,
+    # point 2 (1 change) is nearer than point 3 (2 changes, now all hold).
+    cp -r "$claims_vary" "$work/second"
+    sed -i 's/^1,true,above_sentinel,1,3,0,0,0$/1,true,above_sentinel,1,2,1,0,0/; s/^3,false,above_sentinel,2,2,1,0,0$/3,false,above_sentinel,2,3,0,0,0/' \
+      "$work/second/readings.csv"
+    run 0 "$work/second"
+    has_page "$work/second/index.html" 'Nearest reading under which every claim holds: point 2 (transfer.at_deadline=false, pauction.valid_bids=any_branch), 1 change from point 0.'
+    # No reading where every claim holds: said plainly, with where the most hold.
+    cp -r "$claims_vary" "$work/none"
+    sed -i 's/^\([12],[a-z]*,[a-z_]*,1\),3,0,0,0$/\1,2,1,0,0/' "$work/none/readings.csv"
+    run 0 "$work/none"
+    has_page "$work/none/index.html" '<p class="nearest">No reading makes every claim hold. The most claims hold (2 of 3) at point 1 (transfer.at_deadline=true, pauction.valid_bids=above_sentinel); point 2 (transfer.at_deadline=false, pauction.valid_bids=any_branch); point 3 (transfer.at_deadline=false, pauction.valid_bids=above_sentinel).</p>'
+    grep -qF '<tr class="nearest"' "$work/none/index.html" && fail "a nearest row where none holds"
+    # A reference verdict that disagrees with claims.csv is warned about.
+    cp -r "$claims_vary" "$work/disagree"
+    sed -i 's/^auction-most,holds,/auction-most,fails,/' "$work/disagree/sensitivity.csv"
+    run 0 "$work/disagree"
+    has err "sensitivity.csv:2: claim 'auction-most' has the reference verdict 'fails', but point 0"
+    ;;
+
+  claims_errors)
+    # A broken claims directory: status 1 and a message naming the file, the
+    # line and the column; nothing written.
+    copy() { cp -r "$1" "$work/$2"; }
+    copy "$claims" nocolumn
+    sed -i '1s/,verdict,/,/' "$work/nocolumn/claims.csv"
+    error_case "$work/nocolumn" "$work/nocolumn/claims.csv:1: missing column 'verdict'"
+    copy "$claims" verdict
+    sed -i '3s/,holds,/,maybe,/' "$work/verdict/claims.csv"
+    error_case "$work/verdict" "$work/verdict/claims.csv:3: column 'verdict' is 'maybe'," \
+      "not one of holds, fails, undecided, invalid"
+    copy "$claims" number
+    sed -i '4s/,<,-3.2,/,<,lots,/' "$work/number/claims.csv"
+    error_case "$work/number" "$work/number/claims.csv:4: column 'estimate' is not a number: 'lots'"
+    copy "$claims" empty
+    sed -i '5s/,0.9916666666666667,/,,/' "$work/empty/claims.csv"
+    error_case "$work/empty" "$work/empty/claims.csv:5: column 'level' is not a number: ''"
+    copy "$claims" needed
+    sed -i '2s/,11300,/,many,/' "$work/needed/claims.csv"
+    error_case "$work/needed" "$work/needed/claims.csv:2: column 'replications_needed' is 'many'"
+    copy "$claims" count
+    sed -i '2s/,undecided,30,/,undecided,3.5,/' "$work/count/claims.csv"
+    error_case "$work/count" "$work/count/claims.csv:2: column 'n' is not a count: '3.5'"
+    copy "$claims" relation
+    sed -i '4s/,<,-3.2,/,=<,-3.2,/' "$work/relation/claims.csv"
+    error_case "$work/relation" "$work/relation/claims.csv:4: column 'relation' is '=<'"
+    copy "$claims" twice
+    sed -n '2p' "$claims/claims.csv" >>"$work/twice/claims.csv"
+    error_case "$work/twice" \
+      "$work/twice/claims.csv:9: a second row for point 0, claim 'auction-most' (the first is line 2)"
+    copy "$claims" fields
+    sed -i '3s/,,,P-Auction/,,P-Auction/' "$work/fields/claims.csv"
+    error_case "$work/fields" "$work/fields/claims.csv:3: 14 fields, the header has 15"
+    copy "$claims" nocsv
+    rm "$work/nocsv/claims.csv"
+    error_case "$work/nocsv" "$work/nocsv/claims.csv: not found"
+    copy "$claims" toml
+    sed -i 's/^confidence = 0.95$/confidence = /' "$work/toml/claims.toml"
+    error_case "$work/toml" "$work/toml/claims.toml:7:" "not valid TOML"
+    copy "$claims_vary" point
+    sed -i '6s/^1,true,above_sentinel,/1,false,above_sentinel,/' "$work/point/claims.csv"
+    error_case "$work/point" "$work/point/claims.csv:6: column 'transfer.at_deadline' is 'false'," \
+      "but point 1 has 'true' on line 5"
+    copy "$claims_vary" sensitivity
+    sed -i 's/^pauction-no-p1,undecided,/pauction-no-p1,unsure,/' "$work/sensitivity/sensitivity.csv"
+    error_case "$work/sensitivity" \
+      "$work/sensitivity/sensitivity.csv:3: column 'reference' is 'unsure'"
+    copy "$claims_vary" unknown
+    sed -i 's/^auction-most,/auction-least,/' "$work/unknown/sensitivity.csv"
+    error_case "$work/unknown" "$work/unknown/sensitivity.csv:2: column 'claim' is" \
+      "'auction-least', which is not a claim of claims.csv"
+    copy "$claims_vary" readings
+    sed -i '1s/^point,transfer.at_deadline,pauction.valid_bids,/point,pauction.valid_bids,transfer.at_deadline,/' \
+      "$work/readings/readings.csv"
+    error_case "$work/readings" \
+      "$work/readings/readings.csv:1: the key columns (between 'point' and 'changes')"
+    copy "$claims_vary" holds
+    sed -i '3s/,3,0,0,0$/,three,0,0,0/' "$work/holds/readings.csv"
+    error_case "$work/holds" "$work/holds/readings.csv:3: column 'holds' is not a count: 'three'"
     [[ ! -e $work/error_out ]] || [[ -z $(ls -A "$work/error_out") ]] \
       || fail "a failed run wrote into its output directory: $(ls "$work/error_out")"
     ;;

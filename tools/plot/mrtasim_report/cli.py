@@ -6,6 +6,8 @@ import math
 import os
 import sys
 
+from .claims import CLAIMS_FILE, ClaimsDirectory, draw_claims_figure, is_claims
+from .claims_html import claims_index_html
 from .errors import PROG, ReportError, UsageError, warn
 from .figures import Figures
 from .files import make_out_dir, write_index
@@ -19,10 +21,11 @@ def parse_args(argv):
     parser = argparse.ArgumentParser(
         prog=PROG, description="Figures (PNG and SVG) and index.html from an mrtasim "
         "result directory (summary.json, cycles.csv and, when replicated, aggregate.csv), "
-        "or from a sweep directory of `mrtasim sweep` (sweep.toml and aggregate.csv).")
+        "from a sweep directory of `mrtasim sweep` (sweep.toml and aggregate.csv), or from "
+        "the directory of `mrtasim claims` (claims.csv).")
     parser.add_argument("directory", metavar="DIR",
-                        help="result directory of `mrtasim run`, or of `mrtasim sweep` (it "
-                        "has sweep.toml)")
+                        help="result directory of `mrtasim run`, of `mrtasim sweep` (it "
+                        "has sweep.toml) or of `mrtasim claims` (it has claims.csv)")
     parser.add_argument("--compare", metavar="OTHER_DIR",
                         help="second result directory: adds the transfers-by-range comparison "
                         "(run directories only)")
@@ -61,6 +64,19 @@ def run(args):
     matplotlib.rcParams.update({"svg.hashsalt": "mrtasim", "font.size": 9,
                                 "axes.titlesize": 10, "figure.facecolor": "white"})
 
+    # A claims directory first: it holds sweep directories, one per scenario,
+    # but has no sweep.toml of its own.
+    if is_claims(args.directory):
+        for option in ("compare", "x"):
+            if getattr(args, option) is not None:
+                raise UsageError(f"--{option} is for "
+                                 + ("run" if option == "compare" else "sweep")
+                                 + f" directories; {args.directory} is a claims directory "
+                                 f"(it has {CLAIMS_FILE})")
+        return run_claims(args)
+    if args.compare and is_claims(args.compare):
+        raise UsageError(f"--compare is for run directories; {args.compare} is a claims "
+                         f"directory (it has {CLAIMS_FILE})")
     if is_sweep(args.directory):
         if args.compare:
             raise UsageError(f"--compare is for run directories; {args.directory} is a sweep "
@@ -144,6 +160,30 @@ def run_sweep(args, plt):
     return write_index(out_dir, page), figures.written
 
 
+def run_claims(args):
+    """report.py DIR on a directory of `mrtasim claims`."""
+    claims = ClaimsDirectory(args.directory)
+    for option in ("bin", "smooth", "scenario"):
+        if getattr(args, option) is not None:
+            warn(f"--{option} is ignored for a claims directory")
+    out_dir = make_out_dir(args)
+    reading = claims.point_text(0)
+    several = len(claims.points) > 1
+    title = (f"{claims.name}: claims at point 0" + (f" ({reading})" if reading else "")
+             + (f"\n(family-wise confidence {100 * claims.confidence:g} %, Holm; each interval "
+                "at its claim's level)" if claims.confidence is not None else ""))
+    draw_claims_figure(claims.table, os.path.join(out_dir, "claims"), title)
+    caption = ("One row per claim" + (" at point 0, the reference reading" if several else "")
+               + ", in the order of the claims file: the interval of the comparison that "
+               "decides it (bar) at the claim's level, its estimate (marker), the claimed "
+               "threshold (vertical line) with the side where the claim holds shaded, and the "
+               "verdict with n and, when undecided, the replications that would likely decide "
+               "it. Each row has its own scale: the claims' units differ.")
+    written = [("claims", "Claims: verdicts and intervals", caption)]
+    page = claims_index_html(claims, written)
+    return write_index(out_dir, page), written
+
+
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
@@ -160,6 +200,6 @@ def main(argv=None):
         print(f"{PROG}: error: unexpected failure ({type(e).__name__}: {e}); "
               "set MRTASIM_PLOT_DEBUG=1 for the traceback", file=sys.stderr)
         return 1
-    print(f"wrote {index} and {len(written)} figures "
+    print(f"wrote {index} and {len(written)} figure{'s' if len(written) != 1 else ''} "
           f"({', '.join(stem for stem, _, _ in written)}; .png and .svg)")
     return 0
