@@ -555,6 +555,16 @@ EOF
       "file://$work/page/index.html" >"$work/out" 2>"$work/err" \
       || fail "chromium --screenshot exited $?"
     [[ -s $work/page/screenshot.png ]] || fail "no screenshot"
+    # The page of a claims directory loads the same way.
+    run 0 "$claims_vary" --out "$work/claims"
+    browse --dump-dom "file://$work/claims/index.html" >"$work/out" 2>"$work/err" \
+      || fail "chromium exited $? on the claims page"
+    if grep -E "CONSOLE|Uncaught" "$work/err" >"$work/console"; then
+      cat "$work/console" >&2
+      fail "console messages while loading the claims page"
+    fi
+    grep -qF 'src="claims.png"' "$work/out" || fail "the DOM of the claims page has no claims.png"
+    grep -qF '<tr class="nearest"' "$work/out" || fail "the DOM of the claims page has no nearest row"
     echo "ok: chromium loaded index.html with ${#all[@]} figures, no console message, $want"
     ;;
 
