@@ -6,6 +6,7 @@ point); and the figure of the verdicts at point 0, claims.png/.svg.
 read_claims_csv() and draw_claims_figure() stand alone (the docs can draw
 the figure of a claims.csv without the rest of the report)."""
 
+import csv
 import math
 import os
 
@@ -103,7 +104,6 @@ def _csv_rows(path, required):
         f.close()
         raise ReportError(f"{path}:1: column '{twice[0]}' appears twice")
     rows = []
-    import csv
     with f:
         try:
             for row in reader:
@@ -229,7 +229,8 @@ def read_claims_csv(path):
 def reference_rows(rows):
     """The rows of the reference reading (point 0, or the lowest point in
     rows) in their order; rows are ClaimRow objects or, as csv.DictReader
-    gives them, dicts of the texts of claims.csv (no varied keys needed)."""
+    gives them, dicts of the texts of claims.csv (the other columns of a
+    dict are its varied keys)."""
     parsed = []
     for i, row in enumerate(rows):
         if not isinstance(row, ClaimRow):
@@ -237,7 +238,8 @@ def reference_rows(rows):
             if missing:
                 raise ReportError(f"row {i}: missing column{'s' if len(missing) > 1 else ''} "
                                   + ", ".join(f"'{c}'" for c in missing))
-            row = _parse_row("claims rows", i + 2, row, ())
+            keys = [k for k in row if k != "point" and k not in CLAIMS_COLUMNS]
+            row = _parse_row("claims rows", i + 2, row, keys)
         parsed.append(row)
     if not parsed:
         return []
@@ -422,8 +424,7 @@ class ClaimsDirectory:
 # -- numbers as text (the figure and index.html write them the same way)
 
 def decimals(values):
-    """Decimals to write a row's numbers with: enough for 3 significant
-    digits of the largest and 2 of the interval's width."""
+    """Decimals that give the largest of values 3 significant digits."""
     finite = [abs(v) for v in values if v is not None and math.isfinite(v)]
     scale = max(finite, default=0)
     places = 0 if scale == 0 else min(max(2 - math.floor(math.log10(scale)), 0), 6)
@@ -431,6 +432,8 @@ def decimals(values):
 
 
 def row_decimals(row):
+    """Decimals to write a row's numbers with: 3 significant digits of the
+    largest, and at least 2 of the interval's width."""
     places = decimals([row.estimate, row.ci_low, row.ci_high, row.threshold])
     if row.has_interval() and row.ci_high > row.ci_low:
         width = row.ci_high - row.ci_low
