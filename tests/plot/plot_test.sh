@@ -333,7 +333,7 @@ case $case_name in
                 '</td><td class="num">30</td><td class="num">0.88</td><td class="num">11,300</td><td></td></tr>' \
                 '<th>pauction-no-p1</th>' '<td class="v-holds">holds</td>' \
                 '<td class="v-fails">fails</td>' '<td class="v-invalid">invalid</td>' \
-                '<td class="num">40.6 [35.2, 46.0]</td><td class="num">&gt; 3.1</td>' \
+                '<td class="num">40.6 [35.2, 46.0]</td><td class="num">&gt; 3.12</td>' \
                 'division by zero in replication 0 (transfers_succeeded[local] + transfers_failed[local] is 0)' \
                 'With range = all, auction makes more successful transfers.' \
                 'Local &quot;ties&quot; auction, if range &lt;= area &amp; all else equal' \
@@ -467,7 +467,7 @@ PY
     error_case "$work/nocsv" "$work/nocsv/claims.csv: not found"
     copy "$claims" toml
     sed -i 's/^confidence = 0.95$/confidence = /' "$work/toml/claims.toml"
-    error_case "$work/toml" "$work/toml/claims.toml:7:" "not valid TOML"
+    error_case "$work/toml" "$work/toml/claims.toml:8:" "not valid TOML"
     copy "$claims_vary" point
     sed -i '6s/^1,true,above_sentinel,/1,false,above_sentinel,/' "$work/point/claims.csv"
     error_case "$work/point" "$work/point/claims.csv:6: column 'transfer.at_deadline' is 'false'," \

@@ -173,9 +173,10 @@ def _parse_row(path, line, record, keys):
     if (row.ci_low is None) != (row.ci_high is None):
         raise ReportError(f"{path}:{line}: column '{'ci_low' if row.ci_low is None else 'ci_high'}'"
                           " is empty, but the other end of the interval is not")
-    if row.level is not None and not 0 < row.level < 1:
+    # 1 is allowed: a level such as 0.9999996 is written rounded (6 decimals).
+    if row.level is not None and not 0 < row.level <= 1:
         raise ReportError(f"{path}:{line}: column 'level' is {record['level'].strip()}, not a "
-                          "confidence in (0, 1)")
+                          "confidence in (0, 1]")
     if row.p_value is not None and not 0 <= row.p_value <= 1:
         raise ReportError(f"{path}:{line}: column 'p_value' is {record['p_value'].strip()}, not "
                           "a probability in [0, 1]")
@@ -477,7 +478,9 @@ def claimed_text(row):
         return ""
     if row.threshold == 0:    # no margin: "> 0", not "> 0.00"
         return f"{row.relation} 0"
-    return f"{row.relation} {fmt_number(row.threshold, row_decimals(row))}"
+    # A margin keeps its own digits, however large the estimate (9.07, not 9).
+    places = max(row_decimals(row), decimals([row.threshold]))
+    return f"{row.relation} {fmt_number(row.threshold, places)}"
 
 
 def verdict_detail(row):
