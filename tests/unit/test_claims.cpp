@@ -39,12 +39,15 @@ mrta::ClaimsFile claims_over(const std::vector<std::string>& expressions,
   return mrta::parse_claims_file(text, "test.toml", ".");
 }
 
-std::size_t metric(const char* name) { return *mrta::metric_index(name); }
+std::size_t metric(const char* name) {
+  return *mrta::metric_index(name);
+}
 
 // Scenario data: per allocator, the values of one metric per replication
 // (every other metric 0).
 ClaimRuns runs_of(const std::vector<std::string>& allocators,
-                  const std::vector<std::vector<double>>& values, const char* name = "completed_window") {
+                  const std::vector<std::vector<double>>& values,
+                  const char* name = "completed_window") {
   ClaimRuns runs;
   runs.allocators = allocators;
   const std::size_t replications = values.front().size();
@@ -86,8 +89,8 @@ std::string parse_error(const std::string& text) {
 }
 
 std::string expression_error(const std::string& expression) {
-  return parse_error("[scenarios.s]\nresults = \"x\"\n[[claim]]\nid = \"c\"\nexpr = '" + expression +
-                     "'\n");
+  return parse_error("[scenarios.s]\nresults = \"x\"\n[[claim]]\nid = \"c\"\nexpr = '" +
+                     expression + "'\n");
 }
 
 }  // namespace
@@ -157,21 +160,21 @@ TEST_CASE("claims file: bad files are refused with file:line:col and the key") {
   CHECK(parse_error(scenario + claim + "bogus = 1\n") == "f.toml:6:9: claim.bogus: unknown key");
   CHECK(parse_error(scenario + claim + claim) ==
         "f.toml:7:6: claim.id: 'c' is the id of an earlier claim");
-  CHECK(parse_error("[scenarios.s]\nresults = \"x\"\nfile = \"y\"\n" + claim).starts_with(
-      "f.toml:1:1: scenarios.s: give either file = "));
+  CHECK(parse_error("[scenarios.s]\nresults = \"x\"\nfile = \"y\"\n" + claim)
+            .starts_with("f.toml:1:1: scenarios.s: give either file = "));
   CHECK(parse_error(scenario + claim + "margin = \"1x%\"\n") ==
         "f.toml:6:10: claim.margin: '1x%': expected a percentage >= 0 such as \"1%\"");
   CHECK(parse_error(scenario + claim + "margin = -1\n") ==
         "f.toml:6:10: claim.margin: -1: a margin is >= 0");
   CHECK(parse_error(scenario + claim + "scenario = \"t\"\n") ==
         "f.toml:6:12: claim.scenario: unknown scenario 't' (the file's scenarios: s)");
-  CHECK(parse_error(scenario + "[[claim]]\nid = \"c\"\n").starts_with(
-      "f.toml:3:1: claim.expr: claim 'c' has no expr"));
+  CHECK(parse_error(scenario + "[[claim]]\nid = \"c\"\n")
+            .starts_with("f.toml:3:1: claim.expr: claim 'c' has no expr"));
   CHECK(parse_error(scenario).starts_with("f.toml: claim: the file has no claim"));
   CHECK(parse_error("[study]\nconfidence = 1.5\n" + scenario + claim) ==
         "f.toml:2:14: study.confidence: 1.5: expected a number in (0.5, 1), e.g. 0.95");
-  CHECK(parse_error(scenario + "[scenarios.t]\nresults = \"y\"\n" + claim).starts_with(
-      "f.toml:5:1: claim.scenario: claim 'c': the file has several scenarios"));
+  CHECK(parse_error(scenario + "[scenarios.t]\nresults = \"y\"\n" + claim)
+            .starts_with("f.toml:5:1: claim.scenario: claim 'c': the file has several scenarios"));
 }
 
 TEST_CASE("claims: unknown allocators and scenarios are refused before anything runs") {
@@ -197,8 +200,8 @@ TEST_CASE("claims: unknown allocators and scenarios are refused before anything 
 TEST_CASE("claims verdict: holds, fails and undecided with the paired interval") {
   // d = 1..5: mean 3, sd sqrt(2.5) = 1.5811388, n 5, t(0.975, 4) = 2.7764451:
   // half width 2.7764451 * 1.5811388 / sqrt(5) = 1.9632432.
-  const ClaimResult holds = judge_one("completed_window[a] > completed_window[b]",
-                                      differences({1, 2, 3, 4, 5}));
+  const ClaimResult holds =
+      judge_one("completed_window[a] > completed_window[b]", differences({1, 2, 3, 4, 5}));
   CHECK(holds.verdict == Verdict::holds);
   CHECK(holds.n == 5);
   CHECK(holds.comparison == "completed_window[a] > completed_window[b]");
@@ -212,22 +215,22 @@ TEST_CASE("claims verdict: holds, fails and undecided with the paired interval")
   // t = 3 / (1.5811388 / sqrt 5) = 4.2426407; two-sided p (df 4) = 0.013236.
   CHECK(holds.p_value == doctest::Approx(0.013236).epsilon(1e-4));
 
-  const ClaimResult fails = judge_one("completed_window[a] > completed_window[b]",
-                                      differences({-1, -2, -3, -4, -5}));
+  const ClaimResult fails =
+      judge_one("completed_window[a] > completed_window[b]", differences({-1, -2, -3, -4, -5}));
   CHECK(fails.verdict == Verdict::fails);
   CHECK(fails.ci_high == doctest::Approx(-3 + 1.9632432).epsilon(1e-7));
 
   // Mirrored: a < b claims e = -(d) > 0, reported in the units of d.
-  const ClaimResult mirrored = judge_one("completed_window[a] < completed_window[b]",
-                                         differences({-1, -2, -3, -4, -5}));
+  const ClaimResult mirrored =
+      judge_one("completed_window[a] < completed_window[b]", differences({-1, -2, -3, -4, -5}));
   CHECK(mirrored.verdict == Verdict::holds);
   CHECK(mirrored.relation == "<");
   CHECK(mirrored.estimate == doctest::Approx(-3));
   CHECK(mirrored.ci_high == doctest::Approx(-3 + 1.9632432).epsilon(1e-7));
 
   // d = -2, -1, 0, 1, 2.5: the interval straddles 0.
-  const ClaimResult undecided = judge_one("completed_window[a] > completed_window[b]",
-                                          differences({-2, -1, 0, 1, 2.5}));
+  const ClaimResult undecided =
+      judge_one("completed_window[a] > completed_window[b]", differences({-2, -1, 0, 1, 2.5}));
   CHECK(undecided.verdict == Verdict::undecided);
   CHECK(undecided.ci_low < 0);
   CHECK(undecided.ci_high > 0);
@@ -266,26 +269,24 @@ TEST_CASE("claims verdict: margins") {
   // An absolute margin of 5: e = d - 5 = 15, 35, 55, 95: mean 50, sd 34.156, half 54.35:
   // undecided too; with margin 0 (d: mean 55, sd 34.156) still undecided at n = 4; with
   // d = 20, 40, 60 over 3 replications the margin decides.
-  const ClaimResult absolute = judge_one("completed_window[a] > completed_window[b]",
-                                         differences({20, 21, 22, 23}), "19");
+  const ClaimResult absolute =
+      judge_one("completed_window[a] > completed_window[b]", differences({20, 21, 22, 23}), "19");
   // e = 1, 2, 3, 4: mean 2.5, sd 1.2909944, half 3.1824463 * 1.2909944 / 2 = 2.0542:
   // [0.4458, 4.5542] lies above 0: holds; threshold 19.
   CHECK(absolute.verdict == Verdict::holds);
   CHECK(absolute.threshold == doctest::Approx(19));
   CHECK(absolute.ci_low == doctest::Approx(21.5 - 2.0542).epsilon(1e-4));
   // Equivalence within 25: d = 20..23 lies in [-25, 25].
-  CHECK(judge_one("completed_window[a] == completed_window[b]", differences({20, 21, 22, 23}),
-                  "25")
+  CHECK(judge_one("completed_window[a] == completed_window[b]", differences({20, 21, 22, 23}), "25")
             .verdict == Verdict::holds);
-  CHECK(judge_one("completed_window[a] == completed_window[b]", differences({20, 21, 22, 23}),
-                  "10")
+  CHECK(judge_one("completed_window[a] == completed_window[b]", differences({20, 21, 22, 23}), "10")
             .verdict == Verdict::fails);
 }
 
 TEST_CASE("claims verdict: argmax expands into pairwise comparisons, the weakest decides") {
   // a beats b by exactly 10, c by 1 on average (d = 1, -1, 3, 0, 2).
-  const ClaimData data = data_of(runs_of(
-      {"a", "b", "c"}, {{20, 21, 22, 23, 24}, {10, 11, 12, 13, 14}, {19, 22, 19, 23, 22}}));
+  const ClaimData data = data_of(
+      runs_of({"a", "b", "c"}, {{20, 21, 22, 23, 24}, {10, 11, 12, 13, 14}, {19, 22, 19, 23, 22}}));
   const ClaimResult best = judge_one("argmax(completed_window) == a", data);
   CHECK(best.verdict == Verdict::undecided);
   CHECK(best.comparison == "completed_window[a] > completed_window[c]");
@@ -321,6 +322,11 @@ TEST_CASE("claims verdict: scenarios compared replication by replication") {
   CHECK(paired.verdict == Verdict::holds);
   CHECK(paired.comparison == "completed_window[a]@t > completed_window[a]");
   CHECK(paired.ci_low == doctest::Approx(1.5 - 0.91870).epsilon(1e-4));
+  // A claim reads the replications of its own scenarios only: another
+  // scenario of the file with fewer does not cut them.
+  data["u"] = runs_of({"a"}, {{1, 2}});
+  CHECK(judge_one("completed_window[a] > 5", data).n == 4);
+  CHECK(judge_one("completed_window[a]@u < completed_window[a]", data).n == 2);
 }
 
 TEST_CASE("claims verdict: invalid claims, missing runs") {
@@ -347,7 +353,8 @@ TEST_CASE("claims Holm: the step-down decides what Bonferroni would not") {
   // Three claims. c0: d = 10 +- 1 (p ~ 1e-7). c1: d = 0.9333 +- 1 over 10 replications
   // (alternating): sd = sqrt(10 / 9) = 1.0540926, t = 0.9333333 / (1.0540926 / sqrt 10)
   // = 2.8000, two-sided p (df 9) = 0.0207: above 0.05 / 3 = 0.0167 (Bonferroni would leave it
-  // undecided), below 0.05 / 2 = 0.025 (Holm's second step decides it). c2: d = 0.1 +- 1 (p ~ 0.77).
+  // undecided), below 0.05 / 2 = 0.025 (Holm's second step decides it). c2: d = 0.1 +- 1 (p ~
+  // 0.77).
   std::vector<double> strong;
   std::vector<double> middle;
   std::vector<double> weak;
@@ -358,8 +365,8 @@ TEST_CASE("claims Holm: the step-down decides what Bonferroni would not") {
     weak.push_back(0.1 + sign);
   }
   ClaimData data = data_of(runs_of({"a", "b", "c"}, {strong, middle, weak}));
-  const mrta::ClaimsFile file =
-      claims_over({"completed_window[c] > 0", "completed_window[b] > 0", "completed_window[a] > 0"});
+  const mrta::ClaimsFile file = claims_over(
+      {"completed_window[c] > 0", "completed_window[b] > 0", "completed_window[a] > 0"});
   const std::vector<ClaimResult> results = mrta::judge_claims(file, data);
   REQUIRE(results.size() == 3);
   CHECK(results[2].verdict == Verdict::holds);
@@ -392,7 +399,8 @@ TEST_CASE("claims: the replications that would likely decide an undecided claim"
   for (int r = 0; r < 6; ++r) {
     d.push_back(0.5 + (r % 2 == 0 ? 2 : -2));
   }
-  const ClaimResult undecided = judge_one("completed_window[a] > completed_window[b]", differences(d));
+  const ClaimResult undecided =
+      judge_one("completed_window[a] > completed_window[b]", differences(d));
   REQUIRE(undecided.verdict == Verdict::undecided);
   REQUIRE(undecided.replications_needed);
   // n = 76: t(0.975, 75) = 1.9921022, 1.9921022 * 2.1908902 / sqrt(76) = 0.50065 > 0.5;

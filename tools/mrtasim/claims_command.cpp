@@ -87,7 +87,9 @@ struct Listener final : mrta::ClaimsListener {
   std::optional<Progress> progress;
 };
 
-std::string two_digits(double value) { return fmt::format("{:.4g}", value); }
+std::string two_digits(double value) {
+  return fmt::format("{:.4g}", value);
+}
 
 std::string interval_text(const mrta::ClaimResult& r) {
   if (r.verdict == mrta::Verdict::invalid) {
@@ -108,12 +110,12 @@ std::string needed_text(const mrta::ClaimResult& r) {
 
 void print_table(const mrta::ClaimsFile& file, const mrta::ClaimsReading& reading) {
   std::vector<std::array<std::string, 6>> rows;
-  rows.push_back({"claim", "verdict", "n", "deciding comparison", "mean difference [interval]",
-                  "to decide"});
+  rows.push_back(
+      {"claim", "verdict", "n", "deciding comparison", "mean difference [interval]", "to decide"});
   for (const mrta::ClaimResult& r : reading.results) {
     rows.push_back({r.id, std::string(mrta::verdict_name(r.verdict)), fmt::format("{}", r.n),
-                    r.verdict == mrta::Verdict::invalid ? r.note : r.comparison,
-                    interval_text(r), needed_text(r)});
+                    r.verdict == mrta::Verdict::invalid ? r.note : r.comparison, interval_text(r),
+                    needed_text(r)});
   }
   std::array<std::size_t, 6> width{};
   for (const auto& row : rows) {
@@ -155,16 +157,17 @@ void print_sensitivity(const mrta::ClaimsFile& file, const mrta::ClaimsOutcome& 
     for (std::size_t p = 1; p < outcome.readings.size(); ++p) {
       const mrta::ClaimsReading& reading = outcome.readings[p];
       if (reading.changes == 1 && reading.results[i].verdict != reference.results[i].verdict) {
-        flips.push_back(fmt::format("point {} {}", p, mrta::verdict_name(reading.results[i].verdict)));
+        flips.push_back(
+            fmt::format("point {} {}", p, mrta::verdict_name(reading.results[i].verdict)));
       }
     }
-    std::cout << fmt::format("  {}: {} at the reference; holds at {}, fails at {}, undecided at "
-                             "{}, invalid at {}{}\n",
-                             file.claims[i].id, mrta::verdict_name(reference.results[i].verdict),
-                             counts[0], counts[1], counts[2], counts[3],
-                             flips.empty() ? std::string("; no single choice changes it")
-                                           : fmt::format("; changed by one choice at {}",
-                                                         fmt::join(flips, ", ")));
+    std::cout << fmt::format(
+        "  {}: {} at the reference; holds at {}, fails at {}, undecided at "
+        "{}, invalid at {}{}\n",
+        file.claims[i].id, mrta::verdict_name(reference.results[i].verdict), counts[0], counts[1],
+        counts[2], counts[3],
+        flips.empty() ? std::string("; no single choice changes it")
+                      : fmt::format("; changed by one choice at {}", fmt::join(flips, ", ")));
   }
   if (outcome.nearest_reading) {
     std::cout << fmt::format("every claim holds at {}, {} choice{} from the reference\n",

@@ -60,7 +60,7 @@ commands:
   check SCENARIO    validate a scenario and its plugins without running it
   trace SCENARIO    write the scenario's environment trace (CSV)
   plugins           list the allocator plugins found, with their parameters
-  report DIR        figures (PNG, SVG) and index.html from a run or sweep directory
+  report DIR        figures (PNG, SVG) and index.html from a run, sweep or claims directory
 
 Run 'mrtasim <command> --help' for the options of a command.
 global options:

@@ -90,23 +90,24 @@ using ClaimData = std::map<std::string, ClaimRuns, std::less<>>;  // by scenario
 // Checks that every allocator and scenario the claims name exists (the
 // allocators of each scenario given), before anything runs. Throws
 // mrta::Error (BadInput) with the position in the expression.
-MRTA_API void check_claims(const ClaimsFile& file,
-                           const std::map<std::string, std::vector<std::string>, std::less<>>&
-                               allocators_by_scenario);
+MRTA_API void check_claims(
+    const ClaimsFile& file,
+    const std::map<std::string, std::vector<std::string>, std::less<>>& allocators_by_scenario);
 
 // One claim judged (docs/claims.md, "Verdicts").
 struct ClaimResult {
   std::string id;
   Verdict verdict = Verdict::invalid;
-  std::size_t n = 0;        // replications where every run the claim reads finished
-  std::string comparison;   // the deciding comparison, e.g. "cpu_payload[dqn] > cpu_payload[central]"
-  std::string relation;     // ">", ">=", "<" or "<=": estimate against threshold
-  double estimate = 0;      // mean of left - right over the n replications
-  double ci_low = 0;        // its interval at `level`
+  std::size_t n = 0;  // replications where every run the claim reads finished
+  std::string
+      comparison;        // the deciding comparison, e.g. "cpu_payload[dqn] > cpu_payload[central]"
+  std::string relation;  // ">", ">=", "<" or "<=": estimate against threshold
+  double estimate = 0;   // mean of left - right over the n replications
+  double ci_low = 0;     // its interval at `level`
   double ci_high = 0;
-  double threshold = 0;     // the margin in the units of the difference (negated for < and <=)
-  double level = 0;         // the confidence of the interval (Holm's level of the claim)
-  double p_value = 1;       // min(p+, p-), before the correction
+  double threshold = 0;  // the margin in the units of the difference (negated for < and <=)
+  double level = 0;      // the confidence of the interval (Holm's level of the claim)
+  double p_value = 1;    // min(p+, p-), before the correction
   // For an undecided claim: the replications that would likely decide it;
   // kNever when none up to kMaxReplications would.
   std::optional<std::uint64_t> replications_needed;
@@ -122,9 +123,9 @@ MRTA_API std::vector<ClaimResult> judge_claims(const ClaimsFile& file, const Cla
 // ---- The study: runs what the claims need, judges, writes ----
 
 struct ClaimsSettings {
-  std::filesystem::path out;  // default: results/<name>-claims
+  std::filesystem::path out;                 // default: results/<name>-claims
   std::optional<std::int64_t> replications;  // overrides [study] replications
-  std::vector<std::string> vary;  // the sweep grammar (docs/sweeps.md)
+  std::vector<std::string> vary;             // the sweep grammar (docs/sweeps.md)
   std::vector<std::string> zip;
   std::string where;
   bool force = false;  // redo runs made from other inputs
@@ -156,8 +157,8 @@ struct ClaimsOutcome {
   // The point of fewest changes where every claim holds (ties: the first);
   // nullopt when there is none.
   std::optional<std::size_t> nearest_reading;
-  std::vector<std::string> failures;    // failed allocator runs
-  std::size_t missing = 0;              // runs not finished (interrupted)
+  std::vector<std::string> failures;  // failed allocator runs
+  std::size_t missing = 0;            // runs not finished (interrupted)
   bool completed = true;
   std::string stopped_by;  // why the runs could not go on, "" when they did
   std::filesystem::path out;
@@ -168,7 +169,8 @@ struct ClaimsOutcome {
 // judges every claim at every point and writes the files of docs/claims.md.
 // Throws mrta::Error (BadInput) for bad input.
 MRTA_API ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
-                                  const ClaimsSettings& settings, ClaimsListener* listener = nullptr);
+                                  const ClaimsSettings& settings,
+                                  ClaimsListener* listener = nullptr);
 
 }  // namespace mrta
 

@@ -18,25 +18,18 @@ namespace mrta::claims {
 
 std::string_view relation_text(Relation relation) {
   switch (relation) {
-    case Relation::less:
-      return "<";
-    case Relation::less_equal:
-      return "<=";
-    case Relation::greater:
-      return ">";
-    case Relation::greater_equal:
-      return ">=";
-    case Relation::equal:
-      return "==";
-    case Relation::not_equal:
-      return "!=";
+    case Relation::less: return "<";
+    case Relation::less_equal: return "<=";
+    case Relation::greater: return ">";
+    case Relation::greater_equal: return ">=";
+    case Relation::equal: return "==";
+    case Relation::not_equal: return "!=";
   }
   return "?";
 }
 
 void fail_at(const std::string& file, Position at, std::string_view key, std::string_view what) {
-  const std::string where =
-      at.line > 0 ? fmt::format("{}:{}:{}", file, at.line, at.column) : file;
+  const std::string where = at.line > 0 ? fmt::format("{}:{}:{}", file, at.line, at.column) : file;
   SourceLocation location{file, at.line, at.column, std::string(key)};
   throw ScenarioError(fmt::format("{}: {}: {}", where, key, what), std::move(location));
 }
@@ -79,7 +72,7 @@ std::string suggest_metric(std::string_view name) {
 
 namespace {
 
-constexpr std::array<std::string_view, 9> kKeywords = {"and", "or",     "not", "all", "any",
+constexpr std::array<std::string_view, 9> kKeywords = {"and",    "or",     "not", "all", "any",
                                                        "argmax", "argmin", "max", "min"};
 
 bool is_keyword(std::string_view word) {
@@ -91,7 +84,9 @@ bool word_char(char c) {
 }
 
 // An allocator's name, as the scenario's `allocators` list allows it.
-bool allocator_char(char c) { return word_char(c) || c == '-' || c == '.'; }
+bool allocator_char(char c) {
+  return word_char(c) || c == '-' || c == '.';
+}
 
 // A recursive-descent parser with one token of look-ahead read from the
 // text on demand; a parenthesis that may open a claim or a value is tried
@@ -394,8 +389,8 @@ class Parser {
     const std::size_t relation_at = pos_;
     const std::optional<Relation> relation = accept_relation();
     if (!relation) {
-      fail(relation_at, fmt::format("expected a comparison (<, <=, >, >=, ==, !=), found {}",
-                                    quoted_token()));
+      fail(relation_at,
+           fmt::format("expected a comparison (<, <=, >, >=, ==, !=), found {}", quoted_token()));
     }
     node.relation = *relation;
     node.values.push_back(parse_value());
@@ -463,16 +458,15 @@ class Parser {
     if (std::isdigit(static_cast<unsigned char>(c)) != 0 || c == '.') {
       node.kind = ValueNode::Kind::number;
       std::size_t end = pos_;
-      while (end < text_.size() &&
-             (std::isdigit(static_cast<unsigned char>(text_[end])) != 0 || text_[end] == '.' ||
-              text_[end] == 'e' || text_[end] == 'E' ||
-              ((text_[end] == '+' || text_[end] == '-') && end > pos_ &&
-               (text_[end - 1] == 'e' || text_[end - 1] == 'E')))) {
+      while (end < text_.size() && (std::isdigit(static_cast<unsigned char>(text_[end])) != 0 ||
+                                    text_[end] == '.' || text_[end] == 'e' || text_[end] == 'E' ||
+                                    ((text_[end] == '+' || text_[end] == '-') && end > pos_ &&
+                                     (text_[end - 1] == 'e' || text_[end - 1] == 'E')))) {
         ++end;
       }
       const std::string_view literal = text_.substr(pos_, end - pos_);
-      const auto [ptr, ec] = std::from_chars(literal.data(), literal.data() + literal.size(),
-                                             node.number);
+      const auto [ptr, ec] =
+          std::from_chars(literal.data(), literal.data() + literal.size(), node.number);
       if (ec != std::errc() || ptr != literal.data() + literal.size() ||
           !std::isfinite(node.number)) {
         fail(start, fmt::format("'{}' is not a number", literal));

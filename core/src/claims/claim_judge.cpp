@@ -13,6 +13,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -28,14 +29,10 @@ namespace mrta {
 
 std::string_view verdict_name(Verdict verdict) {
   switch (verdict) {
-    case Verdict::holds:
-      return "holds";
-    case Verdict::fails:
-      return "fails";
-    case Verdict::undecided:
-      return "undecided";
-    case Verdict::invalid:
-      return "invalid";
+    case Verdict::holds: return "holds";
+    case Verdict::fails: return "fails";
+    case Verdict::undecided: return "undecided";
+    case Verdict::invalid: return "invalid";
   }
   return "invalid";
 }
@@ -141,8 +138,9 @@ class Expander {
     out.kind = node.kind;
     const auto binary_text = [&](std::string_view symbol) {
       const auto wrap = [](const Resolved& r) {
-        const bool simple = r.kind == ValueNode::Kind::number || r.kind == ValueNode::Kind::metric ||
-                            r.kind == ValueNode::Kind::max || r.kind == ValueNode::Kind::min;
+        const bool simple = r.kind == ValueNode::Kind::number ||
+                            r.kind == ValueNode::Kind::metric || r.kind == ValueNode::Kind::max ||
+                            r.kind == ValueNode::Kind::min;
         return simple ? r.text : fmt::format("({})", r.text);
       };
       return fmt::format("{} {} {}", wrap(out.operands[0]), symbol, wrap(out.operands[1]));
@@ -161,9 +159,9 @@ class Expander {
           allocators_of(node.scenario, node.scenario_at);
         }
         out.allocator = allocator_index(out.scenario, name, at);
-        out.text = fmt::format("{}[{}]{}", summary_metrics()[node.metric].name, name,
-                               out.scenario == claim_.scenario ? std::string()
-                                                               : "@" + out.scenario);
+        out.text =
+            fmt::format("{}[{}]{}", summary_metrics()[node.metric].name, name,
+                        out.scenario == claim_.scenario ? std::string() : "@" + out.scenario);
         return out;
       }
       case ValueNode::Kind::negate:
@@ -177,9 +175,8 @@ class Expander {
         out.operands.push_back(resolve(node.operands[0], bound));
         out.operands.push_back(resolve(node.operands[1], bound));
         static constexpr std::array<std::string_view, 4> kSymbols = {"+", "-", "*", "/"};
-        out.text = binary_text(
-            kSymbols[static_cast<std::size_t>(node.kind) -
-                     static_cast<std::size_t>(ValueNode::Kind::add)]);
+        out.text = binary_text(kSymbols[static_cast<std::size_t>(node.kind) -
+                                        static_cast<std::size_t>(ValueNode::Kind::add)]);
         return out;
       }
       case ValueNode::Kind::max:
@@ -238,14 +235,10 @@ class Expander {
         const Resolved left = resolve(node.values[0], bound);
         const Resolved right = resolve(node.values[1], bound);
         switch (node.relation) {
-          case Relation::greater:
-            return one_sided(left, right, 1, -1, true, negated);
-          case Relation::greater_equal:
-            return one_sided(left, right, 1, -1, false, negated);
-          case Relation::less:
-            return one_sided(left, right, -1, -1, true, negated);
-          case Relation::less_equal:
-            return one_sided(left, right, -1, -1, false, negated);
+          case Relation::greater: return one_sided(left, right, 1, -1, true, negated);
+          case Relation::greater_equal: return one_sided(left, right, 1, -1, false, negated);
+          case Relation::less: return one_sided(left, right, -1, -1, true, negated);
+          case Relation::less_equal: return one_sided(left, right, -1, -1, false, negated);
           case Relation::equal:
           case Relation::not_equal: {
             // Equivalence within the margin: L >= R - m and L <= R + m.
@@ -282,6 +275,7 @@ class Expander {
       case ClaimNode::Kind::any: {
         const std::vector<std::string> over = range_of(node.over, node.over_at, node.at);
         std::vector<Tree> parts;
+        parts.reserve(over.size());
         for (const std::string& name : over) {
           parts.push_back(expand(node.children[0], name, negated));
         }
@@ -297,8 +291,7 @@ class Expander {
         const bool conjunction = (node.kind == ClaimNode::Kind::conjunction) != negated;
         return join(conjunction_if(conjunction), std::move(parts));
       }
-      case ClaimNode::Kind::negation:
-        return expand(node.children[0], bound, !negated);
+      case ClaimNode::Kind::negation: return expand(node.children[0], bound, !negated);
     }
     return {};
   }
@@ -381,23 +374,20 @@ Decider deciding(const Tree& tree, const std::vector<Sample>& samples,
     return {tree.comparison, 1};
   }
   const bool conjunction = tree.kind == Tree::Kind::conjunction;
-  const Tree* best = nullptr;
-  double best_value = 0;
-  for (const Tree& child : tree.children) {
+  // Holding an "and" needs every part: its weakest (largest p+) decides;
+  // failing it needs one part: the clearest (smallest p-). Dually for "or".
+  // The first part wins ties (a joined tree has two parts or more).
+  const auto value_of = [&](const Tree& child) {
     const Sides s = combine(child, samples, comparisons, n);
-    // Holding an "and" needs every part: its weakest (largest p+) decides;
-    // failing it needs one part: the clearest (smallest p-). Dually for "or".
-    double value = 0;
-    bool better = false;
-    if (holding) {
-      value = s.plus;
-      better = best == nullptr || (conjunction ? value > best_value : value < best_value);
-    } else {
-      value = s.minus;
-      better = best == nullptr || (conjunction ? value < best_value : value > best_value);
-    }
-    if (better) {
-      best = &child;
+    return holding ? s.plus : s.minus;
+  };
+  const bool largest = conjunction == holding;
+  const Tree* best = &tree.children.front();
+  double best_value = value_of(*best);
+  for (std::size_t i = 1; i < tree.children.size(); ++i) {
+    const double value = value_of(tree.children[i]);
+    if (largest ? value > best_value : value < best_value) {
+      best = &tree.children[i];
       best_value = value;
     }
   }
@@ -422,8 +412,7 @@ class Evaluator {
   // The value in this replication; nullopt when a run or metric is missing.
   std::optional<double> value(const Resolved& r, std::string& division_by_zero) const {
     switch (r.kind) {
-      case ValueNode::Kind::number:
-        return r.number;
+      case ValueNode::Kind::number: return r.number;
       case ValueNode::Kind::metric: {
         const ClaimRuns& runs = data_.find(r.scenario)->second;
         if (replication_ >= runs.values.size() || r.allocator >= runs.values[replication_].size()) {
@@ -449,12 +438,9 @@ class Evaluator {
           return std::nullopt;
         }
         switch (r.kind) {
-          case ValueNode::Kind::add:
-            return *a + *b;
-          case ValueNode::Kind::subtract:
-            return *a - *b;
-          case ValueNode::Kind::multiply:
-            return *a * *b;
+          case ValueNode::Kind::add: return *a + *b;
+          case ValueNode::Kind::subtract: return *a - *b;
+          case ValueNode::Kind::multiply: return *a * *b;
           default:
             if (*b == 0) {
               if (division_by_zero.empty()) {
@@ -473,7 +459,8 @@ class Evaluator {
           if (!v) {
             return std::nullopt;
           }
-          out = !out ? *v : (r.kind == ValueNode::Kind::max ? std::max(*out, *v) : std::min(*out, *v));
+          out = !out ? *v
+                     : (r.kind == ValueNode::Kind::max ? std::max(*out, *v) : std::min(*out, *v));
         }
         return out;
       }
@@ -486,14 +473,29 @@ class Evaluator {
   std::size_t replication_;
 };
 
+// The scenarios a value reads.
+void scenarios_of(const Resolved& r, std::set<std::string>& out) {
+  if (r.kind == ValueNode::Kind::metric) {
+    out.insert(r.scenario);
+  }
+  for (const Resolved& operand : r.operands) {
+    scenarios_of(operand, out);
+  }
+}
+
 Evaluated evaluate(const Expansion& expansion, const ClaimMargin& margin, const ClaimData& data) {
   Evaluated out;
-  std::size_t replications = std::numeric_limits<std::size_t>::max();
-  for (const auto& [id, runs] : data) {
-    replications = std::min(replications, runs.values.size());
+  // The replications of the scenarios the claim reads (another scenario of
+  // the file may have fewer or more).
+  std::set<std::string> read;
+  for (const Comparison& c : expansion.comparisons) {
+    scenarios_of(c.left, read);
+    scenarios_of(c.right, read);
   }
-  if (data.empty()) {
-    replications = 0;
+  std::size_t replications = read.empty() ? 0 : std::numeric_limits<std::size_t>::max();
+  for (const std::string& id : read) {
+    const auto found = data.find(id);
+    replications = std::min(replications, found == data.end() ? 0 : found->second.values.size());
   }
   const std::size_t k = expansion.comparisons.size();
   std::vector<std::vector<double>> d(k);
@@ -600,9 +602,9 @@ struct Prepared {
 
 }  // namespace claims
 
-void check_claims(const ClaimsFile& file,
-                  const std::map<std::string, std::vector<std::string>, std::less<>>&
-                      allocators_by_scenario) {
+void check_claims(
+    const ClaimsFile& file,
+    const std::map<std::string, std::vector<std::string>, std::less<>>& allocators_by_scenario) {
   for (const Claim& claim : file.claims) {
     claims::Expander(claim, allocators_by_scenario).run();
   }
@@ -677,11 +679,10 @@ std::vector<ClaimResult> judge_claims(const ClaimsFile& file, const ClaimData& d
     result.estimate = sample.mean_d;
     // The interval of mean(d) from the spread of e, so that it lies past the
     // threshold exactly when the comparison is decided (docs/claims.md).
-    const double half =
-        sample.sd_e == 0
-            ? 0.0
-            : stats::student_t_quantile(1.0 - interval_alpha / 2.0, n - 1) * sample.sd_e /
-                  std::sqrt(n);
+    const double half = sample.sd_e == 0
+                            ? 0.0
+                            : stats::student_t_quantile(1.0 - interval_alpha / 2.0, n - 1) *
+                                  sample.sd_e / std::sqrt(n);
     result.ci_low = sample.mean_d - half;
     result.ci_high = sample.mean_d + half;
     // e = sign * d + tolerance * margin crosses 0 at d = -sign * tolerance * margin.

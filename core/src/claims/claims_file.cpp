@@ -265,8 +265,7 @@ ClaimsFile parse_claims_file(std::string_view text, const std::string& source_na
     }
     claim.id = reader.string(id, "claim.id");
     if (!valid_id(claim.id, true)) {
-      reader.fail(id, "claim.id",
-                  fmt::format("'{}': letters, digits, '-', '_' and '.'", claim.id));
+      reader.fail(id, "claim.id", fmt::format("'{}': letters, digits, '-', '_' and '.'", claim.id));
     }
     if (!ids.insert(claim.id).second) {
       reader.fail(id, "claim.id", fmt::format("'{}' is the id of an earlier claim", claim.id));
@@ -309,8 +308,8 @@ ClaimsFile parse_claims_file(std::string_view text, const std::string& source_na
     }
     claim.expression = reader.string(expr, "claim.expr");
     const std::vector<Position> positions = string_positions(text, *expr, claim.expression);
-    claim.where = SourceLocation{source_name, positions.front().line, positions.front().column,
-                                 "claim.expr"};
+    claim.where =
+        SourceLocation{source_name, positions.front().line, positions.front().column, "claim.expr"};
     claim.parsed = claims::parse(claim.expression, source_name, "claim.expr", positions);
     file.claims.push_back(std::move(claim));
   }

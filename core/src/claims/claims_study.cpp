@@ -43,9 +43,10 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
   const std::string name = path.string();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
-    throw ScenarioError(fmt::format("{}: no runs.csv: a claims scenario's results = \"DIR\" must "
-                                    "be the result directory of mrtasim run or mrtasim sweep",
-                                    name));
+    throw ScenarioError(
+        fmt::format("{}: no runs.csv: a claims scenario's results = \"DIR\" must "
+                    "be the result directory of mrtasim run or mrtasim sweep",
+                    name));
   }
   InputFile in(path, "runs", kMaxTraceBytes);
   std::string line;
@@ -91,16 +92,16 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
     }
     const auto fields = csv_fields(line);
     if (!fields || fields->size() != header->size()) {
-      throw ScenarioError(fmt::format("{}:{}: expected {} fields", name, line_number,
-                                      header->size()));
+      throw ScenarioError(
+          fmt::format("{}:{}: expected {} fields", name, line_number, header->size()));
     }
     const auto integer = [&](std::size_t column) {
       const std::string& text = (*fields)[column];
       std::size_t value = 0;
       const auto [ptr, err] = std::from_chars(text.data(), text.data() + text.size(), value);
       if (err != std::errc() || ptr != text.data() + text.size() || value > 10'000'000) {
-        throw ScenarioError(fmt::format("{}:{}: column {}: '{}' is not a count", name,
-                                        line_number, (*header)[column], text));
+        throw ScenarioError(fmt::format("{}:{}: column {}: '{}' is not a count", name, line_number,
+                                        (*header)[column], text));
       }
       return value;
     };
@@ -130,8 +131,8 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
       double value = 0;
       const auto [ptr, err] = std::from_chars(text.data(), text.data() + text.size(), value);
       if (err != std::errc() || ptr != text.data() + text.size() || !std::isfinite(value)) {
-        throw ScenarioError(fmt::format("{}:{}: column {}: '{}' is not a number", name,
-                                        line_number, (*header)[column], text));
+        throw ScenarioError(fmt::format("{}:{}: column {}: '{}' is not a number", name, line_number,
+                                        (*header)[column], text));
       }
       values[k] = value;
     }
@@ -201,7 +202,7 @@ std::string claims_csv(const ClaimsFile& file, const ClaimsOutcome& outcome) {
           optional_number(r.ci_low, judged),
           optional_number(r.ci_high, judged),
           optional_number(r.threshold, judged),
-          number(r.level),
+          judged ? number(r.level) : std::string(),
           judged ? fmt::format("{:.6g}", r.p_value) : std::string(),
           needed,
           csv_field(r.note),
@@ -274,6 +275,7 @@ std::string sensitivity_csv(const ClaimsFile& file, const ClaimsOutcome& outcome
           continue;
         }
         std::vector<std::string> assignments;
+        assignments.reserve(group.size());
         for (const std::size_t k : group) {
           assignments.push_back(fmt::format("{}={}", outcome.keys[k], reading.values[k]));
         }
@@ -324,8 +326,8 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
                          const ClaimsSettings& settings, ClaimsListener* listener) {
   return guarded([&] {
     ClaimsOutcome outcome;
-    outcome.out = settings.out.empty() ? fs::path("results") / (file.name + "-claims")
-                                       : settings.out;
+    outcome.out =
+        settings.out.empty() ? fs::path("results") / (file.name + "-claims") : settings.out;
     const std::optional<std::int64_t> replications =
         settings.replications ? settings.replications : file.replications;
 
@@ -352,9 +354,10 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
         try {
           source.campaign.emplace(definition, plugins);
         } catch (const Error& error) {
-          throw Error(error.code(), fmt::format("{}: scenario {}: {}", file.path.string(),
-                                                scenario.id, error.what()),
-                      error.location());
+          throw Error(
+              error.code(),
+              fmt::format("{}: scenario {}: {}", file.path.string(), scenario.id, error.what()),
+              error.location());
         }
         source.allocators = source.campaign->allocators();
         if (points && *points != source.campaign->points()) {
@@ -390,8 +393,8 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
     std::error_code ec;
     fs::create_directories(outcome.out, ec);
     if (ec) {
-      throw IoError(fmt::format("{}: cannot create the directory: {}", outcome.out.string(),
-                                ec.message()));
+      throw IoError(
+          fmt::format("{}: cannot create the directory: {}", outcome.out.string(), ec.message()));
     }
     write_atomically(outcome.out / "claims.toml",
                      read_input_file(file.path, "claims", kMaxScenarioBytes));
