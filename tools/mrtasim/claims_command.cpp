@@ -5,13 +5,10 @@
 
 #include <algorithm>
 #include <array>
-#include <csignal>
 #include <iostream>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include <mrta/claims.hpp>
 #include <mrta/mrtasim.hpp>
@@ -38,17 +35,6 @@ constexpr const char* kSynopsis =
     "'failed_1[dqn] < failed_1[auction]', 'all[auction, pauction](transfers_succeeded@range_all\n"
     "> transfers_succeeded)'.";
 
-std::optional<mrta::CancellationToken> stop_token;
-
-extern "C" void on_claims_stop(int signal) {
-  stop_token->stop_starting();  // one atomic store: async-signal-safe
-  std::signal(signal, SIG_DFL);
-  constexpr std::string_view kMessage =
-      "\nmrtasim: stopping after the runs in progress (again to stop at once; finished runs are "
-      "kept)\n";
-  [[maybe_unused]] const auto written = ::write(STDERR_FILENO, kMessage.data(), kMessage.size());
-}
-
 struct Listener final : mrta::ClaimsListener {
   explicit Listener(bool quiet) : quiet(quiet) {}
   void warning(const std::string& text) override {
@@ -64,8 +50,7 @@ struct Listener final : mrta::ClaimsListener {
     progress.emplace(runs, !quiet);
     if (!caught) {
       caught = true;
-      std::signal(SIGINT, on_claims_stop);
-      std::signal(SIGTERM, on_claims_stop);
+      catch_stop_signals(token);
     }
   }
   void scenario_finished(const std::string& /*id*/) override {
@@ -76,14 +61,14 @@ struct Listener final : mrta::ClaimsListener {
   }
   ~Listener() override {
     if (caught) {
-      std::signal(SIGINT, SIG_DFL);
-      std::signal(SIGTERM, SIG_DFL);
+      release_stop_signals();
     }
   }
   Listener(const Listener&) = delete;
   Listener& operator=(const Listener&) = delete;
   bool quiet;
   bool caught = false;
+  mrta::CancellationToken token;  // what Ctrl-C stops
   std::optional<Progress> progress;
 };
 
@@ -250,7 +235,7 @@ int command_claims(const std::vector<std::string>& argv) {
       listener.progress->done();
     }
   };
-  stop_token = settings.run.cancel;
+  listener.token = settings.run.cancel;
   const mrta::ClaimsOutcome outcome = mrta::run_claims(file, plugins, settings, &listener);
   if (listener.progress) {
     listener.progress->finish();

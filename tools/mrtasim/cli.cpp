@@ -6,14 +6,18 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
 #include <new>
+#include <optional>
 #include <sstream>
 #include <string_view>
 #include <thread>
+
+#include <unistd.h>
 
 namespace mrtasim {
 
@@ -163,6 +167,30 @@ std::uint64_t memory_limit(const po::variables_map& vm) {
         fmt::format("--max-memory {}: expected a size such as 8G, 512M or 1048576 (bytes)", text));
   }
   return *limit;
+}
+
+namespace {
+std::optional<mrta::CancellationToken> stop_token;
+
+extern "C" void on_stop_signal(int signal) {
+  stop_token->stop_starting();  // one atomic store: async-signal-safe
+  std::signal(signal, SIG_DFL);
+  constexpr std::string_view kMessage =
+      "\nmrtasim: stopping after the runs in progress (again to stop at once; finished runs are "
+      "kept)\n";
+  [[maybe_unused]] const auto written = ::write(STDERR_FILENO, kMessage.data(), kMessage.size());
+}
+}  // namespace
+
+void catch_stop_signals(const mrta::CancellationToken& token) {
+  stop_token = token;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+void release_stop_signals() {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
 }
 
 }  // namespace mrtasim

@@ -4,6 +4,7 @@
 #ifndef MRTASIM_CLI_HPP
 #define MRTASIM_CLI_HPP
 
+#include <mrta/engine.hpp>
 #include <mrta/plugins.hpp>
 #include <mrta/scenario.hpp>
 
@@ -63,6 +64,13 @@ inline constexpr const char* kInProcessHelp =
 // --max-memory SIZE (default: half the physical memory).
 void add_memory_option(po::options_description& options);
 std::uint64_t memory_limit(const po::variables_map& vm);
+
+// Ctrl-C (or SIGTERM) once: `token` starts no new run and the runs in
+// progress finish (a note says so on standard error); twice: the default
+// action, at once. For the commands that run campaigns (sweep, claims).
+void catch_stop_signals(const mrta::CancellationToken& token);
+// Back to the default action of SIGINT and SIGTERM.
+void release_stop_signals();
 
 // `mrtasim sweep` (sweep_command.cpp).
 int command_sweep(const std::vector<std::string>& argv);

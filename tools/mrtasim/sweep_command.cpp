@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
@@ -16,8 +15,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <unistd.h>
 
 #include <mrta/mrtasim.hpp>
 
@@ -92,19 +89,6 @@ std::optional<Shard> shard_option(const std::string& text) {
   return shard;
 }
 
-// Ctrl-C (or SIGTERM) once: start no new run, finish those in progress.
-// Twice: the default action, at once.
-std::optional<mrta::CancellationToken> stop_token;
-
-extern "C" void on_stop_signal(int signal) {
-  stop_token->stop_starting();  // one atomic store: async-signal-safe
-  std::signal(signal, SIG_DFL);
-  constexpr std::string_view kMessage =
-      "\nmrtasim: stopping after the runs in progress (again to stop at once; finished runs are "
-      "kept)\n";
-  [[maybe_unused]] const auto written = ::write(STDERR_FILENO, kMessage.data(), kMessage.size());
-}
-
 // Prints the tables' state after they were (re)built.
 int report_tables(const fs::path& dir, const mrta::SweepOutcome::Tables& tables, std::size_t runs,
                   bool quiet) {
@@ -153,20 +137,19 @@ struct SweepListener final : mrta::SweepListener {
     progress.emplace(runs, !quiet);
     if (catch_signals) {
       caught = true;
-      std::signal(SIGINT, on_stop_signal);
-      std::signal(SIGTERM, on_stop_signal);
+      catch_stop_signals(token);
     }
   }
   void finished() override {
     if (caught) {
       caught = false;
-      std::signal(SIGINT, SIG_DFL);
-      std::signal(SIGTERM, SIG_DFL);
+      release_stop_signals();
     }
   }
   bool quiet;
   bool catch_signals;
   bool caught = false;
+  mrta::CancellationToken token;  // what Ctrl-C stops
   std::optional<Progress> progress;
 };
 
@@ -411,7 +394,7 @@ int run_campaign(const SweepOptions& o, const MpiJob* mpi) {
       listener.progress->done();
     }
   };
-  stop_token = settings.run.cancel;
+  listener.token = settings.run.cancel;
   const mrta::SweepOutcome outcome = campaign->run(settings);
   if (listener.progress) {
     listener.progress->finish();
