@@ -180,6 +180,31 @@ EOF
     has err "--vary needs scenarios that mrtasim claims runs"
     ;;
 
+  interrupt)
+    # SIGINT: no new run starts, those in progress finish, exit 130 and no
+    # claim judged; the same command then judges every claim, reusing the
+    # finished runs, and gives the claims.csv of an uninterrupted study.
+    small_claims "$work/long.toml"
+    sed -i 's/replications = 3/replications = 40/; s/"cycles=120"/"cycles=400"/' "$work/long.toml"
+    "$tool" claims "$work/long.toml" --out "$work/i" --jobs 1 >"$work/out" 2>"$work/err" &
+    pid=$!
+    for _ in $(seq 1 2000); do
+      (($(find "$work/i" -name '*.run' 2>/dev/null | wc -l) >= 2)) && break
+      sleep 0.01
+    done
+    kill -INT "$pid"
+    wait "$pid"
+    got=$?
+    [[ $got -eq 130 ]] || fail "SIGINT: exit $got, expected 130"
+    has err "stopping after the runs in progress"
+    has err "no claim judged"
+    [[ ! -e $work/i/claims.csv ]] || fail "an interrupted study wrote claims.csv"
+    run 0 "$tool" claims "$work/long.toml" --out "$work/i" --jobs 2
+    matches err "scenario (all|base): [0-9]+ runs to make, [1-9][0-9]* reused"
+    run 0 "$tool" claims "$work/long.toml" --out "$work/ref" --jobs 2 --quiet
+    cmp -s "$work/ref/claims.csv" "$work/i/claims.csv" || fail "the resumed claims.csv differs"
+    ;;
+
   *)
     echo "unknown case $case_name" >&2
     exit 2

@@ -71,9 +71,9 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
   }
   // Without an axis the campaign is one point, the scenario as it is (the
   // claims of a file run each scenario so; `mrtasim sweep` asks for --vary).
-  const std::vector<sw::Point> points =
-      axes.empty() && d.zip.empty() ? std::vector<sw::Point>(1)
-                                    : sw::expand(axes, d.zip, condition);
+  const std::vector<sw::Point> points = axes.empty() && d.zip.empty() && d.where.empty()
+                                            ? std::vector<sw::Point>(1)
+                                            : sw::expand(axes, d.zip, condition);
 
   // The fingerprint reads the scenario file: refuse a directory or a device
   // (which would be read forever) before that.
