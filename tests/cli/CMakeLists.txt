@@ -31,6 +31,12 @@ if(MRTASIM_MPI)
                        ENVIRONMENT "MRTASIM_REQUIRE_MPI=1;MRTASIM_MPIRUN=${MRTASIM_MPIEXEC}")
 endif()
 
+# `mrtasim claims` (claims_test.sh).
+set(claims_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/claims_test.sh $<TARGET_FILE:mrtasim_tool>)
+foreach(case IN ITEMS help run_and_reuse jobs_invariance bad_input vary results_dir interrupt)
+  add_test(NAME cli.claims.${case} COMMAND ${claims_driver} ${case})
+  set_tests_properties(cli.claims.${case} PROPERTIES TIMEOUT 600)
+endforeach()
 # `mrtasim claims` checked against docs/claims.md alone (claims_spec_test.sh).
 set(claims_spec_driver ${BASH_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/claims_spec_test.sh
     $<TARGET_FILE:mrtasim_tool>)
