@@ -80,7 +80,7 @@ if(NOT MRTASIM_SANITIZE)
   # at most, then libFuzzer stops and the test passes. The seed is fixed, so
   # a run repeats the same inputs.
   foreach(target_runs IN ITEMS scenario:20000 trace:20000 model_file:40000 sweep_spec:6000
-                             workload:20000)
+                             workload:20000 claims:20000)
     string(REPLACE ":" ";" target_runs ${target_runs})
     list(GET target_runs 0 target)
     list(GET target_runs 1 runs)

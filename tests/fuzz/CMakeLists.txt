@@ -46,10 +46,19 @@ add_library(fuzz_core STATIC
   ${MRTASIM_ROOT}/core/src/base/errors.cpp
   ${MRTASIM_ROOT}/core/src/base/input_file.cpp
   ${MRTASIM_ROOT}/core/src/base/csv.cpp
-  ${MRTASIM_ROOT}/core/src/engine/sweep_spec.cpp)
+  ${MRTASIM_ROOT}/core/src/engine/sweep_spec.cpp
+  # The claims file and its verdicts (not claims_study.cpp: the study runs
+  # the engine, which the target does not need).
+  ${MRTASIM_ROOT}/core/src/claims/claim_expression.cpp
+  ${MRTASIM_ROOT}/core/src/claims/claims_file.cpp
+  ${MRTASIM_ROOT}/core/src/claims/claim_judge.cpp
+  ${MRTASIM_ROOT}/core/src/results/aggregation.cpp
+  ${MRTASIM_ROOT}/core/src/results/stats.cpp
+  ${MRTASIM_ROOT}/core/src/results/metric_registry.cpp)
 target_include_directories(fuzz_core PUBLIC ${MRTASIM_ROOT}/core/include
                            ${MRTASIM_ROOT}/core/src/base ${MRTASIM_ROOT}/core/src/scenario
                            ${MRTASIM_ROOT}/core/src/kernel ${MRTASIM_ROOT}/core/src/engine
+                           ${MRTASIM_ROOT}/core/src/claims ${MRTASIM_ROOT}/core/src/results
                            ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(fuzz_core PUBLIC fmt::fmt)
 include(${MRTASIM_ROOT}/cmake/toml_pin.cmake)
@@ -58,7 +67,7 @@ mrtasim_pin_compiled_toml(fuzz_core)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/trace_scenario.toml MRTASIM_FUZZ_TRACE_SCENARIO)
 configure_file(trace_scenario.hpp.in trace_scenario.hpp @ONLY)
 
-foreach(target IN ITEMS scenario trace model_file sweep_spec workload)
+foreach(target IN ITEMS scenario trace model_file sweep_spec workload claims)
   add_executable(fuzz_${target} ${target}.cpp)
   target_link_libraries(fuzz_${target} PRIVATE fuzz_core)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
