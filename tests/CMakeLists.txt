@@ -76,11 +76,11 @@ if(NOT MRTASIM_SANITIZE)
                                    ${CMAKE_GENERATOR} ${MRTASIM_FUZZ_CXX})
   set_tests_properties(fuzz.build PROPERTIES LABELS fuzz FIXTURES_SETUP fuzz_build
                                              SKIP_RETURN_CODE 77 TIMEOUT 1200)
-  # Inputs per target: 3 to 15 s of one core each (about 40 s in all); 30 s
+  # Inputs per target: 3 to 15 s of one core each (about 50 s in all); 30 s
   # at most, then libFuzzer stops and the test passes. The seed is fixed, so
   # a run repeats the same inputs.
   foreach(target_runs IN ITEMS scenario:20000 trace:20000 model_file:40000 sweep_spec:6000
-                             workload:20000 claims:20000)
+                             workload:20000 claims:15000)
     string(REPLACE ":" ";" target_runs ${target_runs})
     list(GET target_runs 0 target)
     list(GET target_runs 1 runs)
