@@ -178,28 +178,43 @@ EOF
       fail "the invalid claim's note"
     run 2 "$tool" claims "$work/saved.toml" --out "$work/res" --vary robots=5,7
     has err "--vary needs scenarios that mrtasim claims runs"
+    # CRLF line ends read the same; a run given twice is refused with its line.
+    sed 's/$/\r/' "$work/run/runs.csv" >"$work/crlf.csv"
+    mv "$work/crlf.csv" "$work/run/runs.csv"
+    run 1 "$tool" claims "$work/saved.toml" --out "$work/crlf"
+    cmp -s "$work/crlf/claims.csv" "$work/res/claims.csv" || fail "a CRLF runs.csv reads differently"
+    tail -n 1 "$work/run/runs.csv" >>"$work/run/runs.csv"
+    run 2 "$tool" claims "$work/saved.toml" --out "$work/res"
+    matches err "runs.csv:8: a second row for point 0, replication 2, allocator auction"
     ;;
 
   interrupt)
     # SIGINT: no new run starts, those in progress finish, exit 130 and no
     # claim judged; the same command then judges every claim, reusing the
     # finished runs, and gives the claims.csv of an uninterrupted study.
+    # An earlier study's verdicts in the directory must not survive as the new one's.
+    small_claims "$work/small.toml"
+    run 0 "$tool" claims "$work/small.toml" --out "$work/i" --jobs 2 --quiet
     small_claims "$work/long.toml"
-    sed -i 's/replications = 3/replications = 40/; s/"cycles=120"/"cycles=400"/' "$work/long.toml"
-    "$tool" claims "$work/long.toml" --out "$work/i" --jobs 1 >"$work/out" 2>"$work/err" &
+    sed -i 's/replications = 3/replications = 60/; s/"cycles=120"/"cycles=2000"/' "$work/long.toml"
+    "$tool" claims "$work/long.toml" --out "$work/i" --jobs 1 --force >"$work/out" 2>"$work/err" &
     pid=$!
+    # Once the first scenario's runs have started (Ctrl-C is caught from
+    # then on; a background job of a script ignores SIGINT before that).
     for _ in $(seq 1 2000); do
-      (($(find "$work/i" -name '*.run' 2>/dev/null | wc -l) >= 2)) && break
+      grep -q 'runs to make' "$work/err" 2>/dev/null && break
       sleep 0.01
     done
+    sleep 0.5
     kill -INT "$pid"
     wait "$pid"
     got=$?
     [[ $got -eq 130 ]] || fail "SIGINT: exit $got, expected 130"
     has err "stopping after the runs in progress"
     has err "no claim judged"
-    [[ ! -e $work/i/claims.csv ]] || fail "an interrupted study wrote claims.csv"
-    run 0 "$tool" claims "$work/long.toml" --out "$work/i" --jobs 2
+    [[ ! -e $work/i/claims.csv ]] || fail "an interrupted study left a claims.csv"
+    # --force: scenario base still holds the earlier study's runs.
+    run 0 "$tool" claims "$work/long.toml" --out "$work/i" --jobs 2 --force
     matches err "scenario (all|base): [0-9]+ runs to make, [1-9][0-9]* reused"
     run 0 "$tool" claims "$work/long.toml" --out "$work/ref" --jobs 2 --quiet
     cmp -s "$work/ref/claims.csv" "$work/i/claims.csv" || fail "the resumed claims.csv differs"

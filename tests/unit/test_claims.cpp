@@ -455,3 +455,37 @@ TEST_CASE("claims property: a claim and its negation never both hold") {
     CHECK_FALSE((both[0].verdict == Verdict::holds && both[1].verdict == Verdict::holds));
   }
 }
+
+TEST_CASE(
+    "claims: inputs past what the statistics can hold are refused or invalid, never a crash") {
+  // Found by fuzz.claims (tests/fuzz/corpus/claims/crash-*).
+  const ClaimData data = differences({1, 2, 3, 4});
+  // inf - inf: not a number, so the claim is invalid (a note, no interval).
+  const ClaimResult nan =
+      judge_one("1e308 * 10 - 1e308 * 10 > 0 and completed_window[a] > 0", data);
+  CHECK(nan.verdict == Verdict::invalid);
+  CHECK(nan.note == "(1e+308 * 10) - (1e+308 * 10) > 0 is not a finite number in replication 0");
+  const ClaimResult huge = judge_one("completed_window[a] * 1e307 > -1e308", data);
+  CHECK(huge.verdict == Verdict::invalid);
+  // 150 nested parentheses: refused at the 101st, before the stack runs out.
+  CHECK(
+      expression_error(std::string(150, '(') + "completed_window[a] > 0" + std::string(150, ')')) ==
+      "f.toml:5:109: claim.expr: the expression nests deeper than 100 levels");
+  // Nested quantifiers multiply: 5^6 comparisons are refused.
+  std::string nested = "completed_window > 0";
+  for (int i = 0; i < 6; ++i) {
+    nested = "all[a, b, c, d, e](" + nested + ")";
+  }
+  const std::map<std::string, std::vector<std::string>, std::less<>> five = {
+      {"s", {"a", "b", "c", "d", "e"}}};
+  CHECK_THROWS_WITH(mrta::check_claims(claims_over({nested}), five),
+                    "test.toml:5:9: claim.expr: the claim expands into more than 10000 comparisons "
+                    "(nested all, any, argmax or argmin multiply them); split it into claims");
+  // 25 nested two-part "and"s: a part would be tested at alpha / 2^25.
+  std::string deep = "completed_window[a] > 0";
+  for (int i = 0; i < 25; ++i) {
+    deep = "(" + deep + " and completed_window[a] > 0)";
+  }
+  CHECK_THROWS_WITH(mrta::check_claims(claims_over({deep}), five),
+                    doctest::Contains("so deep that a part would be tested at alpha / 3.36e+07"));
+}

@@ -114,6 +114,25 @@ class Parser {
 
   [[noreturn]] void fail(std::size_t pos, std::string what) { throw Failure{pos, std::move(what)}; }
 
+  // One level of the recursion: an expression nested deeper than a person
+  // writes is refused before it exhausts the stack.
+  static constexpr int kMaxDepth = 100;
+  class Nested {
+   public:
+    Nested(Parser& parser, std::size_t pos) : parser_(parser) {
+      if (parser.depth_ >= kMaxDepth) {
+        parser.fail(pos, fmt::format("the expression nests deeper than {} levels", kMaxDepth));
+      }
+      ++parser.depth_;
+    }
+    ~Nested() { --parser_.depth_; }
+    Nested(const Nested&) = delete;
+    Nested& operator=(const Nested&) = delete;
+
+   private:
+    Parser& parser_;
+  };
+
  public:
   [[noreturn]] void report(const Failure& failure) const {
     fail_at(file_, at(failure.pos), key_, failure.what);
@@ -252,6 +271,7 @@ class Parser {
   ClaimNode parse_not() {
     skip_space();
     const std::size_t start = pos_;
+    const Nested nested(*this, start);
     if (accept_word("not") || (!text_.substr(pos_).starts_with("!=") && accept("!"))) {
       ClaimNode node;
       node.kind = ClaimNode::Kind::negation;
@@ -436,6 +456,7 @@ class Parser {
   ValueNode parse_sign() {
     skip_space();
     const std::size_t start = pos_;
+    const Nested nested(*this, start);
     if (accept("-")) {
       ValueNode node;
       node.kind = ValueNode::Kind::negate;
@@ -541,6 +562,7 @@ class Parser {
   const std::vector<Position>& positions_;
   std::size_t pos_ = 0;
   int bound_ = 0;  // how many ranging constructs enclose the position
+  int depth_ = 0;  // how deep the recursion is (parentheses, operators, functions)
 };
 
 }  // namespace

@@ -84,11 +84,33 @@ class Expander {
   Expander(const Claim& claim, const AllocatorLists& allocators)
       : claim_(claim), allocators_(allocators), file_(claim.parsed->file) {}
 
+  // A claim expands into at most this many comparisons (nested ranging
+  // constructs multiply), and a comparison's Bonferroni factor (docs/
+  // claims.md, "The interval reported") stays below kMaxFactor, so that its
+  // level is a number below 1.
+  static constexpr std::size_t kMaxComparisons = 10'000;
+  static constexpr double kMaxFactor = 1e6;
+
   Expansion run() {
     Expansion out;
     out_ = &out;
     out.root = expand(claim_.parsed->root, "", false);
+    if (max_factor(out.root) > kMaxFactor) {
+      fail(claim_.parsed->root.at,
+           fmt::format("the claim nests \"and\" and \"or\" so deep that a part would be tested "
+                       "at alpha / {:.3g} (Bonferroni within the claim); split it into claims",
+                       max_factor(out.root)));
+    }
     return out;
+  }
+
+  // The largest product of the parts' counts along a path from the root.
+  static double max_factor(const Tree& tree) {
+    double below = 1;
+    for (const Tree& child : tree.children) {
+      below = std::max(below, max_factor(child));
+    }
+    return tree.children.empty() ? 1.0 : static_cast<double>(tree.children.size()) * below;
   }
 
  private:
@@ -134,6 +156,14 @@ class Expander {
   }
 
   Resolved resolve(const ValueNode& node, const std::string& bound) const {
+    // Nested max and min multiply too (each operand is resolved once per
+    // allocator ranged over).
+    if (++resolved_ > 20 * kMaxComparisons) {
+      fail(claim_.parsed->root.at,
+           fmt::format("the claim expands into more than {} values (nested max or min multiply "
+                       "them); split it into claims",
+                       20 * kMaxComparisons));
+    }
     Resolved out;
     out.kind = node.kind;
     const auto binary_text = [&](std::string_view symbol) {
@@ -195,6 +225,12 @@ class Expander {
   }
 
   Tree leaf(Resolved left, Resolved right, int sign, int tolerance, bool strict) {
+    if (out_->comparisons.size() >= kMaxComparisons) {
+      fail(claim_.parsed->root.at,
+           fmt::format("the claim expands into more than {} comparisons (nested all, any, "
+                       "argmax or argmin multiply them); split it into claims",
+                       kMaxComparisons));
+    }
     Comparison comparison;
     comparison.sign = sign;
     comparison.tolerance = tolerance;
@@ -300,6 +336,7 @@ class Expander {
   const AllocatorLists& allocators_;
   const std::string& file_;
   Expansion* out_ = nullptr;
+  mutable std::size_t resolved_ = 0;
 };
 
 // ---- Statistics of one comparison ----
@@ -473,6 +510,46 @@ class Evaluator {
   std::size_t replication_;
 };
 
+// A metric of the claim that has no value in any run of its scenario that
+// finished (a decision time of untimed runs, an extension metric of a
+// scenario without the extension, a column a runs.csv lacks): a message
+// naming it, or "" when every metric has some value.
+void metrics_of(const Resolved& r, std::vector<const Resolved*>& out) {
+  if (r.kind == ValueNode::Kind::metric) {
+    out.push_back(&r);
+  }
+  for (const Resolved& operand : r.operands) {
+    metrics_of(operand, out);
+  }
+}
+
+std::string absent_metric(const Expansion& expansion, const ClaimData& data) {
+  std::vector<const Resolved*> metrics;
+  for (const Comparison& c : expansion.comparisons) {
+    metrics_of(c.left, metrics);
+    metrics_of(c.right, metrics);
+  }
+  for (const Resolved* m : metrics) {
+    const ClaimRuns& runs = data.find(m->scenario)->second;
+    bool finished = false;
+    bool valued = false;
+    for (const auto& replication : runs.values) {
+      if (m->allocator < replication.size() && replication[m->allocator]) {
+        finished = true;
+        valued = valued || (m->metric < replication[m->allocator]->size() &&
+                            !std::isnan((*replication[m->allocator])[m->metric]));
+      }
+    }
+    if (finished && !valued) {
+      return fmt::format(
+          "{} has no value in any run of scenario {} (a decision time, which untimed runs do "
+          "not measure, or a metric of an extension the scenario does not turn on)",
+          m->text, m->scenario);
+    }
+  }
+  return "";
+}
+
 // The scenarios a value reads.
 void scenarios_of(const Resolved& r, std::set<std::string>& out) {
   if (r.kind == ValueNode::Kind::metric) {
@@ -518,6 +595,14 @@ Evaluated evaluate(const Expansion& expansion, const ClaimMargin& margin, const 
     if (!complete) {
       continue;  // a run the claim reads did not finish in this replication
     }
+    for (std::size_t i = 0; i < k; ++i) {
+      if (!std::isfinite(left[i]) || !std::isfinite(right[i]) ||
+          !std::isfinite(left[i] - right[i])) {
+        out.invalid = fmt::format("{} is not a finite number in replication {}",
+                                  expansion.comparisons[i].text, r);
+        return out;
+      }
+    }
     if (!division_by_zero.empty()) {
       out.invalid = fmt::format("division by zero: {} is 0 in replication {}", division_by_zero, r);
       return out;
@@ -529,6 +614,10 @@ Evaluated evaluate(const Expansion& expansion, const ClaimMargin& margin, const 
     ++out.n;
   }
   if (out.n < 2) {
+    if (const std::string absent = absent_metric(expansion, data); !absent.empty()) {
+      out.invalid = absent;
+      return out;
+    }
     out.invalid = fmt::format(
         "{} replication{} where every run the claim reads finished: a paired interval needs 2 "
         "or more",
@@ -543,6 +632,12 @@ Evaluated evaluate(const Expansion& expansion, const ClaimMargin& margin, const 
       e[r] = c.sign * d[i][r] + c.tolerance * m[i][r];
     }
     const Estimate of_e = estimate(e);
+    if (!std::isfinite(of_e.mean) || !std::isfinite(of_e.sd)) {
+      out.invalid = fmt::format(
+          "{}: the differences (margin included) are too large to average in floating point",
+          c.text);
+      return out;
+    }
     Sample& s = out.samples[i];
     s.n = out.n;
     s.mean_e = of_e.mean;

@@ -99,6 +99,12 @@ std::vector<Position> string_positions(std::string_view text, const toml::node& 
       advance(raw);
       continue;
     }
+    if (multi_line && c == '\r' && offset + 1 < text.size() && text[offset + 1] == '\n' &&
+        decoded[out.size()] == '\n') {
+      out.push_back({line, column});  // toml++ reads CRLF as one '\n'
+      advance(2);
+      continue;
+    }
     out.push_back({line, column});
     advance(1);
   }

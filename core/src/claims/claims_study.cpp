@@ -50,7 +50,15 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
   }
   InputFile in(path, "runs", kMaxTraceBytes);
   std::string line;
-  if (!in.getline(line)) {
+  // A file saved with CRLF line ends reads the same.
+  const auto next_line = [&] {
+    const bool got = in.getline(line);
+    if (got && !line.empty() && line.back() == '\r') {
+      line.pop_back();
+    }
+    return got;
+  };
+  if (!next_line()) {
     throw ScenarioError(fmt::format("{}:1: empty file", name));
   }
   const auto header = csv_fields(line);
@@ -85,7 +93,7 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
   table.allocators = known_allocators;
   const std::size_t metrics = summary_metrics().size();
   std::size_t line_number = 1;
-  while (in.getline(line)) {
+  while (next_line()) {
     ++line_number;
     if (line.empty()) {
       continue;
@@ -99,7 +107,8 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
       const std::string& text = (*fields)[column];
       std::size_t value = 0;
       const auto [ptr, err] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (err != std::errc() || ptr != text.data() + text.size() || value > 10'000'000) {
+      // At most the replications a study may have (the table is dense).
+      if (err != std::errc() || ptr != text.data() + text.size() || value >= 1'000'000) {
         throw ScenarioError(fmt::format("{}:{}: column {}: '{}' is not a count", name, line_number,
                                         (*header)[column], text));
       }
@@ -121,6 +130,12 @@ RunsTable read_runs_csv(const fs::path& path, const std::vector<std::string>& kn
     auto& row = runs.values[replication];
     if (row.size() <= a) {
       row.resize(a + 1);
+    }
+    if (row[a]) {
+      // Two rows for one run (e.g. concatenated shards): which is right?
+      throw ScenarioError(
+          fmt::format("{}:{}: a second row for point {}, replication {}, allocator {}", name,
+                      line_number, point, replication, allocator));
     }
     std::vector<double> values(metrics, std::numeric_limits<double>::quiet_NaN());
     for (const auto& [column, k] : metric_columns) {
@@ -164,8 +179,10 @@ struct ScenarioListener final : SweepListener {
   std::string id;
 };
 
+// Ten significant digits: a difference of 1e-7 (a share, a small margin)
+// must not print as the 0 of its threshold.
 std::string optional_number(double value, bool present) {
-  return present ? stat_number(value) : std::string();
+  return present ? fmt::format("{:.10g}", value == 0 ? 0.0 : value) : std::string();
 }
 
 std::string claims_csv(const ClaimsFile& file, const ClaimsOutcome& outcome) {
@@ -389,12 +406,21 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
     check_claims(file, allocators);
     const std::size_t n_points = points.value_or(1);
 
-    // Run (or reuse) each scenario's campaign into DIR/<id>/.
+    // Run (or reuse) each scenario's campaign into DIR/<id>/. The verdicts
+    // of an earlier study go first: an interrupted or failed one must not
+    // leave them beside the new claims.toml, read as its own.
     std::error_code ec;
     fs::create_directories(outcome.out, ec);
     if (ec) {
       throw IoError(
           fmt::format("{}: cannot create the directory: {}", outcome.out.string(), ec.message()));
+    }
+    for (const char* stale : {"claims.csv", "sensitivity.csv", "readings.csv"}) {
+      fs::remove(outcome.out / stale, ec);
+      if (ec) {
+        throw IoError(
+            fmt::format("{}: cannot remove it: {}", (outcome.out / stale).string(), ec.message()));
+      }
     }
     write_atomically(outcome.out / "claims.toml",
                      read_input_file(file.path, "claims", kMaxScenarioBytes));

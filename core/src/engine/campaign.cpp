@@ -171,6 +171,9 @@ void prepare(Campaign::Impl& c, const PluginRegistry& plugins) {
       if (error.code() != ErrorCode::BadInput) {
         throw;
       }
+      if (m.keys.empty()) {
+        throw;  // one point, the scenario itself: nothing to name
+      }
       throw ScenarioError(
           fmt::format("sweep point {} ({}): {}", p, sw::describe_point(m, p), error.what()),
           error.location());
