@@ -4,7 +4,7 @@
 #   PYTHONPATH=build/release/python python3 -c "import mrtasim"
 set(package_dir ${PROJECT_BINARY_DIR}/python/mrtasim)
 pybind11_add_module(mrtasim_python MODULE src/module.cpp src/python_allocator.cpp
-                    src/environment.cpp)
+                    src/environment.cpp src/claims.cpp)
 set_target_properties(mrtasim_python PROPERTIES OUTPUT_NAME _core
                       LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_link_libraries(mrtasim_python PRIVATE mrtasim::mrtasim Boost::context)

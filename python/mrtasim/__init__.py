@@ -10,6 +10,7 @@ the GIL released; Ctrl-C cancels it. See docs/python.md.
 
 import atexit as _atexit
 import os as _os
+import warnings as _warnings
 
 from . import _core
 from ._core import (Answer, Event, Result, RobotState, RunInfo, Scenario, Task, Turn, OK,
@@ -24,7 +25,7 @@ from .errors import (BadInputError, CancelledError, Error, InternalError,
 __version__ = _core.__version__
 FORMAT_VERSION = _core.FORMAT_VERSION
 
-__all__ = ["Scenario", "Result", "run", "sweep", "plugins", "search_path",
+__all__ = ["Scenario", "Result", "run", "sweep", "claims", "plugins", "search_path",
            "Allocator", "Turn", "Task", "RobotState", "Answer", "Event", "RunInfo",
            "Error", "BadInputError", "PluginFailureError", "IOFailureError",
            "CancelledError", "InternalError", "__version__",
@@ -124,6 +125,43 @@ def sweep(scenario, vary, zip=(), where="", set=None, replications=None, out=Non
     return _core._sweep(_os.fspath(scenario), list(vary), list(zip), where, set, replications,
                         _os.fspath(out) if out is not None else "", jobs, force, timing,
                         progress, contain_failures, max_memory)
+
+
+def claims(path, vary=(), zip=(), where="", replications=None, out=None, jobs=0,
+           force=False, progress=False, contain_failures=True, max_memory=None):
+    """Judges the claims of a claims file, as `mrtasim claims` (docs/claims.md):
+    the same study runs (or reuses) what the claims need, one sweep campaign
+    per scenario in out/<id>/, and writes the same claims.csv (and with
+    `vary`, sensitivity.csv and readings.csv) into `out` (default
+    results/<study name>-claims). vary, zip and where are the sweep grammar
+    (docs/sweeps.md), the reference value of each key first; replications
+    overrides [study] replications; force, jobs, progress, contain_failures
+    as in sweep(); max_memory as in run() (None or 0: half the physical
+    memory). Bad input raises BadInputError (with file, line, column and
+    key) before anything runs; Ctrl-C stops it and keeps the finished runs.
+
+    Returns a dict: out, keys (the varied keys), readings (one per point,
+    point 0 the reference: values, changes, claims), nearest_reading (the
+    point of fewest changes where every claim holds, or None), failures,
+    missing, completed, stopped_by, to_run, reused, warnings (also warned
+    of). Each claim is a dict of claims.csv's fields: id, verdict ("holds",
+    "fails", "undecided" or "invalid"), n, comparison, relation, estimate,
+    ci_low, ci_high, threshold, level, p_value, replications_needed (None,
+    an int, or float("inf") when none up to 10**7 would decide it), note,
+    text; an invalid claim's numbers are None."""
+    if isinstance(vary, str):
+        vary = [vary]
+    if isinstance(zip, str):
+        zip = [zip]
+    replications = _whole("replications", replications)
+    jobs = _whole("jobs", jobs)
+    max_memory = _whole("max_memory", max_memory)
+    outcome = _core._claims(_os.fspath(path), list(vary), list(zip), where, replications,
+                            _os.fspath(out) if out is not None else "", jobs, force, progress,
+                            contain_failures, max_memory or 0)
+    for text in outcome["warnings"]:
+        _warnings.warn(text, RuntimeWarning, stacklevel=2)
+    return outcome
 
 
 def _whole(name, value):

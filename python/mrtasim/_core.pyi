@@ -199,3 +199,6 @@ def _run(scenario: Any, allocators: Any, replications: Any, jobs: int, timing: b
 def _sweep(scenario: str, vary: list[str], zip: list[str], where: str, set: Overrides,
            replications: Any, out: str, jobs: int, force: bool, timing: bool, progress: bool,
            contain_failures: bool, max_memory: int) -> dict[str, Any]: ...
+def _claims(path: str, vary: list[str], zip: list[str], where: str, replications: Any, out: str,
+            jobs: int, force: bool, progress: bool, contain_failures: bool,
+            max_memory: int) -> dict[str, Any]: ...

@@ -27,6 +27,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "claims.hpp"
 #include "environment.hpp"
 #include "python_allocator.hpp"
 #include "summary_dict.hpp"
@@ -905,4 +906,38 @@ PYBIND11_MODULE(_core, m) {
       py::arg("scenario"), py::arg("vary"), py::arg("zip"), py::arg("where"), py::arg("set"),
       py::arg("replications"), py::arg("out"), py::arg("jobs"), py::arg("force"), py::arg("timing"),
       py::arg("progress"), py::arg("contain_failures"), py::arg("max_memory"));
+
+  m.def(
+      "_claims",
+      [](const std::filesystem::path& path, const std::vector<std::string>& vary,
+         const std::vector<std::string>& zip, const std::string& where,
+         const py::object& replications, const std::filesystem::path& out, std::size_t jobs,
+         bool force, bool progress, bool contain_failures, std::uint64_t max_memory) {
+        // The settings of `mrtasim claims` (tools/mrtasim/claims_command.cpp),
+        // so that the study, and the files it writes, are the tool's.
+        mrta::ClaimsSettings settings;
+        settings.out = out;
+        if (!replications.is_none()) {
+          settings.replications = replications.cast<std::int64_t>();
+        }
+        settings.vary = vary;
+        settings.zip = zip;
+        settings.where = where;
+        settings.force = force;
+        settings.jobs = jobs;
+        settings.contain_failures = contain_failures;
+        settings.max_memory = max_memory;
+        mrtasim_python::ClaimsNews news(progress);
+        settings.run.progress = news.progress_callback();
+        std::optional<mrta::ClaimsFile> file;
+        const mrta::ClaimsOutcome outcome =
+            run_interruptible<mrta::ClaimsOutcome>(settings.run.cancel, [&] {
+              file.emplace(mrta::read_claims_file(path));
+              return mrta::run_claims(*file, registry(), settings, &news);
+            });
+        return mrtasim_python::claims_outcome_dict(*file, outcome, news);
+      },
+      py::arg("path"), py::arg("vary"), py::arg("zip"), py::arg("where"), py::arg("replications"),
+      py::arg("out"), py::arg("jobs"), py::arg("force"), py::arg("progress"),
+      py::arg("contain_failures"), py::arg("max_memory"));
 }
