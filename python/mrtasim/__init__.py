@@ -154,6 +154,10 @@ def claims(path, vary=(), zip=(), where="", replications=None, out=None, jobs=0,
     if isinstance(zip, str):
         zip = [zip]
     replications = _whole("replications", replications)
+    if replications is not None and replications < 1:
+        # As `mrtasim claims --replications` refuses it, before anything runs.
+        raise BadInputError(f"replications: {replications} is out of range (must be >= 1)",
+                            key="replications")
     jobs = _whole("jobs", jobs)
     max_memory = _whole("max_memory", max_memory)
     outcome = _core._claims(_os.fspath(path), list(vary), list(zip), where, replications,

@@ -185,6 +185,13 @@ def test_arguments_of_the_wrong_type(tmp_path):
         mrtasim.claims(tmp_path / "x.toml", max_memory="1G")
 
 
+def test_replications_below_one_are_refused(tmp_path, baseline):
+    with pytest.raises(mrtasim.BadInputError, match="replications") as caught:
+        mrtasim.claims(claims_file(tmp_path, baseline), replications=0, out=tmp_path / "res")
+    assert caught.value.key == "replications"
+    assert not (tmp_path / "res").exists()
+
+
 def test_a_missing_file(tmp_path):
     with pytest.raises(mrtasim.BadInputError):
         mrtasim.claims(tmp_path / "missing.toml", out=tmp_path / "res")
