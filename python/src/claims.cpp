@@ -39,7 +39,7 @@ py::dict claim_dict(const mrta::ClaimResult& r, const std::string& claim_text) {
   d["ci_low"] = number_or_none(r.ci_low, judged);
   d["ci_high"] = number_or_none(r.ci_high, judged);
   d["threshold"] = number_or_none(r.threshold, judged);
-  d["level"] = r.level;  // claims.csv gives it for every claim
+  d["level"] = number_or_none(r.level, judged);
   d["p_value"] = number_or_none(r.p_value, judged);
   if (!r.replications_needed) {
     d["replications_needed"] = py::none();
