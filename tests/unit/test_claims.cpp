@@ -148,6 +148,12 @@ TEST_CASE("claims grammar: errors name the line and column of the offending char
                     "completed_window[a] > 1\n  and failed_1[a] < 2\n  and failed_1 > 0'''\n") ==
         "f.toml:8:7: claim.expr: metric 'failed_1' needs an allocator here: failed_1[ALLOCATOR] "
         "(an allocator may be left out only inside argmax, argmin, max, min, all or any)");
+  // CRLF line ends: the same line and column (toml++ reads CRLF as one '\n').
+  CHECK(parse_error("[scenarios.s]\r\nresults = \"x\"\r\n[[claim]]\r\nid = \"c\"\r\n"
+                    "expr = '''\r\ncompleted_window[a] > 1\r\n  and failed_1[a] < 2\r\n"
+                    "  and failed_1 > 0'''\r\n") ==
+        "f.toml:8:7: claim.expr: metric 'failed_1' needs an allocator here: failed_1[ALLOCATOR] "
+        "(an allocator may be left out only inside argmax, argmin, max, min, all or any)");
   // An escape in a basic string is counted as written.
   CHECK(parse_error("[scenarios.s]\nresults = \"x\"\n[[claim]]\nid = \"c\"\n"
                     "expr = \"completed_window[\\u0061] > completd\"\n") ==
