@@ -75,6 +75,12 @@ def reading_text(row, keys):
     return ", ".join(f"`{k}={row[k]}`" for k in keys)
 
 
+def changed_text(row, reference, keys):
+    """The choices of a reading that differ from the specification's."""
+    changed = [f"`{k}={row[k]}`" for k in keys if row[k] != reference[k]]
+    return ", ".join(changed) if changed else "none (the specification itself)"
+
+
 def draw_sensitivity(claims, readings, keys, by_point, path_base, plt):
     colours = {"holds": "#1a9850", "fails": "#d73027", "undecided": "#fee08b",
                "invalid": "#999999"}
@@ -98,7 +104,6 @@ def draw_sensitivity(claims, readings, keys, by_point, path_base, plt):
     ax.set_title("Verdict of each published claim at each reading of the model")
     fig.tight_layout()
     fig.savefig(path_base + ".png", dpi=110)
-    fig.savefig(path_base + ".svg")
     plt.close(fig)
 
 
@@ -127,6 +132,8 @@ def main(argv):
     os.makedirs(figure_dir, exist_ok=True)
     draw_claims_figure(read_claims_csv(os.path.join(spec_dir, "claims.csv")),
                        os.path.join(figure_dir, "claims"))
+    # The page shows the PNGs (as docs/results.md does); the report keeps the SVGs.
+    os.remove(os.path.join(figure_dir, "claims.svg"))
     draw_sensitivity(claims, readings, keys, by_point, os.path.join(figure_dir, "sensitivity"),
                      plt)
     figures = os.path.relpath(figure_dir, os.path.dirname(os.path.abspath(out_md)))
@@ -156,8 +163,11 @@ def main(argv):
     add("")
     add(f"## Under the model as specified ({n} replications)")
     add("")
-    add(f"Of the {len(spec)} claims, {counts['holds']} hold, {counts['fails']} fail and "
-        f"{counts['undecided']} are undecided at n = {n}"
+    def count(k, one, many):
+        return f"{k} {one if k == 1 else many}"
+    add(f"Of the {len(spec)} claims, {count(counts['holds'], 'holds', 'hold')}, "
+        f"{count(counts['fails'], 'fails', 'fail')} and "
+        f"{count(counts['undecided'], 'is undecided', 'are undecided')} at n = {n}"
         + (f" ({counts['invalid']} invalid)" if counts["invalid"] else "") + ".")
     add("")
     add("| claim | verdict | deciding comparison | mean difference [interval] | to decide |")
@@ -188,6 +198,11 @@ def main(argv):
         values = sorted({r[key] for r in readings}, key=lambda v: [r[key] for r in readings].index(v))
         add(f"- `{key}` = {', '.join(values)}: {CHOICES.get(key, '')}")
     add("")
+    add("A choice can change a claim's verdict without changing its numbers: Holm's "
+        "step-down tests each claim at a level that depends on how many of the others are "
+        "decided, so a claim near its threshold moves with them. The claim-by-claim section "
+        "says where that is the only reason.")
+    add("")
     add(f"![sensitivity]({figures}/sensitivity.png)")
     add("")
     add("## Claim by claim")
@@ -204,16 +219,30 @@ def main(argv):
         add(f"Over the {len(readings)} readings it holds at {s['holds']}, fails at {s['fails']} "
             f"and is undecided at {s['undecided']}"
             + (f" (invalid at {s['invalid']})" if s["invalid"] != "0" else "") + ".")
-        if s["flipped_by"]:
-            add(f"One choice alone changes its verdict: "
-                + "; ".join(f"`{f.split(': ')[0]}` ({f.split(': ')[1]})"
-                            for f in s["flipped_by"].split("; ")) + ".")
+        flips = []
+        for p in range(1, len(readings)):
+            if readings[p]["changes"] != "1" or by_point[(str(p), claim)] == row["verdict"]:
+                continue
+            changed = [k for k in keys if readings[p][k] != reference[k]]
+            other = rows_by_point[(str(p), claim)]
+            # Holm's threshold of a claim depends on how many others are
+            # decided: a choice can move a verdict without moving its numbers.
+            through_holm = (other["p_value"] == row["p_value"]
+                            and other["estimate"] == row["estimate"])
+            flips.append(f"{' & '.join(f'`{k}={readings[p][k]}`' for k in changed)} "
+                         f"({other['verdict']}"
+                         + (", through Holm's correction only: its own numbers are the "
+                            "specification's, but more of the other claims are decided"
+                            if through_holm else
+                            f": {interval(other)}") + ")")
+        if flips:
+            add("One choice alone changes its verdict: " + "; ".join(flips) + ".")
         else:
             add("No single choice changes its verdict.")
         if holding and row["verdict"] != "holds":
             nearest = min(holding, key=lambda p: (int(readings[p]["changes"]), p))
             add(f"The nearest reading where it holds changes {readings[nearest]['changes']} "
-                f"choice(s): {reading_text(readings[nearest], keys)} "
+                f"choice(s): {changed_text(readings[nearest], reference, keys)} "
                 f"({interval(rows_by_point[(str(nearest), claim)])}).")
         elif not holding:
             add("It holds at no reading.")
@@ -225,14 +254,15 @@ def main(argv):
     if all_hold:
         nearest = min(all_hold, key=lambda p: (int(readings[p]["changes"]), p))
         add(f"The nearest reading under which every published conclusion holds changes "
-            f"{readings[nearest]['changes']} choice(s): {reading_text(readings[nearest], keys)}.")
+            f"{readings[nearest]['changes']} choice(s): "
+            f"{changed_text(readings[nearest], reference, keys)}.")
     else:
         most = max(int(r["holds"]) for r in readings)
         best = [p for p in range(len(readings)) if int(readings[p]["holds"]) == most]
         add(f"**No reading makes the published conclusions hold together.** At most {most} of "
             f"the {len(claims)} hold at once, at {len(best)} of the {len(readings)} readings; the nearest "
             f"of them changes {min(int(readings[p]['changes']) for p in best)} choice(s): "
-            f"{reading_text(readings[min(best, key=lambda p: (int(readings[p]['changes']), p))], keys)}.")
+            f"{changed_text(readings[min(best, key=lambda p: (int(readings[p]['changes']), p))], reference, keys)}.")
         contradicted = [c for c in claims if sensitivity[c]["fails"] == str(len(readings))]
         never = [c for c in claims if sensitivity[c]["holds"] == "0" and c not in contradicted]
         if contradicted:
