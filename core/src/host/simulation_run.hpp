@@ -65,8 +65,13 @@ constexpr std::uint64_t kSerialMask = (std::uint64_t{1} << kSerialBits) - 1;
 class Simulation;
 // The simulation running on this thread: the host services find it here,
 // not through the handle, so a bad handle is never dereferenced. (Inline,
-// so that no translation unit pays for a thread_local init wrapper.)
-inline thread_local Simulation* current_simulation = nullptr;
+// so that no translation unit pays for a thread_local init wrapper.) The
+// initial-exec model reads it at a fixed offset from the thread pointer:
+// the default model of a shared library calls __tls_get_addr in every host
+// service (docs/performance.md). The library then needs 8 bytes of static
+// TLS, which glibc reserves even when it is dlopen()ed (the Python module,
+// the MPI module).
+[[gnu::tls_model("initial-exec")]] inline thread_local Simulation* current_simulation = nullptr;
 
 // Writes the C view of a task in place: the field stores go straight to
 // the plugin's buffer. (Building a copy and assigning it made the compiler
