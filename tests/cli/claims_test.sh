@@ -138,6 +138,13 @@ case $case_name in
     has err "small.toml:19:6: claim.id: 'local-transfers-none' is the id of an earlier claim"
     run 2 "$tool" claims "$work/none.toml"
     has err "none.toml"
+    # The sweep grammar's errors name the scenario of the claims file.
+    small_claims "$work/small.toml"
+    run 2 "$tool" claims "$work/small.toml" --out "$work/res" --where 'robots > 3'
+    has err "small.toml: scenario all: --where 'robots > 3': 'robots' is not a varied key"
+    run 2 "$tool" claims "$work/small.toml" --out "$work/res" --vary robots=x,7
+    has err "small.toml: scenario all: sweep point 0 (robots=x): --set: robots:"
+    [[ ! -e $work/res ]] || fail "bad --vary created the result directory"
     ;;
 
   vary)
@@ -176,6 +183,10 @@ EOF
     grep -q '^0,ratio,invalid,' "$work/res/claims.csv" || fail "a division by zero is not invalid"
     grep -qF 'division by zero: transfers_failed[local] is 0 in replication 0' "$work/res/claims.csv" ||
       fail "the invalid claim's note"
+    # --replications cannot change a result directory's runs: said, not ignored.
+    run 1 "$tool" claims "$work/saved.toml" --out "$work/res" --replications 5
+    has err "scenario saved reads the results in"
+    has err "5 replications do not apply to it"
     run 2 "$tool" claims "$work/saved.toml" --out "$work/res" --vary robots=5,7
     has err "--vary needs scenarios that mrtasim claims runs"
     # CRLF line ends read the same; a run given twice is refused with its line.

@@ -93,7 +93,7 @@ std::string needed_text(const mrta::ClaimResult& r) {
              : fmt::format("~{}", *r.replications_needed);
 }
 
-void print_table(const mrta::ClaimsFile& file, const mrta::ClaimsReading& reading) {
+void print_table(const mrta::ClaimsReading& reading) {
   std::vector<std::array<std::string, 6>> rows;
   rows.push_back(
       {"claim", "verdict", "n", "deciding comparison", "mean difference [interval]", "to decide"});
@@ -118,7 +118,6 @@ void print_table(const mrta::ClaimsFile& file, const mrta::ClaimsReading& readin
     }
     std::cout << line << "\n";
   }
-  (void)file;
 }
 
 std::string point_text(const mrta::ClaimsOutcome& outcome, std::size_t p) {
@@ -134,25 +133,19 @@ void print_sensitivity(const mrta::ClaimsFile& file, const mrta::ClaimsOutcome& 
   std::cout << fmt::format("\nsensitivity over {} readings (reference: {}):\n",
                            outcome.readings.size(), point_text(outcome, 0));
   for (std::size_t i = 0; i < file.claims.size(); ++i) {
-    std::array<std::size_t, 4> counts{};
+    const mrta::ClaimSensitivity& s = outcome.sensitivity[i];
     std::vector<std::string> flips;
-    for (const mrta::ClaimsReading& reading : outcome.readings) {
-      ++counts[static_cast<std::size_t>(reading.results[i].verdict)];
-    }
-    for (std::size_t p = 1; p < outcome.readings.size(); ++p) {
-      const mrta::ClaimsReading& reading = outcome.readings[p];
-      if (reading.changes == 1 && reading.results[i].verdict != reference.results[i].verdict) {
-        flips.push_back(
-            fmt::format("point {} {}", p, mrta::verdict_name(reading.results[i].verdict)));
-      }
+    for (const auto& [point, verdict] : s.flipped_by) {
+      flips.push_back(
+          fmt::format("{} {}", outcome.readings[point].changed, mrta::verdict_name(verdict)));
     }
     std::cout << fmt::format(
         "  {}: {} at the reference; holds at {}, fails at {}, undecided at "
         "{}, invalid at {}{}\n",
-        file.claims[i].id, mrta::verdict_name(reference.results[i].verdict), counts[0], counts[1],
-        counts[2], counts[3],
+        file.claims[i].id, mrta::verdict_name(reference.results[i].verdict), s.verdicts[0],
+        s.verdicts[1], s.verdicts[2], s.verdicts[3],
         flips.empty() ? std::string("; no single choice changes it")
-                      : fmt::format("; changed by one choice at {}", fmt::join(flips, ", ")));
+                      : fmt::format("; changed by one choice: {}", fmt::join(flips, ", ")));
   }
   if (outcome.nearest_reading) {
     std::cout << fmt::format("every claim holds at {}, {} choice{} from the reference\n",
@@ -162,19 +155,11 @@ void print_sensitivity(const mrta::ClaimsFile& file, const mrta::ClaimsOutcome& 
   } else {
     std::size_t most = 0;
     for (const mrta::ClaimsReading& reading : outcome.readings) {
-      most = std::max<std::size_t>(
-          most, static_cast<std::size_t>(std::count_if(
-                    reading.results.begin(), reading.results.end(),
-                    [](const mrta::ClaimResult& r) { return r.verdict == mrta::Verdict::holds; })));
+      most = std::max(most, reading.verdicts[0]);
     }
     std::vector<std::string> best;
-    for (std::size_t p = 0; p < outcome.readings.size(); ++p) {
-      const auto& results = outcome.readings[p].results;
-      if (static_cast<std::size_t>(std::count_if(results.begin(), results.end(),
-                                                 [](const mrta::ClaimResult& r) {
-                                                   return r.verdict == mrta::Verdict::holds;
-                                                 })) == most &&
-          best.size() < 5) {
+    for (std::size_t p = 0; p < outcome.readings.size() && best.size() < 5; ++p) {
+      if (outcome.readings[p].verdicts[0] == most) {
         best.push_back(fmt::format("{}", p));
       }
     }
@@ -270,7 +255,7 @@ int command_claims(const std::vector<std::string>& argv) {
     if (outcome.readings.size() > 1) {
       std::cout << fmt::format("at the reference reading, {}:\n", point_text(outcome, 0));
     }
-    print_table(file, outcome.readings.front());
+    print_table(outcome.readings.front());
     if (outcome.readings.size() > 1) {
       print_sensitivity(file, outcome);
     }

@@ -12,6 +12,7 @@
 #include <mrta/export.hpp>
 #include <mrta/plugins.hpp>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace mrta {
@@ -148,7 +150,18 @@ struct ClaimsListener {
 struct ClaimsReading {
   std::vector<std::string> values;  // per varied key, as written
   std::size_t changes = 0;          // choices (keys, or --zip groups) that differ from point 0
+  // When changes == 1: that choice, "key=value" ("k1=v1 & k2=v2" for a --zip group).
+  std::string changed;
   std::vector<ClaimResult> results;
+  std::array<std::size_t, 4> verdicts{};  // how many results have each Verdict
+};
+
+// One claim over every reading (sensitivity.csv).
+struct ClaimSensitivity {
+  std::array<std::size_t, 4> verdicts{};  // readings giving each Verdict
+  // The readings one choice away from point 0 that give another verdict:
+  // (their point, its verdict there).
+  std::vector<std::pair<std::size_t, Verdict>> flipped_by;
 };
 
 struct ClaimsOutcome {
@@ -157,8 +170,9 @@ struct ClaimsOutcome {
   // The point of fewest changes where every claim holds (ties: the first);
   // nullopt when there is none.
   std::optional<std::size_t> nearest_reading;
-  std::vector<std::string> failures;  // failed allocator runs
-  std::size_t missing = 0;            // runs not finished (interrupted)
+  std::vector<ClaimSensitivity> sensitivity;  // per claim, in file order
+  std::vector<std::string> failures;          // failed allocator runs
+  std::size_t missing = 0;                    // runs not finished (interrupted)
   bool completed = true;
   std::string stopped_by;  // why the runs could not go on, "" when they did
   std::filesystem::path out;

@@ -269,39 +269,19 @@ std::vector<std::vector<std::size_t>> choices(const std::vector<std::string>& ke
   return out;
 }
 
-std::string sensitivity_csv(const ClaimsFile& file, const ClaimsOutcome& outcome,
-                            const std::vector<std::vector<std::size_t>>& groups) {
+std::string sensitivity_csv(const ClaimsFile& file, const ClaimsOutcome& outcome) {
   std::string out = "claim,reference,holds,fails,undecided,invalid,flipped_by,text\n";
-  const ClaimsReading& reference = outcome.readings.front();
   for (std::size_t i = 0; i < file.claims.size(); ++i) {
-    std::array<std::size_t, 4> counts{};
+    const ClaimSensitivity& s = outcome.sensitivity[i];
     std::vector<std::string> flips;
-    const Verdict at_reference = reference.results[i].verdict;
-    for (const ClaimsReading& reading : outcome.readings) {
-      const Verdict verdict = reading.results[i].verdict;
-      ++counts[static_cast<std::size_t>(verdict)];
-      if (reading.changes != 1 || verdict == at_reference) {
-        continue;
-      }
-      for (const std::vector<std::size_t>& group : groups) {
-        bool differs = false;
-        for (const std::size_t k : group) {
-          differs = differs || reading.values[k] != reference.values[k];
-        }
-        if (!differs) {
-          continue;
-        }
-        std::vector<std::string> assignments;
-        assignments.reserve(group.size());
-        for (const std::size_t k : group) {
-          assignments.push_back(fmt::format("{}={}", outcome.keys[k], reading.values[k]));
-        }
-        flips.push_back(
-            fmt::format("{}: {}", fmt::join(assignments, " & "), verdict_name(verdict)));
-      }
+    flips.reserve(s.flipped_by.size());
+    for (const auto& [point, verdict] : s.flipped_by) {
+      flips.push_back(
+          fmt::format("{}: {}", outcome.readings[point].changed, verdict_name(verdict)));
     }
     out += fmt::format("{},{},{},{},{},{},{},{}\n", csv_field(file.claims[i].id),
-                       verdict_name(at_reference), counts[0], counts[1], counts[2], counts[3],
+                       verdict_name(outcome.readings.front().results[i].verdict), s.verdicts[0],
+                       s.verdicts[1], s.verdicts[2], s.verdicts[3],
                        csv_field(fmt::format("{}", fmt::join(flips, "; "))),
                        csv_field(file.claims[i].text));
   }
@@ -316,16 +296,12 @@ std::string readings_csv(const ClaimsOutcome& outcome) {
   out += ",changes,holds,fails,undecided,invalid\n";
   for (std::size_t p = 0; p < outcome.readings.size(); ++p) {
     const ClaimsReading& reading = outcome.readings[p];
-    std::array<std::size_t, 4> counts{};
-    for (const ClaimResult& r : reading.results) {
-      ++counts[static_cast<std::size_t>(r.verdict)];
-    }
     out += fmt::format("{}", p);
     for (const std::string& value : reading.values) {
       out += "," + csv_field(value);
     }
-    out += fmt::format(",{},{},{},{},{}\n", reading.changes, counts[0], counts[1], counts[2],
-                       counts[3]);
+    const auto& v = reading.verdicts;
+    out += fmt::format(",{},{},{},{},{}\n", reading.changes, v[0], v[1], v[2], v[3]);
   }
   return out;
 }
@@ -390,6 +366,13 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
               "{}: scenario {} reads the results in {}: --vary needs scenarios that mrtasim "
               "claims runs (file = \"...\")",
               file.path.string(), scenario.id, scenario.results.string()));
+        }
+        if (replications && listener != nullptr) {
+          // Not an error: the directory's runs are what they are.
+          listener->warning(fmt::format(
+              "scenario {} reads the results in {} as they are: {} replications do not apply "
+              "to it",
+              scenario.id, scenario.results.string(), *replications));
         }
         source.results = read_runs_csv(scenario.results / "runs.csv", {});
         if (source.results->points.size() != 1) {
@@ -480,22 +463,47 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
       if (p > 0) {
         const std::vector<std::string>& reference = outcome.readings.front().values;
         for (const std::vector<std::size_t>& group : groups) {
-          bool differs = false;
+          std::vector<std::string> assignments;
           for (const std::size_t k : group) {
-            differs = differs || reading.values[k] != reference[k];
+            assignments.push_back(fmt::format("{}={}", outcome.keys[k], reading.values[k]));
           }
-          reading.changes += differs ? 1 : 0;
+          const bool differs = std::any_of(group.begin(), group.end(), [&](std::size_t k) {
+            return reading.values[k] != reference[k];
+          });
+          if (differs) {
+            ++reading.changes;
+            reading.changed = fmt::format("{}", fmt::join(assignments, " & "));
+          }
+        }
+        if (reading.changes != 1) {
+          reading.changed.clear();
         }
       }
       reading.results = judge_claims(file, data);
-      const bool all_hold =
-          std::all_of(reading.results.begin(), reading.results.end(),
-                      [](const ClaimResult& r) { return r.verdict == Verdict::holds; });
+      for (const ClaimResult& r : reading.results) {
+        ++reading.verdicts[static_cast<std::size_t>(r.verdict)];
+      }
+      const bool all_hold = reading.verdicts[0] == reading.results.size();
       if (all_hold && (!outcome.nearest_reading ||
                        reading.changes < outcome.readings[*outcome.nearest_reading].changes)) {
         outcome.nearest_reading = p;
       }
       outcome.readings.push_back(std::move(reading));
+    }
+    // Per claim over the readings: the counts, and the single choices that
+    // change its verdict (sensitivity.csv, the console, Python).
+    outcome.sensitivity.resize(file.claims.size());
+    for (std::size_t i = 0; i < file.claims.size(); ++i) {
+      ClaimSensitivity& s = outcome.sensitivity[i];
+      const Verdict at_reference = outcome.readings.front().results[i].verdict;
+      for (std::size_t p = 0; p < outcome.readings.size(); ++p) {
+        const ClaimsReading& reading = outcome.readings[p];
+        const Verdict verdict = reading.results[i].verdict;
+        ++s.verdicts[static_cast<std::size_t>(verdict)];
+        if (reading.changes == 1 && verdict != at_reference) {
+          s.flipped_by.emplace_back(p, verdict);
+        }
+      }
     }
 
     const std::string claims = claims_csv(file, outcome);
@@ -503,7 +511,7 @@ ClaimsOutcome run_claims(const ClaimsFile& file, const PluginRegistry& plugins,
     std::string sensitivity;
     std::string readings;
     if (!settings.vary.empty()) {
-      sensitivity = sensitivity_csv(file, outcome, groups);
+      sensitivity = sensitivity_csv(file, outcome);
       readings = readings_csv(outcome);
       writes.push_back({outcome.out / "sensitivity.csv", sensitivity});
       writes.push_back({outcome.out / "readings.csv", readings});

@@ -6,13 +6,12 @@ point); and the figure of the verdicts at point 0, claims.png/.svg.
 read_claims_csv() and draw_claims_figure() stand alone (the docs can draw
 the figure of a claims.csv without the rest of the report)."""
 
-import csv
 import math
 import os
 
 from .errors import ReportError, warn
 from .files import atomic_write
-from .readers import open_csv, parse_float, read_toml
+from .readers import open_csv, parse_float, read_toml, rows_of
 
 CLAIMS_FILE = "claims.csv"
 CLAIMS_TOML = "claims.toml"
@@ -103,19 +102,7 @@ def _csv_rows(path, required):
     if twice:
         f.close()
         raise ReportError(f"{path}:1: column '{twice[0]}' appears twice")
-    rows = []
-    with f:
-        try:
-            for row in reader:
-                if not row or (len(row) == 1 and not row[0].strip()):
-                    continue
-                if len(row) != len(header):
-                    raise ReportError(f"{path}:{reader.line_num}: {len(row)} fields, "
-                                      f"the header has {len(header)}")
-                rows.append((reader.line_num, dict(zip(header, row))))
-        except (csv.Error, UnicodeDecodeError) as e:
-            raise ReportError(f"{path}:{reader.line_num}: cannot parse: {e}")
-    return header, rows
+    return header, rows_of(path, reader, f, header)
 
 
 def _key_columns(path, header, first, last):

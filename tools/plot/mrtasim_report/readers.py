@@ -82,6 +82,12 @@ def open_csv(path, required):
 def read_rows(path, required):
     """Every row of a CSV file as a dict, with its line number."""
     reader, f, header = open_csv(path, required)
+    return rows_of(path, reader, f, header)
+
+
+def rows_of(path, reader, f, header):
+    """The rows left in an open_csv reader, as (line, {column: text}); the
+    file is closed after. A row longer or shorter than the header is refused."""
     rows = []
     with f:
         try:
