@@ -215,14 +215,14 @@ class OwnRobot {
 
   [[nodiscard]] const mrta_robot_state& state() {
     if (!state_known_) {
-      state_ = turn_.state();
+      turn_.state(state_);  // in place: no copy read back (Turn::state(out))
       state_known_ = true;
     }
     return state_;
   }
   [[nodiscard]] const mrta::Turn::RunningLoad& running_load() {
     if (!load_known_) {
-      load_ = turn_.running_load();
+      turn_.running_load(load_);
       load_known_ = true;
     }
     return load_;
@@ -257,10 +257,12 @@ class OwnRobot {
   }
 
  private:
+  // Written by the host when first read (the flags below say which are),
+  // so not zeroed here.
   const mrta::Turn& turn_;
-  mrta_robot_state state_{};
+  mrta_robot_state state_;  // NOLINT(cppcoreguidelines-pro-type-member-init): see above
   mrta::Turn::RunningLoad load_;
-  mrta_robot_gpu gpu_{};
+  mrta_robot_gpu gpu_;  // NOLINT(cppcoreguidelines-pro-type-member-init): see above
   bool state_known_ = false;
   bool load_known_ = false;
   bool gpu_known_ = false;

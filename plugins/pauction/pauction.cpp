@@ -93,8 +93,13 @@ class PAuction {
 
   // A bidder values the task with all three branches of the bid function.
   mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int /*from*/) {
-    mrta::bid::OwnRobot self(turn);
-    return mrta::bid::to_answer(own_bid(self, task));
+    mrta_robot_state state;  // NOLINT(cppcoreguidelines-pro-type-member-init): the host writes it
+    turn.state(state);
+    const mrta::bid::Bid bid = mrta::bid::evaluate_with(
+        mrta::Turn::free_cpu(state), mrta::Turn::free_mem(state),
+        [&] { return mrta::bid::load_of(turn.running_load()); }, mrta::bid::need_of(task),
+        /*preemptive=*/true);
+    return mrta::bid::to_answer(mrta::bid::with_gpu(bid, turn, task));
   }
 
  private:

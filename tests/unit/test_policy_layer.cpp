@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -241,6 +242,19 @@ class LoadProbe {
     ++compared;
     differed += load.cpu == cpu && load.mem == mem ? 0 : 1;  // bit for bit
     with_several_priorities += priorities > 1 ? 1 : 0;
+    // The fill-in forms write every field over what was there.
+    mrta::Turn::RunningLoad kept;
+    kept.cpu.fill(-7.0);
+    kept.mem.fill(-7.0);
+    turn.running_load(kept);
+    differed += kept.cpu == cpu && kept.mem == mem ? 0 : 1;
+    mrta_robot_state state;
+    std::memset(&state, 0xa5, sizeof state);
+    turn.state(state);
+    const mrta_robot_state fresh = turn.state();
+    differed += std::memcmp(&state, &fresh, sizeof state) == 0 ? 0 : 1;
+    // The turn's robot, asked once and kept, is the host's.
+    differed += turn.robot() == fresh.robot && turn.robot() == fresh.robot ? 0 : 1;
   }
 };
 
@@ -263,6 +277,45 @@ TEST_CASE("policy.hpp: running_load is the per-priority sum over running(), bit 
   CHECK(LoadProbe::compared > 500);
   CHECK(LoadProbe::with_several_priorities > 100);
   CHECK(LoadProbe::differed == 0);
+}
+
+namespace {
+
+// A host from before running_load (its struct_size ends before it): the
+// sums come from running(), into a load kept with other numbers in it.
+std::size_t old_host_running(const mrta_turn* /*turn*/, std::int32_t /*robot*/, mrta_task* buf,
+                             std::size_t cap) {
+  constexpr std::array<int, 4> kPriorities = {3, 1, 3, 2};
+  for (std::size_t i = 0; i < kPriorities.size() && i < cap; ++i) {
+    buf[i] = mrta_task{};
+    buf[i].priority = kPriorities[i];
+    buf[i].cpu = 10.0 + static_cast<double>(i);
+    buf[i].mem = 0.5 * static_cast<double>(i);
+  }
+  return kPriorities.size();
+}
+std::int32_t old_host_turn_robot(const mrta_turn* /*turn*/) {
+  return 2;
+}
+
+}  // namespace
+
+TEST_CASE("policy.hpp: running_load into a kept load, from an older host without the service") {
+  mrta_host host{};
+  host.abi_version = MRTA_ABI_VERSION;
+  host.struct_size = offsetof(mrta_host, running_load);
+  host.running = old_host_running;
+  host.turn_robot = old_host_turn_robot;
+  const mrta::Turn turn(&host, nullptr);
+  mrta::Turn::RunningLoad kept;
+  kept.cpu.fill(99.0);
+  kept.mem.fill(99.0);
+  turn.running_load(kept);
+  CHECK(kept.cpu == std::array<double, 3>{11.0, 13.0, 10.0 + 12.0});
+  CHECK(kept.mem == std::array<double, 3>{0.5, 1.5, 0.0 + 1.0});
+  const mrta::Turn::RunningLoad fresh = turn.running_load();
+  CHECK(fresh.cpu == kept.cpu);
+  CHECK(fresh.mem == kept.mem);
 }
 
 namespace {

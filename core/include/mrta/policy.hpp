@@ -237,7 +237,14 @@ class Turn {
   Turn(const mrta_host* host, mrta_turn* turn) : host_(host), turn_(turn) {}
 
   [[nodiscard]] std::int64_t now() const { return host_->now(turn_); }
-  [[nodiscard]] int robot() const { return host_->turn_robot(turn_); }
+  // Asked of the host once per Turn: a turn's robot does not change during
+  // its call, and the bid of every answer needs it (docs/performance.md).
+  [[nodiscard]] int robot() const {
+    if (robot_ < 0) {
+      robot_ = host_->turn_robot(turn_);
+    }
+    return robot_;
+  }
   [[nodiscard]] int area() const { return host_->turn_area(turn_); }
 
   // The turn's robot, or in a coordinator turn any robot of the area.
@@ -245,6 +252,13 @@ class Turn {
     mrta_robot_state out{};
     host_->robot_state(turn_, robot_id < 0 ? robot() : robot_id, &out);
     return out;
+  }
+  // The same written into a state the allocator keeps. The host writes it
+  // field by field; reading those fields back one by one is forwarded from
+  // the stores, where the copy out of `state()` reads them back in wider
+  // pieces and stalls (docs/performance.md, "pauction").
+  void state(mrta_robot_state& out, int robot_id = -1) const {
+    host_->robot_state(turn_, robot_id < 0 ? robot() : robot_id, &out);
   }
   [[nodiscard]] std::vector<mrta_task> running(int robot_id = -1) const {
     return collect([&](mrta_task* buf, std::size_t cap) {
@@ -278,11 +292,17 @@ class Turn {
   };
   [[nodiscard]] RunningLoad running_load(int robot_id = -1) const {
     RunningLoad load;
+    running_load(load, robot_id);
+    return load;
+  }
+  // The same written into a load the allocator keeps (see state(out)).
+  void running_load(RunningLoad& load, int robot_id = -1) const {
     const int robot_of_turn = robot_id < 0 ? robot() : robot_id;
     if (host_->struct_size >= offsetof(mrta_host, running_load) + sizeof(void*)) {
       host_->running_load(turn_, robot_of_turn, load.cpu.data(), load.mem.data());
-      return load;
+      return;
     }
+    load = RunningLoad{};
     for (const mrta_task& task : running(robot_of_turn)) {
       if (task.priority < 1 || task.priority > 3) {
         throw std::invalid_argument("running_load: task priority " + std::to_string(task.priority) +
@@ -292,7 +312,6 @@ class Turn {
       load.cpu[i] += task.cpu;
       load.mem[i] += task.mem;
     }
-    return load;
   }
   [[nodiscard]] std::vector<int> area_robots() const {
     std::vector<int> ids(16);
@@ -487,6 +506,7 @@ class Turn {
 
   const mrta_host* host_;
   mrta_turn* turn_;
+  mutable int robot_ = -1;  // robot(), once asked
   mrta_status last_status_ = MRTA_OK;
 };
 

@@ -107,9 +107,9 @@ AllocatorResult Simulation::run() {
   destroy_instance();
   AllocatorResult result;
   result.name = name();
-  result.cycles = metrics_.records();
   result.summary = metrics_.summarise(world_, scenario_.warmup, decision_calls_, decision_times_,
                                       options_.timing);
+  result.cycles = metrics_.take_records();  // after summarise, which reads them
   result.diagnostics = diagnostics_;
   return result;
 }

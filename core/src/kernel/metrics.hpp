@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <mrta/results.hpp>
@@ -44,7 +45,9 @@ class Metrics final : public WorldObserver {
   // after it (the next cycle's finish phase first) counts for the next cycle.
   void sample(const World& world);
 
-  [[nodiscard]] const std::vector<CycleRecord>& records() const { return records_; }
+  // The records handed over at the end of a run (no second copy of them
+  // next to the first: 208 bytes per cycle, 16 MB at 80,000 cycles).
+  [[nodiscard]] std::vector<CycleRecord> take_records() { return std::move(records_); }
   // decision_times: their wall-clock times when timed (else empty).
   [[nodiscard]] Summary summarise(const World& world, Time warmup, std::uint64_t decision_calls,
                                   const DecisionTimes& decision_times, bool timed) const;
