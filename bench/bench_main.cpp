@@ -10,6 +10,7 @@
 #include "child_cpu.hpp"
 #include "isolation.hpp"
 #include "kernel.hpp"
+#include "resident.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
 #include "sweep.hpp"
@@ -142,12 +143,22 @@ BENCHMARK_CAPTURE(BM_BaselineRunTimed, auction, "auction")->Unit(benchmark::kMil
 // The baseline run with `cycles` cycles (the warm-up kept at 300): its
 // cost must grow linearly in the cycles (docs/performance.md, "Linear in
 // the horizon"). Items are cycles, so items/s stays flat when it does.
+// The resident memory the runs added at their peak (bench/resident.hpp),
+// as the counter `run_peak_mib`, when the system can measure it.
+void report_added_resident(benchmark::State& state, const bench::AddedResident& added) {
+  if (const auto mib = added.peak_mib()) {
+    state.counters["run_peak_mib"] = *mib;
+  }
+}
+
 void BM_Horizon(benchmark::State& state, const char* allocator) {
   const BaselineSetup s = baseline_setup(allocator, {"cycles=" + std::to_string(state.range(0))});
+  const bench::AddedResident added;
   for (auto _ : state) {
     auto result = mrta::simulate(s.scenario, s.trace, s.prepared, s.scenario.seed, s.options);
     benchmark::DoNotOptimize(result);
   }
+  report_added_resident(state, added);
   state.SetItemsProcessed(state.iterations() * s.scenario.cycles);
 }
 BENCHMARK_CAPTURE(BM_Horizon, local, "local")
@@ -156,6 +167,11 @@ BENCHMARK_CAPTURE(BM_Horizon, local, "local")
     ->Arg(80'000)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Horizon, auction, "auction")
+    ->Arg(800)
+    ->Arg(8'000)
+    ->Arg(80'000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Horizon, central, "central")
     ->Arg(800)
     ->Arg(8'000)
     ->Arg(80'000)
@@ -181,10 +197,12 @@ void BM_Fleet(benchmark::State& state, const char* allocator) {
                   "areas={count=" + std::to_string(robots * 3 / 7) + "}",
                   "cycles=" + std::to_string(kFleetCycles), "warmup=0"});
   s.trace.moves[0] = s.trace.moves[static_cast<std::size_t>(s.scenario.move_period)];
+  const bench::AddedResident added;
   for (auto _ : state) {
     auto result = mrta::simulate(s.scenario, s.trace, s.prepared, s.scenario.seed, s.options);
     benchmark::DoNotOptimize(result);
   }
+  report_added_resident(state, added);
   state.SetItemsProcessed(state.iterations() * robots * s.scenario.cycles);
 }
 void fleet_sizes(benchmark::internal::Benchmark* b) {
