@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "decision_times.hpp"
+#include "tick_clock.hpp"
 
 using mrta::DecisionTimes;
 
@@ -68,4 +69,35 @@ TEST_CASE("decision times: mean exact, p99 within 0.4 % of the sorted times'") {
   const DecisionTimes none;
   CHECK(none.quantile_us(0.99) == 0.0);
   CHECK(none.mean_us() == 0.0);
+}
+
+TEST_CASE("decision times: ticks become microseconds by the length of a tick") {
+  DecisionTimes times;
+  for (std::uint64_t ticks : {100, 100, 100, 120}) {  // below 128: exact buckets
+    times.add(ticks);
+  }
+  times.set_ns_per_tick(0.5);
+  CHECK(times.mean_us() == doctest::Approx(0.0525));  // 420 ticks / 4 x 0.5 ns
+  CHECK(times.quantile_us(0.5) == doctest::Approx(0.05));
+  CHECK(times.quantile_us(0.99) == doctest::Approx(0.06));
+}
+
+TEST_CASE("tick clock: an interval in ticks, calibrated over the run, is the steady clock's") {
+  // Both clocks time the same stretch of wall time, so a preemption in it
+  // lengthens both alike.
+  const auto check_clock = [](const mrta::TickClock& clock) {
+    const mrta::TickCalibration calibration(clock);
+    const std::uint64_t ticks_before = clock.now();
+    const std::uint64_t ns_before = mrta::TickClock::steady_ns();
+    while (mrta::TickClock::steady_ns() - ns_before < 3'000'000) {
+    }
+    const std::uint64_t ticks = clock.now() - ticks_before;
+    const std::uint64_t ns = mrta::TickClock::steady_ns() - ns_before;
+    const double measured = static_cast<double>(ticks) * calibration.ns_per_tick();
+    CHECK(measured == doctest::Approx(static_cast<double>(ns)).epsilon(0.01));
+  };
+  CAPTURE(mrta::TickClock::has_invariant_tsc());
+  check_clock(mrta::TickClock{});
+  check_clock(mrta::TickClock::steady());
+  CHECK(mrta::TickCalibration(mrta::TickClock::steady()).ns_per_tick() == 1.0);
 }

@@ -2,7 +2,6 @@
 // the world and the plugin through the model's cycle as kernel events
 // (model section 1) and collects the results.
 #include <atomic>
-#include <chrono>
 #include <cstring>
 #include <stdexcept>
 
@@ -91,8 +90,10 @@ AllocatorResult Simulation::run() {
                   return table_.load_state(self_, allocator_.spec.load_state->c_str());
                 }));
   }
+  const TickCalibration calibration(tick_clock_);
   schedule_cycle(0);
   kernel_.run_until(scenario_.cycles);
+  decision_times_.set_ns_per_tick(calibration.ns_per_tick());
   raise_if_failed();
   if (allocator_.spec.save_state) {
     if (table_.save_state == nullptr) {
@@ -420,11 +421,15 @@ template <class Call>
 void Simulation::timed_call(const char* what, Call call) {
   mrta_status status = MRTA_OK;
   if (options_.timing) {
-    const auto start = std::chrono::steady_clock::now();
+    // Ticks of the cheaper clock (tick_clock.hpp), made nanoseconds at the
+    // end of the run: steady_clock's two reads were a fifth of a `local`
+    // run's time.
+    const std::uint64_t start = tick_clock_.now();
     status = invoke(what, call);
-    const auto end = std::chrono::steady_clock::now();
-    decision_times_.add(static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(end - start).count()));
+    const std::uint64_t end = tick_clock_.now();
+    // A thread moved between processors whose counters disagree could read
+    // a smaller end: that call counts as 0, not as 2^64 ticks.
+    decision_times_.add(end >= start ? end - start : 0);
   } else {
     status = invoke(what, call);
   }

@@ -25,6 +25,7 @@
 #include "run_position.hpp"
 #include "scenario.hpp"
 #include "simulation.hpp"
+#include "tick_clock.hpp"
 #include "trace.hpp"
 #include "world.hpp"
 
@@ -472,6 +473,7 @@ class Simulation final : public WorldObserver {
   // Wall-clock times of the decision calls, with --timing only;
   // otherwise only their number.
   DecisionTimes decision_times_;
+  TickClock tick_clock_;  // of decision_times_
   std::uint64_t decision_calls_ = 0;
   std::vector<const Task*> pending_scratch_;  // area_pool's, for pending()
   // area_pool's scratch: where each robot's run ends, and the merge's.

@@ -1,10 +1,12 @@
 // Wall-clock times of an allocator's decision calls (--timing), in memory
 // that does not grow with the run: a log-linear histogram (the layout of
-// HdrHistogram, G. Tene) of nanoseconds. Times below 128 ns are exact;
-// above, a bucket spans 1/128 of its power of two, and a quantile is its
-// bucket's midpoint: within 0.4 % of the exact order statistic. The mean
-// is exact. Keeping every time instead cost 8 bytes per decision (64 MB
-// for 10,000 robots x 800 cycles) and a third of such a run's time.
+// HdrHistogram, G. Tene) of clock ticks (tick_clock.hpp: nanoseconds, or
+// the processor's time-stamp counter, converted with ns_per_tick). Times
+// below 128 ticks are exact; above, a bucket spans 1/128 of its power of
+// two, and a quantile is its bucket's midpoint: within 0.4 % of the exact
+// order statistic. The mean is exact. Keeping every time instead cost 8
+// bytes per decision (64 MB for 10,000 robots x 800 cycles) and a third of
+// such a run's time.
 #ifndef MRTA_DECISION_TIMES_HPP
 #define MRTA_DECISION_TIMES_HPP
 
@@ -18,17 +20,21 @@ namespace mrta {
 
 class DecisionTimes {
  public:
-  void add(std::uint64_t ns) {
+  void add(std::uint64_t ticks) {
     if (counts_.empty()) {
       counts_.assign(kBuckets, 0);  // only a timed run pays for the table
     }
-    ++counts_[index_of(ns)];
-    total_ns_ += ns;
+    ++counts_[index_of(ticks)];
+    total_ticks_ += ticks;
     ++count_;
   }
+  // The length of a tick (TickCalibration); 1 when the ticks are ns.
+  void set_ns_per_tick(double ns) { ns_per_tick_ = ns; }
   [[nodiscard]] std::uint64_t count() const { return count_; }
   [[nodiscard]] double mean_us() const {
-    return count_ == 0 ? 0.0 : static_cast<double>(total_ns_) / static_cast<double>(count_) / 1e3;
+    return count_ == 0 ? 0.0
+                       : static_cast<double>(total_ticks_) * ns_per_tick_ /
+                             static_cast<double>(count_) / 1e3;
   }
   // Nearest-rank quantile q in (0, 1], in microseconds; 0 when empty.
   [[nodiscard]] double quantile_us(double q) const {
@@ -40,10 +46,10 @@ class DecisionTimes {
     for (std::size_t i = 0; i < counts_.size(); ++i) {
       seen += counts_[i];
       if (seen >= rank) {
-        return midpoint_ns(i) / 1e3;
+        return midpoint_ns(i) * ns_per_tick_ / 1e3;
       }
     }
-    return midpoint_ns(counts_.size() - 1) / 1e3;
+    return midpoint_ns(counts_.size() - 1) * ns_per_tick_ / 1e3;
   }
 
   // Bucket layout (public for the unit test).
@@ -71,8 +77,9 @@ class DecisionTimes {
 
  private:
   std::vector<std::uint64_t> counts_;
-  std::uint64_t total_ns_ = 0;
+  std::uint64_t total_ticks_ = 0;
   std::uint64_t count_ = 0;
+  double ns_per_tick_ = 1.0;
 };
 
 }  // namespace mrta
