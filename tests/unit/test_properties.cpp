@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <map>
 #include <random>
 #include <sstream>
@@ -393,6 +394,32 @@ TEST_CASE("properties: the same scenario and seed give the identical run") {
     CHECK(a.result.summary.completed == b.result.summary.completed);
     CHECK(a.result.summary.failed == b.result.summary.failed);
     CHECK(a.result.summary.cpu_payload == b.result.summary.cpu_payload);
+  }
+}
+
+TEST_CASE("properties: a run without per-cycle records has the same summary, bit for bit") {
+  // The summary's window is summed as the cycles close (Metrics), not from
+  // the kept records: a sweep keeps none (RunOptions::keep_cycles).
+  std::mt19937_64 gen(4242);
+  for (int i = 0; i < 20; ++i) {
+    const std::string text = random_scenario(gen);
+    CAPTURE(text);
+    const Scenario scenario = test::scenario_from(text);
+    const Trace trace = generate_trace(scenario, scenario.seed);
+    RunOptions options;
+    options.check_invariants = true;
+    options.timing = false;
+    const AllocatorResult kept = simulate(scenario, trace, local_plugin(), scenario.seed, options);
+    options.keep_cycles = false;
+    const AllocatorResult not_kept =
+        simulate(scenario, trace, local_plugin(), scenario.seed, options);
+    CHECK(kept.cycles.size() == static_cast<std::size_t>(scenario.cycles));
+    CHECK(not_kept.cycles.empty());
+    const std::vector<double> a = metric_values(kept.summary);
+    const std::vector<double> b = metric_values(not_kept.summary);
+    REQUIRE(a.size() == b.size());
+    CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+    CHECK(kept.summary.decision_calls == not_kept.summary.decision_calls);
   }
 }
 

@@ -403,7 +403,10 @@ std::filesystem::path run_file(const std::filesystem::path& dir, const std::stri
 }
 
 RunRecord execute(const PointSetup& setup, const Manifest& manifest, std::size_t point,
-                  std::size_t replication, const RunOptions& options, ContainedRunner* runner) {
+                  std::size_t replication, const RunOptions& run_options, ContainedRunner* runner) {
+  // A run file holds each allocator's summary only: no per-cycle records.
+  RunOptions options = run_options;
+  options.keep_cycles = false;
   RunRecord record;
   record.version = kVersion;
   record.fingerprint = manifest.points.at(point).fingerprint;

@@ -38,7 +38,7 @@ Simulation::Simulation(const Scenario& scenario, const Trace* trace,
       table_(allocator.library->table()),
       options_(options),
       world_(scenario, kernel_, seed),
-      metrics_(scenario.cycles),
+      metrics_(scenario.cycles, scenario.warmup, options.keep_cycles),
       random_(derive_seed(seed, "allocator:" + allocator.spec.name)),
       stream_seed_(stream_seed_of(seed, allocator.spec.name)),
       serial_((next_serial.fetch_add(1, std::memory_order_relaxed) & kSerialMask) << kCounterBits) {
@@ -108,8 +108,7 @@ AllocatorResult Simulation::run() {
   destroy_instance();
   AllocatorResult result;
   result.name = name();
-  result.summary = metrics_.summarise(world_, scenario_.warmup, decision_calls_, decision_times_,
-                                      options_.timing);
+  result.summary = metrics_.summarise(world_, decision_calls_, decision_times_, options_.timing);
   result.cycles = metrics_.take_records();  // after summarise, which reads them
   result.diagnostics = diagnostics_;
   return result;

@@ -39,6 +39,10 @@ struct RunOptions {
   bool check_invariants = true;
 #endif
   bool timing = true;  // wall-clock decision times (the only non-deterministic output)
+  // Every cycle's record in the result (AllocatorResult::cycles), for the
+  // per-cycle outputs; without, only the summary (208 bytes a cycle less:
+  // a sweep's run files hold the summary only).
+  bool keep_cycles = true;
   // When set, one line per task event is appended, e.g.
   // "t=3 start task=5 robot=2 prio=1" (see docs/scenarios.md, "Event log").
   std::vector<std::string>* event_log = nullptr;

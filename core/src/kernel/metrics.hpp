@@ -17,7 +17,16 @@ namespace mrta {
 // Counts world events into the current cycle's record.
 class Metrics final : public WorldObserver {
  public:
-  explicit Metrics(Time cycles) { records_.reserve(static_cast<std::size_t>(cycles)); }
+  // `warmup`: the first cycle of the summary's window. `keep_records`:
+  // whether every cycle's record is kept for the outputs (cycles.csv);
+  // the summary needs none of them (a sweep keeps none: its run files
+  // hold the summary only).
+  Metrics(Time cycles, Time warmup, bool keep_records)
+      : warmup_(warmup), keep_records_(keep_records) {
+    if (keep_records_) {
+      records_.reserve(static_cast<std::size_t>(cycles));
+    }
+  }
   void on_arrival(const Task& /*task*/) override { ++current_.arrived; }
   void on_complete(const Task& task) override { ++current_.completed[index(task)]; }
   void on_fail(const Task& task) override {
@@ -49,14 +58,22 @@ class Metrics final : public WorldObserver {
   // next to the first: 208 bytes per cycle, 16 MB at 80,000 cycles).
   [[nodiscard]] std::vector<CycleRecord> take_records() { return std::move(records_); }
   // decision_times: their wall-clock times when timed (else empty).
-  [[nodiscard]] Summary summarise(const World& world, Time warmup, std::uint64_t decision_calls,
+  [[nodiscard]] Summary summarise(const World& world, std::uint64_t decision_calls,
                                   const DecisionTimes& decision_times, bool timed) const;
 
  private:
   static std::size_t index(const Task& task) { return static_cast<std::size_t>(task.priority - 1); }
 
+  // The window's sums so far (model 8): its cycles at or after warmup_.
+  void add_to_window(const CycleRecord& record);
+
+  Time warmup_;
+  bool keep_records_;
   CycleRecord current_;
-  std::vector<CycleRecord> records_;
+  std::vector<CycleRecord> records_;  // with keep_records_ only
+  Summary window_;  // the window's sums (the Summary fields add_to_window adds to)
+  std::size_t window_cycles_ = 0;
+  double window_up_ = 0;  // robot-cycles up in the window
 };
 
 }  // namespace mrta
