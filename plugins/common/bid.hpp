@@ -211,6 +211,8 @@ static_assert(sizeof(mrta_task) == 64, "copy_task copies every field of mrta_tas
 // auctions do not use them.)
 class OwnRobot {
  public:
+  // The kept numbers stay unset until first read (see below).
+  // NOLINTNEXTLINE(clang-analyzer-optin.cplusplus.UninitializedObject)
   explicit OwnRobot(const mrta::Turn& turn) : turn_(turn) {}
 
   [[nodiscard]] const mrta_robot_state& state() {

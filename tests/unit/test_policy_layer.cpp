@@ -252,7 +252,13 @@ class LoadProbe {
     std::memset(&state, 0xa5, sizeof state);
     turn.state(state);
     const mrta_robot_state fresh = turn.state();
-    differed += std::memcmp(&state, &fresh, sizeof state) == 0 ? 0 : 1;
+    const bool same =
+        state.robot == fresh.robot && state.area == fresh.area &&
+        state.cpu_capacity == fresh.cpu_capacity && state.mem_capacity == fresh.mem_capacity &&
+        state.cpu_running == fresh.cpu_running && state.mem_running == fresh.mem_running &&
+        state.cpu_reserved == fresh.cpu_reserved && state.mem_reserved == fresh.mem_reserved &&
+        state.queued == fresh.queued && state.undecided == fresh.undecided;
+    differed += same ? 0 : 1;
     // The turn's robot, asked once and kept, is the host's.
     differed += turn.robot() == fresh.robot && turn.robot() == fresh.robot ? 0 : 1;
   }

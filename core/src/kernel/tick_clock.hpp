@@ -56,11 +56,8 @@ class TickClock {
 #ifdef MRTA_TICK_CLOCK_TSC
     static const bool invariant = [] {
       unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
-      if (__get_cpuid_max(0x80000000U, nullptr) < 0x80000007U) {
-        return false;
-      }
-      __get_cpuid(0x80000007U, &eax, &ebx, &ecx, &edx);
-      return (edx & (1U << 8)) != 0;
+      // 0 when the processor has no such leaf.
+      return __get_cpuid(0x80000007U, &eax, &ebx, &ecx, &edx) != 0 && (edx & (1U << 8)) != 0;
     }();
     return invariant;
 #else
