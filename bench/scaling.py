@@ -16,8 +16,8 @@ that compare:
 
     taskset -c 1 /usr/bin/python3 bench/scaling.py --out docs/performance
 
-Exit status: 0 done, 1 the benchmark failed, 2 bad arguments or a missing
-binary (nothing measured).
+Exit status: 0 done, 1 the benchmark failed, 2 bad arguments, a missing
+binary or no matplotlib (nothing measured).
 """
 
 import argparse
@@ -171,6 +171,12 @@ def main():
     parser.add_argument("--plot-only", action="store_true",
                         help="draw the figures from OUT/scaling.csv without measuring")
     args = parser.parse_args()
+    try:
+        import matplotlib  # noqa: F401 - drawn with it at the end
+    except ImportError:
+        print("scaling.py: matplotlib is not installed for this Python (Debian: "
+              "python3-matplotlib, /usr/bin/python3); nothing measured", file=sys.stderr)
+        return 2
     if args.repetitions < 1:
         parser.error("--repetitions must be at least 1")
     if args.max_robots < FLEET[1]:

@@ -259,8 +259,8 @@ class OwnRobot {
   }
 
  private:
-  // Written by the host when first read (the flags below say which are),
-  // so not zeroed here.
+  // Written when first read (the flags below say which are): by the host,
+  // or all zeros when it refuses (Turn::state(out)). So not zeroed here.
   const mrta::Turn& turn_;
   mrta_robot_state state_;  // NOLINT(cppcoreguidelines-pro-type-member-init): see above
   mrta::Turn::RunningLoad load_;

@@ -93,7 +93,8 @@ class PAuction {
 
   // A bidder values the task with all three branches of the bid function.
   mrta_answer answer(const mrta::Turn& turn, const mrta_task& task, int /*from*/) {
-    mrta_robot_state state;  // NOLINT(cppcoreguidelines-pro-type-member-init): the host writes it
+    // Written by state(out): the host's, or zeros when it refuses.
+    mrta_robot_state state;  // NOLINT(cppcoreguidelines-pro-type-member-init): see above
     turn.state(state);
     const mrta::bid::Bid bid = mrta::bid::evaluate_with(
         mrta::Turn::free_cpu(state), mrta::Turn::free_mem(state),

@@ -835,7 +835,7 @@ EOF
     # turn is stopped with an error naming it and the cycle; local's results
     # are still written.
     plugin=$1
-    for keep in turn answer; do
+    for keep in turn answer robot; do
       cat >"$work/stale.toml" <<EOF
 cycles = 10
 warmup = 0

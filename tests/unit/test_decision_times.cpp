@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -85,19 +86,34 @@ TEST_CASE("decision times: ticks become microseconds by the length of a tick") {
 TEST_CASE("tick clock: an interval in ticks, calibrated over the run, is the steady clock's") {
   // Both clocks time the same stretch of wall time, so a preemption in it
   // lengthens both alike.
-  const auto check_clock = [](const mrta::TickClock& clock) {
+  const auto spin = [](std::uint64_t length_ns) {
+    const std::uint64_t start = mrta::TickClock::steady_ns();
+    while (mrta::TickClock::steady_ns() - start < length_ns) {
+    }
+  };
+  CAPTURE(mrta::TickClock::has_invariant_tsc());
+  for (const mrta::TickClock& clock : {mrta::TickClock{}, mrta::TickClock::steady()}) {
+    CAPTURE(clock.uses_tsc());
     const mrta::TickCalibration calibration(clock);
     const std::uint64_t ticks_before = clock.now();
     const std::uint64_t ns_before = mrta::TickClock::steady_ns();
-    while (mrta::TickClock::steady_ns() - ns_before < 3'000'000) {
-    }
+    spin(3'000'000);
     const std::uint64_t ticks = clock.now() - ticks_before;
     const std::uint64_t ns = mrta::TickClock::steady_ns() - ns_before;
-    const double measured = static_cast<double>(ticks) * calibration.ns_per_tick();
-    CHECK(measured == doctest::Approx(static_cast<double>(ns)).epsilon(0.01));
-  };
-  CAPTURE(mrta::TickClock::has_invariant_tsc());
-  check_clock(mrta::TickClock{});
-  check_clock(mrta::TickClock::steady());
+    const std::optional<double> reference = calibration.ns_per_tick();
+    REQUIRE(reference.has_value());
+    CHECK(static_cast<double>(ticks) * *reference ==
+          doctest::Approx(static_cast<double>(ns)).epsilon(0.01));
+    // Runs too short to calibrate on are waited out to kMinWindowNs: their
+    // tick is the long run's, within 2 %.
+    for (const std::uint64_t length : {50'000, 2'000, 0}) {
+      CAPTURE(length);
+      const mrta::TickCalibration short_run(clock);
+      spin(length);
+      const std::optional<double> ns_per_tick = short_run.ns_per_tick();
+      REQUIRE(ns_per_tick.has_value());
+      CHECK(*ns_per_tick == doctest::Approx(*reference).epsilon(0.02));
+    }
+  }
   CHECK(mrta::TickCalibration(mrta::TickClock::steady()).ns_per_tick() == 1.0);
 }

@@ -235,10 +235,26 @@ class Config {
 class Turn {
  public:
   Turn(const mrta_host* host, mrta_turn* turn) : host_(host), turn_(turn) {}
+  // A copy does not take over the kept robot() (below): a copy kept past
+  // the call must reach the host on its first use, which fails the run.
+  Turn(const Turn& other)
+      : host_(other.host_), turn_(other.turn_), last_status_(other.last_status_) {}
+  Turn& operator=(const Turn& other) {
+    if (this != &other) {
+      host_ = other.host_;
+      turn_ = other.turn_;
+      last_status_ = other.last_status_;
+      robot_ = -1;
+    }
+    return *this;
+  }
+  ~Turn() = default;
 
   [[nodiscard]] std::int64_t now() const { return host_->now(turn_); }
-  // Asked of the host once per Turn: a turn's robot does not change during
-  // its call, and the bid of every answer needs it (docs/performance.md).
+  // Asked of the host once per Turn object: a turn's robot does not change
+  // during its call, and the bid of every answer needs it
+  // (docs/performance.md). A coordinator turn has none (-1): asked each
+  // time.
   [[nodiscard]] int robot() const {
     if (robot_ < 0) {
       robot_ = host_->turn_robot(turn_);
@@ -256,9 +272,15 @@ class Turn {
   // The same written into a state the allocator keeps. The host writes it
   // field by field; reading those fields back one by one is forwarded from
   // the stores, where the copy out of `state()` reads them back in wider
-  // pieces and stalls (docs/performance.md, "pauction").
-  void state(mrta_robot_state& out, int robot_id = -1) const {
-    host_->robot_state(turn_, robot_id < 0 ? robot() : robot_id, &out);
+  // pieces and stalls (docs/performance.md, "pauction"). When the host
+  // refuses (a robot this turn may not see, a failed run), `out` is all
+  // zeros, as `state()` would be, and the host's status is returned.
+  mrta_status state(mrta_robot_state& out, int robot_id = -1) const {
+    const mrta_status status = host_->robot_state(turn_, robot_id < 0 ? robot() : robot_id, &out);
+    if (status != MRTA_OK) {
+      out = mrta_robot_state{};
+    }
+    return status;
   }
   [[nodiscard]] std::vector<mrta_task> running(int robot_id = -1) const {
     return collect([&](mrta_task* buf, std::size_t cap) {
@@ -295,12 +317,18 @@ class Turn {
     running_load(load, robot_id);
     return load;
   }
-  // The same written into a load the allocator keeps (see state(out)).
-  void running_load(RunningLoad& load, int robot_id = -1) const {
+  // The same written into a load the allocator keeps (see state(out)):
+  // all zeros when the host refuses, and the host's status returned (an
+  // older host's refusal shows as no running tasks, as in running()).
+  mrta_status running_load(RunningLoad& load, int robot_id = -1) const {
     const int robot_of_turn = robot_id < 0 ? robot() : robot_id;
     if (host_->struct_size >= offsetof(mrta_host, running_load) + sizeof(void*)) {
-      host_->running_load(turn_, robot_of_turn, load.cpu.data(), load.mem.data());
-      return;
+      const mrta_status status =
+          host_->running_load(turn_, robot_of_turn, load.cpu.data(), load.mem.data());
+      if (status != MRTA_OK) {
+        load = RunningLoad{};
+      }
+      return status;
     }
     load = RunningLoad{};
     for (const mrta_task& task : running(robot_of_turn)) {
@@ -312,6 +340,7 @@ class Turn {
       load.cpu[i] += task.cpu;
       load.mem[i] += task.mem;
     }
+    return MRTA_OK;
   }
   [[nodiscard]] std::vector<int> area_robots() const {
     std::vector<int> ids(16);

@@ -90,10 +90,21 @@ AllocatorResult Simulation::run() {
                   return table_.load_state(self_, allocator_.spec.load_state->c_str());
                 }));
   }
-  const TickCalibration calibration(tick_clock_);
+  // The decision times' clock calibrated over the run (tick_clock.hpp).
+  std::optional<TickCalibration> calibration;
+  if (options_.timing) {
+    calibration.emplace(tick_clock_);
+  }
   schedule_cycle(0);
   kernel_.run_until(scenario_.cycles);
-  decision_times_.set_ns_per_tick(calibration.ns_per_tick());
+  bool timed = options_.timing;
+  if (calibration) {
+    if (const std::optional<double> ns_per_tick = calibration->ns_per_tick()) {
+      decision_times_.set_ns_per_tick(*ns_per_tick);
+    } else {
+      timed = false;  // no times rather than wrong ones
+    }
+  }
   raise_if_failed();
   if (allocator_.spec.save_state) {
     if (table_.save_state == nullptr) {
@@ -108,8 +119,8 @@ AllocatorResult Simulation::run() {
   destroy_instance();
   AllocatorResult result;
   result.name = name();
-  result.summary = metrics_.summarise(world_, decision_calls_, decision_times_, options_.timing);
-  result.cycles = metrics_.take_records();  // after summarise, which reads them
+  result.summary = metrics_.summarise(world_, decision_calls_, decision_times_, timed);
+  result.cycles = metrics_.take_records();
   result.diagnostics = diagnostics_;
   return result;
 }

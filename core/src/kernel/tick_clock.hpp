@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <optional>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <cpuid.h>
@@ -70,27 +71,76 @@ class TickClock {
 };
 
 // Both clocks read at the start of a run and again at its end: their ratio
-// is the length of a tick in nanoseconds over that run.
+// is the length of a tick in nanoseconds over that run. Each reading is the
+// steady clock read between two counter reads, the pair taken again when
+// something (an interrupt, a preemption) came between them, so that it
+// is off by at most half the bracket, a few tens of nanoseconds. A window
+// shorter than kMinWindowNs is waited out to that length (a short run's
+// few decisions cannot be timed better than that), and one in which the
+// counter did not advance (a thread moved to a processor whose counter
+// disagrees) is measured again on the spot.
 class TickCalibration {
  public:
-  explicit TickCalibration(const TickClock& clock)
-      : clock_(clock), ticks_(clock.now()), ns_(TickClock::steady_ns()) {}
-  [[nodiscard]] double ns_per_tick() const {
+  static constexpr std::uint64_t kMinWindowNs = 20'000;
+
+  explicit TickCalibration(const TickClock& clock) : clock_(clock), start_(read(clock)) {}
+  // nullopt when no length can be told (no valid reading, or a counter
+  // that does not advance): then the run reports no decision times rather
+  // than wrong ones.
+  [[nodiscard]] std::optional<double> ns_per_tick() const {
     if (!clock_.uses_tsc()) {
       return 1.0;
     }
-    const std::uint64_t ticks_now = clock_.now();
-    const std::uint64_t ns = TickClock::steady_ns() - ns_;
-    // No tick counted (or a counter that went back, see timed_call): the
-    // ticks are taken as nanoseconds.
-    return ticks_now <= ticks_ ? 1.0
-                               : static_cast<double>(ns) / static_cast<double>(ticks_now - ticks_);
+    double ratio = ratio_since(start_);
+    if (ratio <= 0) {
+      ratio = ratio_since(read(clock_));  // both readings on this processor
+    }
+    if (ratio <= 0) {
+      return std::nullopt;
+    }
+    return ratio;
   }
 
  private:
+  struct Reading {
+    std::uint64_t ticks = 0;
+    std::uint64_t ns = 0;
+    bool valid = false;  // the counter did not go back across the bracket
+  };
+  static Reading read(const TickClock& clock) {
+    // Below this many ticks between the counter reads, nothing came
+    // between them: a steady-clock read takes about a hundred.
+    constexpr std::uint64_t kTightTicks = 2'000;
+    Reading best;
+    std::uint64_t best_width = ~std::uint64_t{0};
+    for (int attempt = 0; attempt < 8 && best_width > kTightTicks; ++attempt) {
+      const std::uint64_t before = clock.now();
+      const std::uint64_t ns = TickClock::steady_ns();
+      const std::uint64_t after = clock.now();
+      if (after >= before && after - before < best_width) {
+        best_width = after - before;
+        best = {before + best_width / 2, ns, true};
+      }
+    }
+    return best;
+  }
+  // ns per tick from `from` to now, after at least kMinWindowNs; 0 when the
+  // counter did not advance.
+  [[nodiscard]] double ratio_since(const Reading& from) const {
+    if (!from.valid) {
+      return 0;
+    }
+    while (TickClock::steady_ns() - from.ns < kMinWindowNs) {
+    }
+    const Reading to = read(clock_);
+    if (!to.valid || to.ticks <= from.ticks || to.ns <= from.ns) {
+      return 0;
+    }
+    return static_cast<double>(to.ns - from.ns) / static_cast<double>(to.ticks - from.ticks);
+  }
+
   TickClock clock_;
-  std::uint64_t ticks_;
-  std::uint64_t ns_;
+  Reading start_;
 };
 
 }  // namespace mrta
