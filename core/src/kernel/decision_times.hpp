@@ -4,7 +4,7 @@
 // the processor's time-stamp counter, converted with ns_per_tick). Times
 // below 128 ticks are exact; above, a bucket spans 1/128 of its power of
 // two, and a quantile is its bucket's midpoint: within 0.4 % of the exact
-// order statistic. The mean is exact. Keeping every time instead cost 8
+// order statistic. The mean is exact in ticks. Keeping every time instead cost 8
 // bytes per decision (64 MB for 10,000 robots x 800 cycles) and a third of
 // such a run's time.
 #ifndef MRTA_DECISION_TIMES_HPP
