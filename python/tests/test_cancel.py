@@ -1,10 +1,7 @@
 """Ctrl-C cancels a run through the engine's cancellation token: the
 simulations stop between cycles (in the child processes too) and
 KeyboardInterrupt reaches Python."""
-import signal
-import subprocess
-import sys
-import time
+from conftest import interrupted
 
 PROGRAM = """
 import sys, mrtasim
@@ -23,15 +20,6 @@ print("finished", flush=True)
 
 
 def test_ctrl_c_cancels(baseline):
-    process = subprocess.Popen([sys.executable, "-c", PROGRAM, str(baseline)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert process.stdout.readline().strip() == "started"
-    time.sleep(1.0)
-    process.send_signal(signal.SIGINT)
-    try:
-        out, err = process.communicate(timeout=120)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        raise AssertionError("the run did not stop after SIGINT")
-    assert process.returncode == 7, err
+    status, out, err = interrupted(PROGRAM, baseline)
+    assert status == 7, err
     assert "interrupted" in out

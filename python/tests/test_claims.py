@@ -2,14 +2,12 @@
 `mrtasim claims` (docs/claims.md), its outcome as a dict."""
 import json
 import os
-import signal
 import subprocess
-import sys
-import time
 
 import pytest
 
 import mrtasim
+from conftest import interrupted
 
 # The claims file's scenario: three replications of 120 cycles of local and
 # auction on the baseline.
@@ -229,16 +227,7 @@ set = ["cycles=2000000", "allocators=[\\"local\\", \\"auction\\"]"]
 expr = "{HOLDS}"
 id = "c"
 """)
-    process = subprocess.Popen([sys.executable, "-c", CTRL_C, str(path), str(tmp_path / "res")],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert process.stdout.readline().strip() == "started"
-    time.sleep(1.0)
-    process.send_signal(signal.SIGINT)
-    try:
-        out, err = process.communicate(timeout=120)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        raise AssertionError("the study did not stop after SIGINT")
-    assert process.returncode == 7, err
+    status, out, err = interrupted(CTRL_C, path, tmp_path / "res")
+    assert status == 7, err
     assert "interrupted" in out
     assert not (tmp_path / "res" / "claims.csv").exists()  # nothing judged
