@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <memory>
 #include <string>
 #include <thread>
@@ -163,10 +164,18 @@ TEST_CASE("engine: cancel abandons a run in progress between cycles, in a child 
     const mrta::Experiment experiment(baseline({"cycles=2000000", "allocators=[\"local\"]"}),
                                       plugins, options(1, 1, contained));
     mrta::RunSettings settings = untimed();
-    std::thread canceller([token = settings.cancel] {
+    // The run forks its runner's child at once; the canceller thread must
+    // be past its start by then. A thread still starting holds allocator
+    // locks (ASan's have no fork handlers in GCC 12), and a child forked
+    // in that moment waits for them for ever.
+    std::promise<void> started;
+    std::future<void> canceller_started = started.get_future();
+    std::thread canceller([token = settings.cancel, &started] {
+      started.set_value();
       std::this_thread::sleep_for(std::chrono::milliseconds(300));
       token.cancel();
     });
+    canceller_started.wait();
     const mrta::ExperimentResult result = experiment.run(settings);
     canceller.join();
     CHECK(result.cancelled);
